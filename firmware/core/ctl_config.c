@@ -1,0 +1,105 @@
+/* Parameter set -> integer coefficients (main loop, configuration time). */
+#include "ctl_config.h"
+
+#include <math.h>
+#include <string.h>
+
+static int32_t s_q(double v, unsigned q)
+{
+    return (int32_t)lround(v * ldexp(1.0, (int)q));
+}
+
+static int s_fits(double v, unsigned q)
+{
+    return fabs(v * ldexp(1.0, (int)q)) < 2147483647.0;
+}
+
+#define P(id) ((double)p->v[CTL_P_##id])
+#define FAIL(id)                    \
+    do {                            \
+        *bad_key = (int)CTL_P_##id; \
+        return PRM_E_INCONSISTENT;  \
+    } while (0)
+
+prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
+                             int *bad_key)
+{
+    ctl_cfg_t c;
+    memset(&c, 0, sizeof c);
+
+    for (int i = 0; i < (int)CTL_P_COUNT; ++i) {
+        const prm_err_t e = prm_check(&ctl_param_defs[i], p->v[i]);
+        if (e != PRM_OK) {
+            *bad_key = i;
+            return e;
+        }
+    }
+    const double rate = P(RATE);
+    c.rate_hz = (uint32_t)rate;
+
+    /* Filter: Nyquist and a margin so the pre-warp stays well-conditioned. */
+    if (P(FILTER_WC) > 0.8 * 3.14159265358979 * rate ||
+        ctl_filter_design(&c.filter, P(FILTER_WC), rate) != 0) {
+        FAIL(FILTER_WC);
+    }
+    if (ctl_pid_design(&c.force_pid, P(FORCE_KP), P(FORCE_TI), P(FORCE_TD),
+                       P(FORCE_TF), rate) != 0) {
+        FAIL(FORCE_TI);
+    }
+    if (ctl_pid_design(&c.pos_pid, P(POS_KP), P(POS_TI), P(POS_TD),
+                       P(POS_TF), rate) != 0) {
+        FAIL(POS_TI);
+    }
+    if (ctl_softsat_design(&c.softsat, P(SOFTSAT_A)) != 0) {
+        FAIL(SOFTSAT_A);
+    }
+    if (!(P(RAPID_RT) < P(RAPID_RRAMP))) {
+        FAIL(RAPID_RT);
+    }
+    if (!(P(RAPID_PLO) <= P(RAPID_PHI))) {
+        FAIL(RAPID_PLO);
+    }
+    if (ctl_rapid_design(&c.rapid, P(RAPID_PLO), P(RAPID_PHI), P(RAPID_RT),
+                         P(RAPID_RRAMP), P(RAPID_PTRUST), P(DRIVE_RNOM)) != 0) {
+        FAIL(RAPID_PHI);
+    }
+    if (!(P(ANTISLACK_FMIN) < P(AO_FMAX))) {
+        FAIL(ANTISLACK_FMIN);
+    }
+    if (!(P(AO_FMAX) < P(SUP_FOVER))) {
+        FAIL(AO_FMAX);
+    }
+    c.antislack.fmin_q22 = s_q(P(ANTISLACK_FMIN), 22U);
+    c.antislack.ks_q16 = s_q(P(ANTISLACK_KS), 16U);
+    c.antislack_on = (uint8_t)P(ANTISLACK_EN);
+    c.antioverload.fmax_q22 = s_q(P(AO_FMAX), 22U);
+    c.antioverload.ko_q16 = s_q(P(AO_KO), 16U);
+    c.ao_mode = (uint8_t)P(AO_MODE);
+    c.single_pmax_q22 = s_q(P(SINGLE_PMAX), 22U);
+    c.pos_fmax_q22 = s_q(P(POS_FMAX), 22U);
+    c.fover_q22 = s_q(P(SUP_FOVER), 22U);
+
+    /* Calibration. */
+    const double lc_gain[2] = {P(CAL_LC_L_GAIN), P(CAL_LC_R_GAIN)};
+    const double lc_off[2] = {P(CAL_LC_L_OFF), P(CAL_LC_R_OFF)};
+    const double v_gain[2] = {P(CAL_V_L_GAIN), P(CAL_V_R_GAIN)};
+    for (int ch = 0; ch < 2; ++ch) {
+        if (lc_gain[ch] == 0.0 || !s_fits(lc_gain[ch], 38U)) {
+            *bad_key = (ch == 0) ? (int)CTL_P_CAL_LC_L_GAIN
+                                 : (int)CTL_P_CAL_LC_R_GAIN;
+            return PRM_E_INCONSISTENT;
+        }
+        c.cal.lc_gain_q38[ch] = s_q(lc_gain[ch], 38U);
+        c.cal.lc_off[ch] = (int32_t)lround(lc_off[ch]);
+        c.cal.v_gain_q32[ch] = s_q(v_gain[ch], 32U);
+    }
+    c.cal.enc_zero = (int32_t)P(CAL_ENC_ZERO);
+    c.cal.deg_per_count_q30 = s_q(360.0 / P(CAL_ENC_CPR), 30U);
+    const double fs = P(CAL_DAC_FS);
+    c.cal.a_per_code_q32 = s_q(fs / 4095.0, 32U);
+    c.cal.code_per_a_q16 = s_q(4095.0 / fs, 16U);
+    c.cal.inv_rnom_q32 = s_q(1.0 / P(DRIVE_RNOM), 32U);
+
+    *cfg = c;
+    return PRM_OK;
+}

@@ -1,0 +1,52 @@
+/* A validated parameter set compiled to the integer coefficients the tick
+ * uses. Compiling is the validation: a set that does not compile (a value
+ * out of range, Rt >= Rramp, a gain that overflows its Q format) returns an
+ * error naming the offending key and produces nothing, so the running
+ * configuration is never touched by a bad set.
+ */
+#ifndef CTL_CONFIG_H
+#define CTL_CONFIG_H
+
+#include <stdint.h>
+
+#include "ctl_common_mode.h"
+#include "ctl_filter.h"
+#include "ctl_params.h"
+#include "ctl_pid.h"
+#include "ctl_rapid.h"
+#include "ctl_softsat.h"
+
+typedef struct {
+    int32_t lc_off[2];          /* load-cell zero, ADC code */
+    int32_t lc_gain_q38[2];     /* N per code, Q38 */
+    int32_t v_gain_q32[2];      /* V per code, Q32 */
+    int32_t enc_zero;           /* count */
+    int32_t deg_per_count_q30;  /* degrees per count, Q30 */
+    int32_t a_per_code_q32;     /* A per DAC code, Q32 */
+    int32_t code_per_a_q16;     /* DAC codes per A, Q16 */
+    int32_t inv_rnom_q32;       /* 1 / Rnom, 1/ohm, Q32 */
+} ctl_cal_coef_t;
+
+typedef struct {
+    ctl_filter_coef_t filter;
+    ctl_pid_coef_t force_pid;
+    ctl_pid_coef_t pos_pid;
+    ctl_softsat_coef_t softsat;
+    ctl_antislack_coef_t antislack;
+    ctl_antioverload_coef_t antioverload;
+    ctl_rapid_coef_t rapid;
+    ctl_cal_coef_t cal;
+    int32_t single_pmax_q22;
+    int32_t pos_fmax_q22;
+    int32_t fover_q22;
+    uint8_t antislack_on;
+    uint8_t ao_mode;            /* 0 off, 1 thesis, 2 inside */
+    uint32_t rate_hz;
+} ctl_cfg_t;
+
+/* Compile p into cfg. On error returns the code, sets *bad_key to the
+ * index of the first offending parameter and leaves cfg untouched. */
+prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
+                             int *bad_key);
+
+#endif

@@ -1,0 +1,104 @@
+/* PID controller, see ctl_pid.h for the equations. */
+#include "ctl_pid.h"
+
+#include <math.h>
+
+#include "q.h"
+
+static int s_fit(double v, unsigned q, int32_t *out)
+{
+    const double scaled = v * (double)Q_ONE(q);
+    if (!(fabs(scaled) < 2147483647.0)) {
+        return -1;
+    }
+    *out = (int32_t)lround(scaled);
+    return 0;
+}
+
+int ctl_pid_design(ctl_pid_coef_t *c, double kp, double ti_s, double td_s,
+                   double tf_s, double rate_hz)
+{
+    if (!(rate_hz > 0.0) || !(kp >= 0.0) || !(ti_s >= 0.0) ||
+        !(td_s >= 0.0) || !(tf_s >= 0.0)) {
+        return -1;
+    }
+    const double ts = 1.0 / rate_hz;
+    const double ki = (ti_s > 0.0) ? kp * ts / ti_s : 0.0;
+    const double kd = (td_s > 0.0) ? kp * td_s / (tf_s + ts) : 0.0;
+    const double ad = (td_s > 0.0) ? tf_s / (tf_s + ts) : 0.0;
+    if (s_fit(kp, CTL_PID_KP_Q, &c->kp_q16) != 0 ||
+        s_fit(ki, CTL_PID_KI_Q, &c->ki_q28) != 0 ||
+        s_fit(kd, CTL_PID_KD_Q, &c->kd_q16) != 0 ||
+        c->kd_q16 >= (int32_t)(1L << 30) || /* keeps de * kd < 2^63 */
+        s_fit(ad, CTL_PID_AD_Q, &c->ad_q30) != 0) {
+        return -1;
+    }
+    return 0;
+}
+
+void ctl_pid_reset(ctl_pid_state_t *s)
+{
+    s->i_acc = 0;
+    s->d_q22 = 0;
+    s->e_prev_q22 = 0;
+    s->primed = 0U;
+}
+
+void ctl_pid_preload(ctl_pid_state_t *s, int32_t u0_q22)
+{
+    s->i_acc = q_lshift64(u0_q22, CTL_PID_KI_Q);
+}
+
+void ctl_pid_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e_q22,
+                  int32_t lo_q22, int32_t hi_q22, ctl_pid_out_t *out)
+{
+    const int32_t p = q_mul(c->kp_q16, e_q22, CTL_PID_KP_Q);
+
+    if (s->primed == 0U) {
+        s->e_prev_q22 = e_q22;
+        s->primed = 1U;
+    }
+    const int64_t de = (int64_t)e_q22 - (int64_t)s->e_prev_q22;
+    s->e_prev_q22 = e_q22;
+    /* D[n] = ad D[n-1] + kd de; both products fit in int64 (< 2^62). */
+    const int64_t d_decay = q_rshift64(s->d_q22 * c->ad_q30, CTL_PID_AD_Q);
+    const int64_t d_new = q_rshift64(de * (int64_t)c->kd_q16, CTL_PID_KD_Q);
+    /* +-2^32 in Q22 is +-1024 output units, far beyond any limit, and keeps
+     * d * ad below 2^62 on the next tick. */
+    s->d_q22 = q_clamp64(d_decay + d_new, -((int64_t)1 << 32),
+                         (int64_t)1 << 32);
+
+    const int64_t lo_acc = q_lshift64(lo_q22, CTL_PID_KI_Q);
+    const int64_t hi_acc = q_lshift64(hi_q22, CTL_PID_KI_Q);
+
+    /* Conditional integration: skip the increment when the unclipped output
+     * is already beyond the limit the increment pushes towards. */
+    const int64_t di = (int64_t)c->ki_q28 * (int64_t)e_q22; /* Q50 */
+    const int64_t i_try = q_add64(s->i_acc, di);
+    const int64_t u_try = (int64_t)p + s->d_q22 +
+                          q_rshift64(i_try, CTL_PID_KI_Q);
+    if (!((di > 0 && u_try > hi_q22) || (di < 0 && u_try < lo_q22))) {
+        s->i_acc = i_try;
+    }
+    /* Moving limits: the integral alone never exceeds what can be output. */
+    s->i_acc = q_clamp64(s->i_acc, lo_acc, hi_acc);
+
+    const int32_t i = q_sat32(q_rshift64(s->i_acc, CTL_PID_KI_Q));
+    const int64_t u = (int64_t)p + (int64_t)i + s->d_q22;
+    int32_t u_out;
+    uint8_t sat = 0U;
+    if (u >= hi_q22) {
+        u_out = hi_q22;
+        sat = (u > hi_q22) ? 1U : 0U;
+    } else if (u <= lo_q22) {
+        u_out = lo_q22;
+        sat = (u < lo_q22) ? 2U : 0U;
+    } else {
+        u_out = (int32_t)u;
+    }
+    out->p_q22 = p;
+    out->i_q22 = i;
+    out->d_q22 = q_sat32(s->d_q22);
+    out->u_q22 = u_out;
+    out->saturated = sat;
+}

@@ -1,0 +1,66 @@
+/* PID with filtered derivative and anti-windup under moving limits.
+ *
+ * Implements the thesis's D(s) = Kp (1 + 1/(Ti s) + Td s) (eq. 5.1), with
+ * the derivative band-limited to Kp Td s / (1 + Tf s) and discretised by
+ * backward Euler at the control rate Ts:
+ *   P[n] = Kp e[n]
+ *   I[n] = I[n-1] + Kp Ts/Ti e[n]               (if not winding up)
+ *   D[n] = Tf/(Tf+Ts) D[n-1] + Kp Td/(Tf+Ts) (e[n] - e[n-1])
+ *   u[n] = clamp(P + I + D, lo[n], hi[n])
+ * Anti-windup (thesis 6.2.2, dynamic saturation): the integrator does not
+ * move further into a limit that the output is already pressed against,
+ * and after every tick it is clipped into [lo[n], hi[n]], so when a limit
+ * moves (rapid heating drops Pmax from 14.4 W to 2.92 W in a few ms) the
+ * stored integral can never hold more than the output could deliver.
+ *
+ * Units: e in Q22 of the input unit (N or degrees), u in Q22 of the output
+ * unit (W or N); kp Q16 (output/input), ki Q28 per tick, kd Q16, ad Q30.
+ */
+#ifndef CTL_PID_H
+#define CTL_PID_H
+
+#include <stdint.h>
+
+#define CTL_PID_KP_Q 16U
+#define CTL_PID_KI_Q 28U
+#define CTL_PID_KD_Q 16U
+#define CTL_PID_AD_Q 30U
+/* The integrator holds Q22 output units with 28 extra fractional bits. */
+#define CTL_PID_I_Q (22U + CTL_PID_KI_Q)
+
+typedef struct {
+    int32_t kp_q16;
+    int32_t ki_q28; /* Kp Ts / Ti per tick; 0 disables integral action */
+    int32_t kd_q16; /* Kp Td / (Tf + Ts); 0 disables derivative action */
+    int32_t ad_q30; /* Tf / (Tf + Ts) */
+} ctl_pid_coef_t;
+
+typedef struct {
+    int64_t i_acc;  /* integrator, Q50 output units */
+    int64_t d_q22;  /* derivative term, Q22 output units (64-bit: no clip) */
+    int32_t e_prev_q22;
+    uint8_t primed; /* 0 until the first sample: no derivative kick at start */
+} ctl_pid_state_t;
+
+typedef struct {
+    int32_t p_q22, i_q22, d_q22;
+    int32_t u_q22;
+    uint8_t saturated; /* 1 = at hi, -1 as 2 = at lo, 0 = inside */
+} ctl_pid_out_t;
+
+/* Compute coefficients from the thesis's parameters (configuration time).
+ * ti_s == 0 disables I, td_s == 0 disables D. Returns 0, or -1 when a
+ * coefficient does not fit its Q format (e.g. Ti far too small for Kp). */
+int ctl_pid_design(ctl_pid_coef_t *c, double kp, double ti_s, double td_s,
+                   double tf_s, double rate_hz);
+
+void ctl_pid_reset(ctl_pid_state_t *s);
+
+/* Preload the integrator so that the output starts at u0 (bumpless start). */
+void ctl_pid_preload(ctl_pid_state_t *s, int32_t u0_q22);
+
+/* One tick. Requires lo <= hi (the caller guarantees it). */
+void ctl_pid_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e_q22,
+                  int32_t lo_q22, int32_t hi_q22, ctl_pid_out_t *out);
+
+#endif

@@ -1,0 +1,57 @@
+/* Rapid heating, thesis eq. 6.3; see ctl_rapid.h. */
+#include "ctl_rapid.h"
+
+#include <math.h>
+
+#include "q.h"
+
+int ctl_rapid_design(ctl_rapid_coef_t *c, double plo_w, double phi_w,
+                     double rt_ohm, double rramp_ohm, double p_trust_w,
+                     double r_nom_ohm)
+{
+    if (!(plo_w >= 0.0) || !(phi_w >= plo_w) || !(phi_w < 500.0) ||
+        !(rt_ohm > 0.0) || !(rramp_ohm > rt_ohm) || !(rramp_ohm < 30000.0) ||
+        !(p_trust_w >= 0.0) || !(r_nom_ohm > 0.0)) {
+        return -1;
+    }
+    c->plo_q22 = (int32_t)lround(plo_w * 4194304.0);
+    c->phi_q22 = (int32_t)lround(phi_w * 4194304.0);
+    c->rt_q16 = (int32_t)lround(rt_ohm * 65536.0);
+    c->rramp_q16 = (int32_t)lround(rramp_ohm * 65536.0);
+    c->slope_q22 = (int32_t)lround((phi_w - plo_w) / (rramp_ohm - rt_ohm) *
+                                   4194304.0);
+    /* I = sqrt(P / Rnom): the current at which the power reaches p_trust. */
+    c->i_trust_q24 = (int32_t)lround(sqrt(p_trust_w / r_nom_ohm) * 16777216.0);
+    if (c->i_trust_q24 < 1) {
+        c->i_trust_q24 = 1;
+    }
+    /* Plausible window: a wire's R is within a factor 4 of nominal; beyond
+     * it is an open or a short (the supervisor flags those), never a
+     * licence to heat at Phi. */
+    c->r_lo_q16 = (int32_t)lround(r_nom_ohm / 4.0 * 65536.0);
+    c->r_hi_q16 = (int32_t)lround(fmin(r_nom_ohm * 4.0, 32000.0) * 65536.0);
+    return 0;
+}
+
+int32_t ctl_rapid_resistance(const ctl_rapid_coef_t *c, int32_t v_q16,
+                             int32_t i_q24)
+{
+    if (i_q24 < c->i_trust_q24) {
+        return -1;
+    }
+    /* R_q16 = V_q16 * 2^24 / I_q24; V is at most 2^31, so V * 2^24 < 2^55. */
+    return q_div_round((int64_t)v_q16 * ((int64_t)1 << 24), i_q24);
+}
+
+int32_t ctl_rapid_pmax(const ctl_rapid_coef_t *c, int32_t r_q16)
+{
+    if (r_q16 < c->r_lo_q16 || r_q16 > c->r_hi_q16 || r_q16 < c->rt_q16) {
+        return c->plo_q22;
+    }
+    if (r_q16 >= c->rramp_q16) {
+        return c->phi_q22;
+    }
+    /* (R - Rt) in Q16 times slope in Q22 W/ohm -> Q22 W. */
+    const int32_t ramp = q_mul(r_q16 - c->rt_q16, c->slope_q22, 16U);
+    return q_min(q_add(c->plo_q22, ramp), c->phi_q22);
+}

@@ -1,0 +1,25 @@
+/* Soft saturation, thesis eq. 6.2 (fig. 6.4): a quadratic spline that
+ * splits the signed differential power into a non-negative wire power with
+ * a continuous slope:
+ *   S(p) = 0                     p <= -4a
+ *        = (p + 4a)^2 / (16 a)   -4a < p <= 4a
+ *        = p                     p > 4a
+ * Value and slope match at both breakpoints (S(-4a) = 0, S'(-4a) = 0,
+ * S(4a) = 4a, S'(4a) = 1). Powers in Q22 W.
+ */
+#ifndef CTL_SOFTSAT_H
+#define CTL_SOFTSAT_H
+
+#include <stdint.h>
+
+typedef struct {
+    int32_t four_a_q22;    /* 4a, W */
+    int32_t inv_16a_q30;   /* 1 / (16 a), 1/W */
+} ctl_softsat_coef_t;
+
+/* a_w > 0; returns -1 when a is out of the representable range. */
+int ctl_softsat_design(ctl_softsat_coef_t *c, double a_w);
+
+int32_t ctl_softsat(const ctl_softsat_coef_t *c, int32_t p_q22);
+
+#endif

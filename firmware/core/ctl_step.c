@@ -1,0 +1,215 @@
+/* The control tick; see ctl_step.h. */
+#include "ctl_step.h"
+
+#include <string.h>
+
+#include "ctl_cal.h"
+#include "ctl_common_mode.h"
+#include "ctl_rapid.h"
+#include "ctl_softsat.h"
+#include "q.h"
+
+void ctl_init(ctl_state_t *s)
+{
+    memset(s, 0, sizeof *s);
+    ctl_pid_reset(&s->force_pid);
+    ctl_pid_reset(&s->pos_pid);
+}
+
+void ctl_clear_fault(ctl_state_t *s)
+{
+    s->fault = CTL_FAULT_NONE;
+}
+
+typedef struct {
+    int32_t p_l, p_r;
+} s_power_pair_t;
+
+/* Differential force controller with its common-mode terms (thesis fig.
+ * 6.1, 6.3, C.4, C.5). Ceilings are the rapid-heating limits net of the
+ * anti-slack power; in mode 2 the anti-overload term shrinks the ceilings
+ * (inside the dynamic-saturation loop, as the thesis proposes in 8.2.2) so
+ * the PID's anti-windup sees it; in mode 1 it is added after saturation as
+ * in the thesis's implementation (fig. C.4). */
+static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
+                                   int32_t f_ref, tlm_snapshot_t *tlm)
+{
+    const int32_t fl = tlm->fm_q22[0];
+    const int32_t fr = tlm->fm_q22[1];
+    const int32_t pmax_l = tlm->pmax_q22[0];
+    const int32_t pmax_r = tlm->pmax_q22[1];
+
+    const int32_t p_as = (cfg->antislack_on != 0U)
+                             ? ctl_antislack(&cfg->antislack, &cfg->softsat,
+                                             fl, fr)
+                             : 0;
+    const int32_t p_ao = (cfg->ao_mode != 0U)
+                             ? ctl_antioverload(&cfg->antioverload, fl, fr)
+                             : 0;
+
+    int32_t hi = q_sub(pmax_l, p_as);
+    int32_t lo = q_neg(q_sub(pmax_r, p_as));
+    if (cfg->ao_mode == 2U) {
+        hi = q_add(hi, p_ao);
+        lo = q_sub(lo, p_ao);
+    }
+    hi = q_max(hi, 0);
+    lo = q_min(lo, 0);
+
+    ctl_pid_out_t po;
+    const int32_t f_diff = q_sub(fl, fr);
+    ctl_pid_step(&s->force_pid, &cfg->force_pid, q_sub(f_ref, f_diff), lo, hi,
+                 &po);
+
+    int32_t p_l = q_add(ctl_softsat(&cfg->softsat, po.u_q22), p_as);
+    int32_t p_r = q_add(ctl_softsat(&cfg->softsat, q_neg(po.u_q22)), p_as);
+    if (cfg->ao_mode == 1U) {
+        p_l = q_add(p_l, p_ao);
+        p_r = q_add(p_r, p_ao);
+    }
+    s_power_pair_t out = {q_clamp(p_l, 0, pmax_l), q_clamp(p_r, 0, pmax_r)};
+
+    tlm->p_diff_q22 = po.u_q22;
+    tlm->p_as_q22 = p_as;
+    tlm->p_ao_q22 = p_ao;
+    if (po.saturated != 0U) {
+        tlm->limits |= CTL_LIM_PID_SAT;
+    }
+    if (p_ao < 0) {
+        tlm->limits |= CTL_LIM_ANTIOVERLOAD;
+    }
+    if (p_as > 0) {
+        tlm->limits |= CTL_LIM_ANTISLACK;
+    }
+    return out;
+}
+
+static void s_mode_change(ctl_state_t *s, const ctl_cfg_t *cfg, uint8_t mode,
+                          const tlm_snapshot_t *tlm)
+{
+    (void)cfg;
+    ctl_pid_reset(&s->force_pid);
+    ctl_pid_reset(&s->pos_pid);
+    if (mode == (uint8_t)CTL_MODE_POS) {
+        /* Start the outer loop at the differential force already present
+         * (the pendulum's gravity load), so arming does not drop it. */
+        ctl_pid_preload(&s->pos_pid, q_sub(tlm->fm_q22[0], tlm->fm_q22[1]));
+    }
+    s->mode = mode;
+}
+
+void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
+              const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm)
+{
+    const ctl_cal_coef_t *cal = &cfg->cal;
+    memset(tlm, 0, sizeof *tlm);
+    tlm->tick = s->tick;
+
+    /* 1. Calibrate and filter. */
+    for (unsigned ch = 0U; ch < 2U; ++ch) {
+        const int32_t f = ctl_cal_force(cal, ch, raw->lc_code[ch]);
+        tlm->fraw_q22[ch] = f;
+        if (s->started == 0U) {
+            ctl_filter_reset(&s->filt[ch], f);
+        }
+        tlm->fm_q22[ch] = ctl_filter_step(&s->filt[ch], &cfg->filter, f);
+    }
+    s->started = 1U;
+    tlm->theta_q22 = ctl_cal_angle(cal, raw->enc_count);
+
+    /* 2. Resistance from the voltage and the current that was flowing
+     *    while it was sampled (set by the previous tick), then the
+     *    rapid-heating ceilings (eq. 6.3). */
+    for (unsigned ch = 0U; ch < 2U; ++ch) {
+        const int32_t v = ctl_cal_voltage(cal, ch, raw->v_code[ch]);
+        const int32_t r = ctl_rapid_resistance(&cfg->rapid, v,
+                                               s->i_prev_q24[ch]);
+        tlm->r_q16[ch] = r;
+        tlm->pmax_q22[ch] = ctl_rapid_pmax(&cfg->rapid, r);
+    }
+    if (tlm->pmax_q22[0] < cfg->rapid.phi_q22) {
+        tlm->limits |= CTL_LIM_RAPID_L;
+    }
+    if (tlm->pmax_q22[1] < cfg->rapid.phi_q22) {
+        tlm->limits |= CTL_LIM_RAPID_R;
+    }
+
+    /* 3. Supervisor: the thesis's software overload trip (B.2, 9 N). It
+     *    acts on the unfiltered force so the filter's lag cannot delay it. */
+    for (unsigned ch = 0U; ch < 2U; ++ch) {
+        if (tlm->fraw_q22[ch] > cfg->fover_q22 ||
+            tlm->fraw_q22[ch] < -cfg->fover_q22) {
+            s->fault = CTL_FAULT_OVERFORCE;
+        }
+    }
+
+    /* 4. Controllers. */
+    const uint8_t mode = (s->fault != CTL_FAULT_NONE) ? (uint8_t)CTL_MODE_OFF
+                                                      : cmd->mode;
+    if (mode != s->mode) {
+        s_mode_change(s, cfg, mode, tlm);
+    }
+    s_power_pair_t p = {0, 0};
+    switch (mode) {
+    case CTL_MODE_SINGLE: {
+        ctl_pid_out_t po;
+        tlm->f_ref_q22 = cmd->ref_q22;
+        /* Constant saturation [0, single.pmax] as in fig. 5.2: 5 W is
+         * below what damages the wire (5.1.3 footnote), so no R rule. */
+        const int32_t hi = cfg->single_pmax_q22;
+        ctl_pid_step(&s->force_pid, &cfg->force_pid,
+                     q_sub(cmd->ref_q22, tlm->fm_q22[0]), 0, hi, &po);
+        p.p_l = po.u_q22;
+        tlm->p_diff_q22 = po.u_q22;
+        if (po.saturated != 0U) {
+            tlm->limits |= CTL_LIM_PID_SAT;
+        }
+        break;
+    }
+    case CTL_MODE_DIFF:
+        tlm->f_ref_q22 = cmd->ref_q22;
+        p = s_diff_force(s, cfg, cmd->ref_q22, tlm);
+        break;
+    case CTL_MODE_POS: {
+        /* Outer loop (fig. 7.3): angle error in degrees -> differential
+         * force reference, limited to +-pos.fmax. */
+        ctl_pid_out_t po;
+        tlm->theta_ref_q22 = cmd->ref_q22;
+        ctl_pid_step(&s->pos_pid, &cfg->pos_pid,
+                     q_sub(cmd->ref_q22, tlm->theta_q22), -cfg->pos_fmax_q22,
+                     cfg->pos_fmax_q22, &po);
+        if (po.saturated != 0U) {
+            tlm->limits |= CTL_LIM_POS_SAT;
+        }
+        tlm->f_ref_q22 = po.u_q22;
+        p = s_diff_force(s, cfg, po.u_q22, tlm);
+        break;
+    }
+    case CTL_MODE_OPENLOOP:
+        p.p_l = q_clamp(cmd->ref_q22, 0, tlm->pmax_q22[0]);
+        break;
+    default:
+        break;
+    }
+
+    /* 5. Power -> current -> DAC code. The current actually delivered is
+     *    the quantised code's, and it is what the next tick divides by. */
+    out->dac_code[0] = ctl_cal_dac_code(cal, p.p_l);
+    out->dac_code[1] = ctl_cal_dac_code(cal, p.p_r);
+    out->amp_enable = (mode != (uint8_t)CTL_MODE_OFF) ? 1U : 0U;
+    if (out->amp_enable == 0U) {
+        out->dac_code[0] = 0U;
+        out->dac_code[1] = 0U;
+        p.p_l = 0;
+        p.p_r = 0;
+    }
+    for (unsigned ch = 0U; ch < 2U; ++ch) {
+        s->i_prev_q24[ch] = ctl_cal_code_current(cal, out->dac_code[ch]);
+        tlm->i_q24[ch] = s->i_prev_q24[ch];
+    }
+    tlm->p_q22[0] = p.p_l;
+    tlm->p_q22[1] = p.p_r;
+    tlm->mode = mode;
+    tlm->fault = s->fault;
+    s->tick++;
+}

@@ -1,0 +1,94 @@
+/* The control tick: raw samples in; DAC codes, amplifier enable and a
+ * telemetry snapshot out. The firmware's ADC-complete ISR and host_sim call
+ * this same function; it does no I/O, no allocation and keeps all of its
+ * state in the caller's ctl_state_t.
+ *
+ * Data flows one way (SPEC 7): raw codes -> calibration -> force filter ->
+ * supervisor and controllers -> power limits -> current -> DAC codes.
+ */
+#ifndef CTL_STEP_H
+#define CTL_STEP_H
+
+#include <stdint.h>
+
+#include "ctl_config.h"
+#include "ctl_filter.h"
+#include "ctl_pid.h"
+
+typedef enum {
+    CTL_MODE_OFF = 0,
+    CTL_MODE_SINGLE = 1,   /* single-wire force, fig. 5.2 (left channel) */
+    CTL_MODE_DIFF = 2,     /* differential force, fig. 6.1/6.3 */
+    CTL_MODE_POS = 3,      /* two-loop position, fig. 7.3 */
+    CTL_MODE_OPENLOOP = 4  /* power command on the left wire, for sysid */
+} ctl_mode_t;
+
+/* Fault codes (latched; heater output is zero while any is set). */
+#define CTL_FAULT_NONE 0U
+#define CTL_FAULT_OVERFORCE 1U   /* a load cell read above sup.fover */
+
+/* Limit flags (reported while limiting; not faults). */
+#define CTL_LIM_PID_SAT 0x01U      /* controller output at its ceiling */
+#define CTL_LIM_RAPID_L 0x02U      /* left ceiling below Phi (R rule) */
+#define CTL_LIM_RAPID_R 0x04U
+#define CTL_LIM_ANTIOVERLOAD 0x08U /* anti-overload cutting power */
+#define CTL_LIM_ANTISLACK 0x10U    /* anti-slack adding power */
+#define CTL_LIM_POS_SAT 0x20U      /* position loop at +-pos.fmax */
+
+typedef struct {
+    uint16_t lc_code[2]; /* load cells, 16-bit (oversampled) ADC codes */
+    uint16_t v_code[2];  /* wire voltage sense, 16-bit ADC codes */
+    int32_t enc_count;   /* encoder, counter extended to 32 bits */
+} ctl_raw_t;
+
+typedef struct {
+    uint8_t mode;        /* ctl_mode_t */
+    int32_t ref_q22;     /* N (force modes), degrees (pos), W (openloop) */
+} ctl_cmd_t;
+
+typedef struct {
+    uint16_t dac_code[2];
+    uint8_t amp_enable;  /* 0 = amplifiers disabled (safe) */
+} ctl_out_t;
+
+/* Everything a tick knows, for CSV, CAN and debugging. Q22 N / W / deg,
+ * Q16 ohm, Q24 A. */
+typedef struct {
+    uint32_t tick;
+    uint8_t mode;
+    uint8_t fault;
+    uint8_t limits;
+    int32_t f_ref_q22;      /* force reference the force loop tracks */
+    int32_t theta_ref_q22;
+    int32_t fraw_q22[2];    /* calibrated, unfiltered */
+    int32_t fm_q22[2];      /* filtered: what the controller uses */
+    int32_t theta_q22;
+    int32_t r_q16[2];       /* -1 = untrusted */
+    int32_t pmax_q22[2];
+    int32_t p_diff_q22;
+    int32_t p_as_q22;
+    int32_t p_ao_q22;
+    int32_t p_q22[2];       /* commanded power per wire */
+    int32_t i_q24[2];       /* commanded current (after DAC quantisation) */
+} tlm_snapshot_t;
+
+typedef struct {
+    ctl_filter_state_t filt[2];
+    ctl_pid_state_t force_pid;
+    ctl_pid_state_t pos_pid;
+    int32_t i_prev_q24[2]; /* current flowing while V was sampled */
+    uint8_t mode;
+    uint8_t fault;
+    uint8_t started;
+    uint32_t tick;
+} ctl_state_t;
+
+void ctl_init(ctl_state_t *s);
+
+/* Clear a latched fault (the caller checks the cause has gone). */
+void ctl_clear_fault(ctl_state_t *s);
+
+void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
+              const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm);
+
+#endif

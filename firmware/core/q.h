@@ -1,0 +1,122 @@
+/* Fixed-point helpers for the control core.
+ *
+ * Conventions (used everywhere in firmware/core):
+ *  - A signal named x_<unit>_q<N> is an int32_t holding x * 2^N in <unit>.
+ *    Common formats: force and power Q22 (range +-512, step 0.24 micro),
+ *    resistance Q16 ohm, voltage Q16 V, current Q24 A, angle Q16 degrees.
+ *  - Every operation saturates to the int32 range instead of wrapping, so an
+ *    out-of-range intermediate clips instead of flipping sign (no UB either).
+ *  - Right shifts round to nearest, ties away from zero (symmetric), so the
+ *    rounding error has zero mean for signed signals: |err| <= 0.5 LSB.
+ */
+#ifndef SMA_Q_H
+#define SMA_Q_H
+
+#include <stdint.h>
+
+#define Q_ONE(n) ((int64_t)1 << (n))
+
+static inline int32_t q_sat32(int64_t x)
+{
+    if (x > INT32_MAX) {
+        return INT32_MAX;
+    }
+    if (x < INT32_MIN) {
+        return INT32_MIN;
+    }
+    return (int32_t)x;
+}
+
+static inline int32_t q_add(int32_t a, int32_t b)
+{
+    return q_sat32((int64_t)a + (int64_t)b);
+}
+
+static inline int32_t q_sub(int32_t a, int32_t b)
+{
+    return q_sat32((int64_t)a - (int64_t)b);
+}
+
+static inline int32_t q_neg(int32_t a)
+{
+    return q_sat32(-(int64_t)a);
+}
+
+/* Symmetric rounding right shift of a 64-bit value (sh in 1..62).
+ * Saturates the magnitude first so that adding the half-LSB cannot overflow. */
+static inline int64_t q_rshift64(int64_t x, unsigned sh)
+{
+    const int64_t half = (int64_t)1 << (sh - 1U);
+    if (x >= 0) {
+        if (x > INT64_MAX - half) {
+            x = INT64_MAX - half;
+        }
+        return (x + half) >> sh;
+    }
+    if (x < -(INT64_MAX - half)) {
+        x = -(INT64_MAX - half);
+    }
+    return -((-x + half) >> sh);
+}
+
+/* a (Qa) * b (Qb) -> Q(a+b-sh), rounded, saturated. */
+static inline int32_t q_mul(int32_t a, int32_t b, unsigned sh)
+{
+    const int64_t p = (int64_t)a * (int64_t)b;
+    return q_sat32(sh == 0U ? p : q_rshift64(p, sh));
+}
+
+/* 64-bit saturating add, for accumulators. */
+static inline int64_t q_add64(int64_t a, int64_t b)
+{
+    if (b > 0 && a > INT64_MAX - b) {
+        return INT64_MAX;
+    }
+    if (b < 0 && a < INT64_MIN - b) {
+        return INT64_MIN;
+    }
+    return a + b;
+}
+
+static inline int32_t q_min(int32_t a, int32_t b)
+{
+    return a < b ? a : b;
+}
+
+static inline int32_t q_max(int32_t a, int32_t b)
+{
+    return a > b ? a : b;
+}
+
+static inline int32_t q_clamp(int32_t x, int32_t lo, int32_t hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+static inline int64_t q_clamp64(int64_t x, int64_t lo, int64_t hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+/* Saturating int64 left shift (sh < 63): x * 2^sh clipped to int64. */
+static inline int64_t q_lshift64(int64_t x, unsigned sh)
+{
+    const int64_t lim = INT64_MAX >> sh;
+    if (x > lim) {
+        return INT64_MAX;
+    }
+    if (x < -lim) {
+        return -INT64_MAX;
+    }
+    return x * ((int64_t)1 << sh);
+}
+
+/* Integer square root of a non-negative 64-bit value: floor(sqrt(x)).
+ * Bit-by-bit method, 32 iterations, no division; negative input gives 0. */
+uint32_t q_isqrt64(uint64_t x);
+
+/* Rounded division a / b of 64-bit values, saturated to int32; b == 0 gives
+ * the saturated sign of a (callers treat that as "no measurement"). */
+int32_t q_div_round(int64_t a, int64_t b);
+
+#endif

@@ -1,0 +1,25 @@
+# host_sim: the thesis's test bed in C, linked against the very same control
+# core the firmware runs.
+add_library(sma_plant STATIC
+  plant/plant_params.c
+  plant/plant_thesis.c
+  plant/sensors.c
+  ${CMAKE_SOURCE_DIR}/hal/sim/hal_sim.c)
+target_include_directories(sma_plant PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/plant
+  ${CMAKE_SOURCE_DIR}/hal/include)
+target_link_libraries(sma_plant PUBLIC sma_core m)
+target_compile_options(sma_plant PRIVATE ${SMA_HOST_WARNINGS})
+
+add_library(sma_simlib STATIC scenario.c sim.c csv.c metrics.c summary.c)
+target_include_directories(sma_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(sma_simlib PRIVATE
+  SMA_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
+  _POSIX_C_SOURCE=200809L)
+target_link_libraries(sma_simlib PUBLIC sma_plant sma_core m)
+target_compile_options(sma_simlib PRIVATE ${SMA_HOST_WARNINGS})
+
+add_executable(sma_sim main.c)
+target_compile_definitions(sma_sim PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(sma_sim PRIVATE sma_simlib)
+target_compile_options(sma_sim PRIVATE ${SMA_HOST_WARNINGS})

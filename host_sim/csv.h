@@ -1,0 +1,25 @@
+/* CSV output of a run (SPEC 6 column contract, then extra columns). */
+#ifndef CSV_H
+#define CSV_H
+
+#include <stdio.h>
+
+#include "sim.h"
+
+typedef struct {
+    FILE *f;
+    long every;   /* write every N-th tick */
+    long count;
+    int error;    /* a write failed */
+} csv_writer_t;
+
+/* Open (creating or truncating) and write the header. -1 on failure. */
+int csv_open(csv_writer_t *w, const char *path, long every);
+
+/* Sink for sim_run. */
+void csv_sink(void *ctx, const sim_tick_t *tk);
+
+/* Flush and close; returns -1 if any write failed. */
+int csv_close(csv_writer_t *w);
+
+#endif

@@ -1,0 +1,344 @@
+/* sma_sim: the host simulator's command line (SPEC 6).
+ *   sma_sim run --scenario NAME [--plant thesis|thermal] [--set key=value]...
+ *               [--duration S] [--seed N] [--csv FILE] [--every N] [--quiet]
+ *   sma_sim list | params | bench [--scenario NAME] [--duration S]
+ * Exit status: 0 success, 2 bad input (one line on stderr naming the
+ * problem), 1 a run-time failure (e.g. a write error).
+ */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "csv.h"
+#include "sim.h"
+#include "summary.h"
+
+#define EXIT_BAD_INPUT 2
+
+static void s_usage(FILE *f)
+{
+    fputs("usage: sma_sim run --scenario NAME [--plant thesis|thermal] "
+          "[--set key=value]... [--duration S] [--seed N] [--csv FILE] "
+          "[--every N] [--quiet]\n"
+          "       sma_sim list\n"
+          "       sma_sim params\n"
+          "       sma_sim bench [--scenario NAME] [--duration S]\n",
+          f);
+}
+
+static int s_parse_long(const char *s, long lo, long hi, long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    const long v = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || errno != 0 || v < lo || v > hi) {
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int s_parse_double(const char *s, double lo, double hi, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    const double v = strtod(s, &end);
+    if (end == s || *end != '\0' || errno != 0 || !(v >= lo) || !(v <= hi)) {
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static void s_print_table(const prm_def_t *defs, int n)
+{
+    for (int i = 0; i < n; ++i) {
+        printf("%-20s %12g  %-10s [%g, %g]%s  %s\n", defs[i].key,
+               (double)defs[i].def, defs[i].unit, (double)defs[i].min,
+               (double)defs[i].max, defs[i].integer ? " int" : "", defs[i].help);
+    }
+}
+
+typedef struct {
+    const char *scenario;
+    const char *plant;
+    const char *csv;
+    const char *sets[128];
+    int nsets;
+    double duration;
+    long seed;
+    long every;
+    int quiet;
+} s_opts_t;
+
+static int s_parse_opts(int argc, char **argv, s_opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->duration = -1.0;
+    o->every = 1;
+    o->plant = "thesis";
+    for (int i = 2; i < argc; ++i) {
+        const char *a = argv[i];
+        const char *v = (i + 1 < argc) ? argv[i + 1] : NULL;
+        if (strcmp(a, "--quiet") == 0) {
+            o->quiet = 1;
+            continue;
+        }
+        if (v == NULL) {
+            fprintf(stderr, "error: %s needs a value\n", a);
+            return -1;
+        }
+        ++i;
+        if (strcmp(a, "--scenario") == 0) {
+            o->scenario = v;
+        } else if (strcmp(a, "--plant") == 0) {
+            o->plant = v;
+        } else if (strcmp(a, "--csv") == 0) {
+            o->csv = v;
+        } else if (strcmp(a, "--set") == 0) {
+            if (o->nsets >= 128) {
+                fprintf(stderr, "error: too many --set options\n");
+                return -1;
+            }
+            o->sets[o->nsets++] = v;
+        } else if (strcmp(a, "--duration") == 0) {
+            if (s_parse_double(v, 0.0, 1.0e6, &o->duration) != 0) {
+                fprintf(stderr, "error: --duration '%s': expected seconds in [0, 1e6]\n", v);
+                return -1;
+            }
+        } else if (strcmp(a, "--seed") == 0) {
+            if (s_parse_long(v, 0, 2147483647L, &o->seed) != 0) {
+                fprintf(stderr, "error: --seed '%s': expected a whole number in [0, 2147483647]\n", v);
+                return -1;
+            }
+        } else if (strcmp(a, "--every") == 0) {
+            if (s_parse_long(v, 1, 1000000L, &o->every) != 0) {
+                fprintf(stderr, "error: --every '%s': expected a whole number in [1, 1000000]\n", v);
+                return -1;
+            }
+        } else {
+            fprintf(stderr, "error: unknown option '%s'\n", a);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static int s_setup(const s_opts_t *o, sim_setup_t *su)
+{
+    char err[512];
+    if (o->scenario == NULL) {
+        fprintf(stderr, "error: --scenario NAME is required (see 'sma_sim list')\n");
+        return -1;
+    }
+    if (sim_setup_init(su, o->scenario, err, sizeof err) != 0) {
+        fprintf(stderr, "error: %s\n", err);
+        return -1;
+    }
+    if (strcmp(o->plant, "thesis") == 0) {
+        su->plant_kind = SIM_PLANT_THESIS;
+    } else if (strcmp(o->plant, "thermal") == 0) {
+        su->plant_kind = SIM_PLANT_THERMAL;
+    } else {
+        fprintf(stderr, "error: --plant '%s': expected thesis or thermal\n", o->plant);
+        return -1;
+    }
+    for (int i = 0; i < o->nsets; ++i) {
+        char kv[256];
+        snprintf(kv, sizeof kv, "%s", o->sets[i]);
+        char *eq = strchr(kv, '=');
+        if (eq == NULL) {
+            fprintf(stderr, "error: --set '%s': expected key=value\n", o->sets[i]);
+            return -1;
+        }
+        *eq = '\0';
+        if (sim_setup_set(su, kv, eq + 1, err, sizeof err) != 0) {
+            fprintf(stderr, "error: %s\n", err);
+            return -1;
+        }
+    }
+    if (o->duration >= 0.0) {
+        su->duration = o->duration;
+    }
+    su->seed = (uint64_t)o->seed;
+    if (sim_setup_validate(su, err, sizeof err) != 0) {
+        fprintf(stderr, "error: %s\n", err);
+        return -1;
+    }
+    if (su->plant_kind == SIM_PLANT_THERMAL) {
+        fprintf(stderr, "error: --plant thermal is not available in this build\n");
+        return -1;
+    }
+    return 0;
+}
+
+typedef struct {
+    csv_writer_t *csv;
+    summary_t *sum;
+} s_fanout_t;
+
+static void s_fanout(void *ctx, const sim_tick_t *tk)
+{
+    s_fanout_t *f = ctx;
+    if (f->csv != NULL) {
+        csv_sink(f->csv, tk);
+    }
+    if (f->sum != NULL) {
+        summary_sink(f->sum, tk);
+    }
+}
+
+static int s_cmd_run(int argc, char **argv)
+{
+    s_opts_t o;
+    if (s_parse_opts(argc, argv, &o) != 0) {
+        return EXIT_BAD_INPUT;
+    }
+    static sim_setup_t su;
+    if (s_setup(&o, &su) != 0) {
+        return EXIT_BAD_INPUT;
+    }
+    csv_writer_t csv;
+    s_fanout_t fan = {NULL, NULL};
+    if (o.csv != NULL) {
+        /* Fail before the run, not after a long simulation. */
+        if (csv_open(&csv, o.csv, o.every) != 0) {
+            fprintf(stderr, "error: --csv %s: cannot write: %s\n", o.csv, strerror(errno));
+            if (csv.f != NULL) {
+                fclose(csv.f);
+            }
+            return EXIT_BAD_INPUT;
+        }
+        fan.csv = &csv;
+    }
+    summary_t sum;
+    const int want_summary = !o.quiet && su.duration <= 3600.0;
+    if (want_summary) {
+        if (summary_init(&sum, &su) != 0) {
+            summary_free(&sum);
+            fprintf(stderr, "error: out of memory for the run summary\n");
+            return 1;
+        }
+        fan.sum = &sum;
+    }
+    char err[512];
+    const long n = sim_run(&su, s_fanout, &fan, err, sizeof err);
+    int rc = 0;
+    if (n < 0) {
+        fprintf(stderr, "error: %s\n", err);
+        rc = 1;
+    }
+    if (fan.csv != NULL && csv_close(&csv) != 0) {
+        fprintf(stderr, "error: writing %s failed\n", o.csv);
+        rc = 1;
+    }
+    if (want_summary) {
+        if (rc == 0) {
+            summary_print(&sum, &su, stdout);
+        }
+        summary_free(&sum);
+    }
+    return rc;
+}
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void s_null_sink(void *ctx, const sim_tick_t *tk)
+{
+    (void)ctx;
+    (void)tk;
+}
+
+static int s_cmd_bench(int argc, char **argv)
+{
+    s_opts_t o;
+    if (s_parse_opts(argc, argv, &o) != 0) {
+        return EXIT_BAD_INPUT;
+    }
+    if (o.scenario == NULL) {
+        o.scenario = "fig6.22";
+    }
+    static sim_setup_t su;
+    if (s_setup(&o, &su) != 0) {
+        return EXIT_BAD_INPUT;
+    }
+    if (o.duration < 0.0) {
+        su.duration = 160.0; /* ten cycles of fig. 6.22's 16 s sequence */
+    }
+    char err[512];
+    const double rate = (double)su.ctl.v[CTL_P_RATE];
+    printf("bench: scenario %s, plant %s, %.0f s simulated, %.0f Hz\n",
+           su.scn.name, o.plant, su.duration, rate);
+    for (int pass = 0; pass < 2; ++pass) {
+        csv_writer_t csv;
+        char path[] = "/tmp/sma_bench_XXXXXX";
+        if (pass == 1) {
+            const int fd = mkstemp(path);
+            if (fd < 0 || close(fd) != 0 || csv_open(&csv, path, 1) != 0) {
+                fprintf(stderr, "error: cannot write a temporary CSV in /tmp\n");
+                return 1;
+            }
+        }
+        const clock_t c0 = clock();
+        const double t0 = s_now();
+        const long n = sim_run(&su, pass == 1 ? csv_sink : s_null_sink,
+                               pass == 1 ? (void *)&csv : NULL, err, sizeof err);
+        const double wall = s_now() - t0;
+        const double cpu = (double)(clock() - c0) / CLOCKS_PER_SEC;
+        if (pass == 1) {
+            (void)csv_close(&csv);
+            (void)remove(path);
+        }
+        if (n < 0) {
+            fprintf(stderr, "error: %s\n", err);
+            return 1;
+        }
+        const double sim_s = su.duration + su.scn.settle;
+        const double ticks = sim_s * rate;
+        printf("%-14s ticks %.0f  wall %.3f s  cpu %.3f s  ticks/s %.3g  "
+               "real-time factor %.0fx\n",
+               pass == 0 ? "no CSV" : "CSV every tick", ticks, wall, cpu,
+               ticks / cpu, sim_s / cpu);
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        s_usage(stderr);
+        return EXIT_BAD_INPUT;
+    }
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "run") == 0) {
+        return s_cmd_run(argc, argv);
+    }
+    if (strcmp(cmd, "bench") == 0) {
+        return s_cmd_bench(argc, argv);
+    }
+    if (strcmp(cmd, "list") == 0) {
+        return scn_list() == 0 ? 0 : 1;
+    }
+    if (strcmp(cmd, "params") == 0) {
+        printf("# controller (firmware parameter table; also settable over CAN)\n");
+        s_print_table(ctl_param_defs, CTL_P_COUNT);
+        printf("# simulated test bed\n");
+        s_print_table(plant_param_defs, PL_P_COUNT);
+        return 0;
+    }
+    if (strcmp(cmd, "-h") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "help") == 0) {
+        s_usage(stdout);
+        return 0;
+    }
+    fprintf(stderr, "error: unknown command '%s'\n", cmd);
+    s_usage(stderr);
+    return EXIT_BAD_INPUT;
+}

@@ -1,0 +1,31 @@
+/* Plant parameter table; see plant_params.h. */
+#include "plant_params.h"
+
+#define PLANT_PARAM_ROW(id, key, unit, def, lo, hi, integer, help) \
+    {key, unit, def, lo, hi, integer, help},
+const prm_def_t plant_param_defs[PL_P_COUNT] = {
+    PLANT_PARAM_TABLE(PLANT_PARAM_ROW)};
+#undef PLANT_PARAM_ROW
+
+void plant_params_defaults(plant_params_t *p)
+{
+    for (int i = 0; i < (int)PL_P_COUNT; ++i) {
+        p->v[i] = plant_param_defs[i].def;
+    }
+}
+
+prm_err_t plant_params_validate(const plant_params_t *p, int *bad_key)
+{
+    for (int i = 0; i < (int)PL_P_COUNT; ++i) {
+        const prm_err_t e = prm_check(&plant_param_defs[i], p->v[i]);
+        if (e != PRM_OK) {
+            *bad_key = i;
+            return e;
+        }
+    }
+    if (!(p->v[PL_P_RHOT] < p->v[PL_P_RCOLD])) {
+        *bad_key = (int)PL_P_RHOT;
+        return PRM_E_INCONSISTENT;
+    }
+    return PRM_OK;
+}

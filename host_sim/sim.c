@@ -1,0 +1,162 @@
+/* Closed-loop runner; see sim.h. */
+#include "sim.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ctl_config.h"
+#include "hal_sim.h"
+#include "sensors.h"
+
+static void s_range_msg(const prm_def_t *d, prm_err_t e, const char *value,
+                        char *err, size_t errlen)
+{
+    snprintf(err, errlen, "%s = %s: %s; valid range [%g, %g] %s%s", d->key,
+             value, prm_strerror(e), (double)d->min, (double)d->max, d->unit,
+             d->integer ? " (whole number)" : "");
+}
+
+int sim_setup_set(sim_setup_t *su, const char *key, const char *value,
+                  char *err, size_t errlen)
+{
+    const prm_def_t *def = NULL;
+    float *slot = NULL;
+    int i = prm_find(ctl_param_defs, CTL_P_COUNT, key);
+    if (i >= 0) {
+        def = &ctl_param_defs[i];
+        slot = &su->ctl.v[i];
+    } else if ((i = prm_find(plant_param_defs, PL_P_COUNT, key)) >= 0) {
+        def = &plant_param_defs[i];
+        slot = &su->plant.v[i];
+    } else {
+        snprintf(err, errlen, "%s: unknown parameter key (see 'sma_sim params')", key);
+        return -1;
+    }
+    char *end = NULL;
+    errno = 0;
+    const double v = strtod(value, &end);
+    if (end == value || *end != '\0' || errno == ERANGE) {
+        snprintf(err, errlen, "%s = '%s': not a number; valid range [%g, %g] %s",
+                 key, value, (double)def->min, (double)def->max, def->unit);
+        return -1;
+    }
+    const prm_err_t e = prm_check(def, (float)v);
+    if (e != PRM_OK) {
+        s_range_msg(def, e, value, err, errlen);
+        return -1;
+    }
+    *slot = (float)v;
+    return 0;
+}
+
+int sim_setup_validate(const sim_setup_t *su, char *err, size_t errlen)
+{
+    ctl_cfg_t cfg;
+    int bad = -1;
+    prm_err_t e = ctl_config_compile(&su->ctl, &cfg, &bad);
+    if (e != PRM_OK) {
+        char v[32];
+        snprintf(v, sizeof v, "%g", (double)su->ctl.v[bad]);
+        s_range_msg(&ctl_param_defs[bad], e, v, err, errlen);
+        return -1;
+    }
+    e = plant_params_validate(&su->plant, &bad);
+    if (e != PRM_OK) {
+        char v[32];
+        snprintf(v, sizeof v, "%g", (double)su->plant.v[bad]);
+        s_range_msg(&plant_param_defs[bad], e, v, err, errlen);
+        return -1;
+    }
+    return 0;
+}
+
+int sim_setup_init(sim_setup_t *su, const char *scenario, char *err, size_t errlen)
+{
+    memset(su, 0, sizeof *su);
+    ctl_params_defaults(&su->ctl);
+    plant_params_defaults(&su->plant);
+    if (scn_load(&su->scn, scenario, err, errlen) != 0) {
+        return -1;
+    }
+    for (int i = 0; i < su->scn.nset; ++i) {
+        char v[32];
+        snprintf(v, sizeof v, "%.9g", (double)su->scn.set[i].value);
+        char e2[256];
+        if (sim_setup_set(su, su->scn.set[i].key, v, e2, sizeof e2) != 0) {
+            snprintf(err, errlen, "%s: %s", su->scn.path, e2);
+            return -1;
+        }
+    }
+    su->duration = su->scn.duration;
+    return 0;
+}
+
+long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
+             size_t errlen)
+{
+    if (sim_setup_validate(su, err, errlen) != 0) {
+        return -1;
+    }
+    if (su->plant_kind != SIM_PLANT_THESIS) {
+        snprintf(err, errlen, "plant: only 'thesis' is available in this build");
+        return -1;
+    }
+    ctl_cfg_t cfg;
+    int bad = -1;
+    (void)ctl_config_compile(&su->ctl, &cfg, &bad);
+    const double rate = (double)cfg.rate_hz;
+
+    /* The plant and controller state are large; keep them off the stack. */
+    plant_thesis_t *pl = malloc(sizeof *pl);
+    ctl_state_t *cs = malloc(sizeof *cs);
+    sensors_t *sens = malloc(sizeof *sens);
+    if (pl == NULL || cs == NULL || sens == NULL) {
+        free(pl);
+        free(cs);
+        free(sens);
+        snprintf(err, errlen, "out of memory");
+        return -1;
+    }
+    plant_thesis_init(pl, &su->plant, rate);
+    sensors_init(sens, &su->plant, rate, su->seed);
+    ctl_init(cs);
+
+    const long n_settle = lround(su->scn.settle * rate);
+    const long n_run = lround(su->duration * rate);
+    double i_a[2] = {0.0, 0.0};
+    ctl_raw_t raw;
+    ctl_cmd_t cmd;
+    ctl_out_t out;
+    tlm_snapshot_t tlm;
+    cmd.mode = su->scn.mode;
+    long logged = 0;
+    for (long k = -n_settle; k < n_run; ++k) {
+        const double t = (double)k / rate;
+        const double ref = scn_eval(&su->scn.ref, t);
+        const double slide_m = scn_eval(&su->scn.slide, t) * 1e-3;
+        cmd.ref_q22 = (int32_t)lround(ref * 4194304.0);
+
+        hal_sim_sample(sens, &pl->out, i_a, &raw);
+        ctl_step(cs, &cfg, &cmd, &raw, &out, &tlm);
+        hal_sim_drive(sens, &out, i_a);
+
+        plant_in_t in = {{i_a[0], i_a[1]}, slide_m};
+        if (k >= 0 && sink != NULL) {
+            /* Log what the bed and the board hold at this tick, before the
+             * plant moves on. */
+            sim_tick_t tk = {t, ref, slide_m, &pl->out, &tlm, &out};
+            sink(ctx, &tk);
+        }
+        plant_thesis_step(pl, &in);
+        if (k >= 0) {
+            ++logged;
+        }
+    }
+    free(pl);
+    free(cs);
+    free(sens);
+    return logged;
+}

@@ -1,0 +1,53 @@
+/* host_sim's closed loop: the control core (the same object code as the
+ * firmware) against the simulated bed, one control tick at a time. */
+#ifndef SIM_H
+#define SIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ctl_params.h"
+#include "ctl_step.h"
+#include "plant.h"
+#include "plant_params.h"
+#include "scenario.h"
+
+typedef enum { SIM_PLANT_THESIS = 0, SIM_PLANT_THERMAL = 1 } sim_plant_kind_t;
+
+typedef struct {
+    scenario_t scn;
+    ctl_params_t ctl;
+    plant_params_t plant;
+    sim_plant_kind_t plant_kind;
+    double duration;   /* s; defaults to the scenario's */
+    uint64_t seed;
+} sim_setup_t;
+
+/* What one tick exposes to a sink (CSV writer, tests, metrics). */
+typedef struct {
+    double t_s;
+    double ref;        /* the scenario's reference (N, deg or W) */
+    double slide_m;
+    const plant_out_t *plant;
+    const tlm_snapshot_t *tlm;
+    const ctl_out_t *out;
+} sim_tick_t;
+
+typedef void (*sim_sink_fn)(void *ctx, const sim_tick_t *tk);
+
+/* Defaults, then the scenario's 'set' lines. Returns 0, or -1 with one line
+ * in err naming the key and its valid range. */
+int sim_setup_init(sim_setup_t *su, const char *scenario, char *err, size_t errlen);
+
+/* Apply one key=value (controller or plant key). Same error contract. */
+int sim_setup_set(sim_setup_t *su, const char *key, const char *value,
+                  char *err, size_t errlen);
+
+/* Validate the whole set (consistency included). */
+int sim_setup_validate(const sim_setup_t *su, char *err, size_t errlen);
+
+/* Run; sink may be NULL. Returns the number of logged ticks, or -1. */
+long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
+             size_t errlen);
+
+#endif
