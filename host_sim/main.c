@@ -338,7 +338,6 @@ int main(int argc, char **argv)
         s_usage(stdout);
         return 0;
     }
-    fprintf(stderr, "error: unknown command '%s'\n", cmd);
-    s_usage(stderr);
+    fprintf(stderr, "error: unknown command '%s' (run, list, params, bench; see 'sma_sim help')\n", cmd);
     return EXIT_BAD_INPUT;
 }

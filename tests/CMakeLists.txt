@@ -1,1 +1,39 @@
+# The test suite mirrors the tree. Every tests/<dir>/test_*.c (cmocka) or
+# test_*.cpp (C++/Eigen) file is one CTest test, labelled by its directory.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
+function(sma_add_tests dir label)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/test_*.c
+                                   ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/test_*.cpp)
+  foreach(src ${srcs})
+    get_filename_component(name ${src} NAME_WE)
+    set(target ${dir}_${name})
+    add_executable(${target} ${src})
+    target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+    target_link_libraries(${target} PRIVATE sma_simlib PkgConfig::CMOCKA Eigen3::Eigen)
+    if(src MATCHES "\\.cpp$")
+      target_compile_options(${target} PRIVATE ${SMA_CXX_WARNINGS})
+    else()
+      target_compile_options(${target} PRIVATE ${SMA_HOST_WARNINGS})
+    endif()
+    add_test(NAME ${dir}/${name} COMMAND ${target})
+    set_tests_properties(${dir}/${name} PROPERTIES LABELS "${label}"
+      ENVIRONMENT "SMA_SCENARIO_DIR=${CMAKE_SOURCE_DIR}/host_sim/scenarios")
+  endforeach()
+endfunction()
+
+sma_add_tests(core unit)
+sma_add_tests(host_sim unit)
+sma_add_tests(reference reference)
+sma_add_tests(closed_loop closed_loop)
+
+# The command-line contract (exit codes, messages) and the Python tools.
+add_test(NAME host_sim/cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/cli_test.sh
+         $<TARGET_FILE:sma_sim>)
+set_tests_properties(host_sim/cli PROPERTIES LABELS unit)
+add_test(NAME tools/python
+         COMMAND /usr/bin/python3 -m unittest discover -s tests/tools -p test_*.py
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(tools/python PROPERTIES LABELS unit)

@@ -78,6 +78,9 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     c.single_pmax_q22 = s_q(P(SINGLE_PMAX), 22U);
     c.pos_fmax_q22 = s_q(P(POS_FMAX), 22U);
     c.fover_q22 = s_q(P(SUP_FOVER), 22U);
+    c.force_dw_q16 = s_q(P(FORCE_DW), 16U);
+    c.pos_force_dw_q16 = s_q(P(POS_FORCE_DW), 16U);
+    c.pos_ref_alpha_q30 = s_q(1.0 / (1.0 + P(POS_REFTF) * rate), 30U);
 
     /* Calibration. */
     const double lc_gain[2] = {P(CAL_LC_L_GAIN), P(CAL_LC_R_GAIN)};

@@ -39,6 +39,9 @@ typedef struct {
     int32_t single_pmax_q22;
     int32_t pos_fmax_q22;
     int32_t fover_q22;
+    int32_t force_dw_q16;       /* derivative set-point weight, force modes */
+    int32_t pos_force_dw_q16;   /* the same for the inner loop in pos mode */
+    int32_t pos_ref_alpha_q30;  /* Ts / (pos.reftf + Ts): reference low-pass */
     uint8_t antislack_on;
     uint8_t ao_mode;            /* 0 off, 1 thesis, 2 inside */
     uint32_t rate_hz;

@@ -27,6 +27,8 @@
       "force PID derivative time Td; 0 disables derivative action")            \
     X(FORCE_TF, "force.tf", "s", 0.0f, 0.0f, 1.0f, 0,                           \
       "force PID derivative filter time constant (0 = one-tick difference)")   \
+    X(FORCE_DW, "force.dw", "-", 1.0f, 0.0f, 1.0f, 0,                          \
+      "force PID derivative set-point weight (1 = D on error, as eq. 5.1)")    \
     X(SINGLE_PMAX, "single.pmax", "W", 5.0f, 0.0f, 57.6f, 0,                    \
       "single-wire mode power ceiling (5.1.3)")                                \
     X(SOFTSAT_A, "softsat.a", "W", 0.3f, 0.032f, 2.5f, 0,                       \
@@ -59,8 +61,12 @@
       "position PID integral time; 0 disables integral action")                \
     X(POS_TD, "pos.td", "s", 0.06f, 0.0f, 10.0f, 0,                             \
       "position PID derivative time; 0 disables derivative action")            \
-    X(POS_TF, "pos.tf", "s", 0.005f, 0.0f, 1.0f, 0,                             \
+    X(POS_TF, "pos.tf", "s", 0.02f, 0.0f, 1.0f, 0,                             \
       "position PID derivative filter time constant")                         \
+    X(POS_FORCE_DW, "pos.force_dw", "-", 0.0f, 0.0f, 1.0f, 0,                  \
+      "inner force loop's derivative weight on the position loop's output")   \
+    X(POS_REFTF, "pos.reftf", "s", 0.02f, 0.0f, 1.0f, 0,                         \
+      "low-pass time constant on the position loop's force reference")        \
     X(POS_FMAX, "pos.fmax", "N", 3.0f, 0.0f, 9.0f, 0,                           \
       "position loop output (differential force reference) limit")            \
     X(DRIVE_RNOM, "drive.rnom", "ohm", 90.0f, 10.0f, 1000.0f, 0,                \

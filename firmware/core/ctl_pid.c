@@ -52,14 +52,21 @@ void ctl_pid_preload(ctl_pid_state_t *s, int32_t u0_q22)
 void ctl_pid_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e_q22,
                   int32_t lo_q22, int32_t hi_q22, ctl_pid_out_t *out)
 {
+    ctl_pid_step_2dof(s, c, e_q22, e_q22, lo_q22, hi_q22, out);
+}
+
+void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c,
+                       int32_t e_q22, int32_t ed_q22, int32_t lo_q22,
+                       int32_t hi_q22, ctl_pid_out_t *out)
+{
     const int32_t p = q_mul(c->kp_q16, e_q22, CTL_PID_KP_Q);
 
     if (s->primed == 0U) {
-        s->e_prev_q22 = e_q22;
+        s->e_prev_q22 = ed_q22;
         s->primed = 1U;
     }
-    const int64_t de = (int64_t)e_q22 - (int64_t)s->e_prev_q22;
-    s->e_prev_q22 = e_q22;
+    const int64_t de = (int64_t)ed_q22 - (int64_t)s->e_prev_q22;
+    s->e_prev_q22 = ed_q22;
     /* D[n] = ad D[n-1] + kd de; both products fit in int64 (< 2^62). */
     const int64_t d_decay = q_rshift64(s->d_q22 * c->ad_q30, CTL_PID_AD_Q);
     const int64_t d_new = q_rshift64(de * (int64_t)c->kd_q16, CTL_PID_KD_Q);

@@ -63,4 +63,13 @@ void ctl_pid_preload(ctl_pid_state_t *s, int32_t u0_q22);
 void ctl_pid_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e_q22,
                   int32_t lo_q22, int32_t hi_q22, ctl_pid_out_t *out);
 
+/* Two-degree-of-freedom form: P and I act on e, D acts on ed, which is
+ * w r - y for a derivative set-point weight w (w = 1 gives ed = e, the
+ * thesis's D(s) on the error; w = 0 differentiates the measurement only,
+ * so a reference that is itself a noisy controller output -- the position
+ * loop's -- is not differentiated by the inner loop). */
+void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c,
+                       int32_t e_q22, int32_t ed_q22, int32_t lo_q22,
+                       int32_t hi_q22, ctl_pid_out_t *out);
+
 #endif

@@ -32,7 +32,8 @@ typedef struct {
  * the PID's anti-windup sees it; in mode 1 it is added after saturation as
  * in the thesis's implementation (fig. C.4). */
 static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
-                                   int32_t f_ref, tlm_snapshot_t *tlm)
+                                   int32_t f_ref, int32_t dw_q16,
+                                   tlm_snapshot_t *tlm)
 {
     const int32_t fl = tlm->fm_q22[0];
     const int32_t fr = tlm->fm_q22[1];
@@ -58,8 +59,10 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
 
     ctl_pid_out_t po;
     const int32_t f_diff = q_sub(fl, fr);
-    ctl_pid_step(&s->force_pid, &cfg->force_pid, q_sub(f_ref, f_diff), lo, hi,
-                 &po);
+    /* Derivative on dw * ref - measurement (ctl_pid_step_2dof). */
+    const int32_t ed = q_sub(q_mul(dw_q16, f_ref, 16U), f_diff);
+    ctl_pid_step_2dof(&s->force_pid, &cfg->force_pid, q_sub(f_ref, f_diff), ed,
+                      lo, hi, &po);
 
     int32_t p_l = q_add(ctl_softsat(&cfg->softsat, po.u_q22), p_as);
     int32_t p_r = q_add(ctl_softsat(&cfg->softsat, q_neg(po.u_q22)), p_as);
@@ -94,6 +97,7 @@ static void s_mode_change(ctl_state_t *s, const ctl_cfg_t *cfg, uint8_t mode,
         /* Start the outer loop at the differential force already present
          * (the pendulum's gravity load), so arming does not drop it. */
         ctl_pid_preload(&s->pos_pid, q_sub(tlm->fm_q22[0], tlm->fm_q22[1]));
+        s->pos_ref_q22 = q_sub(tlm->fm_q22[0], tlm->fm_q22[1]);
     }
     s->mode = mode;
 }
@@ -168,7 +172,7 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     }
     case CTL_MODE_DIFF:
         tlm->f_ref_q22 = cmd->ref_q22;
-        p = s_diff_force(s, cfg, cmd->ref_q22, tlm);
+        p = s_diff_force(s, cfg, cmd->ref_q22, cfg->force_dw_q16, tlm);
         break;
     case CTL_MODE_POS: {
         /* Outer loop (fig. 7.3): angle error in degrees -> differential
@@ -181,8 +185,15 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
         if (po.saturated != 0U) {
             tlm->limits |= CTL_LIM_POS_SAT;
         }
-        tlm->f_ref_q22 = po.u_q22;
-        p = s_diff_force(s, cfg, po.u_q22, tlm);
+        /* First-order low-pass on the force reference: each encoder count
+         * (0.044 deg) steps the outer PID's output, and the inner loop's
+         * 70 W/N would turn those steps into power spikes on alternate
+         * wires (co-contraction through eq. 6.2). */
+        const int64_t dref = (int64_t)po.u_q22 - (int64_t)s->pos_ref_q22;
+        s->pos_ref_q22 = q_sat32((int64_t)s->pos_ref_q22 +
+                                 q_rshift64(dref * cfg->pos_ref_alpha_q30, 30U));
+        tlm->f_ref_q22 = s->pos_ref_q22;
+        p = s_diff_force(s, cfg, s->pos_ref_q22, cfg->pos_force_dw_q16, tlm);
         break;
     }
     case CTL_MODE_OPENLOOP:

@@ -77,6 +77,7 @@ typedef struct {
     ctl_pid_state_t force_pid;
     ctl_pid_state_t pos_pid;
     int32_t i_prev_q24[2]; /* current flowing while V was sampled */
+    int32_t pos_ref_q22;   /* low-passed position-loop output, N */
     uint8_t mode;
     uint8_t fault;
     uint8_t started;

@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# The sma_sim command-line contract (SPEC 6, issue "Bad input"): every bad
+# input ends with exit status 2 and exactly one line on stderr that names
+# the problem; nothing is written and no run starts.
+set -u
+SIM=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+pass=0
+fail=0
+
+check_bad() { # name, expected substring, args...
+  local name=$1 want=$2
+  shift 2
+  "$SIM" "$@" >"$tmp/out" 2>"$tmp/err"
+  local rc=$?
+  local lines
+  lines=$(wc -l <"$tmp/err")
+  if [ "$rc" -eq 2 ] && [ "$lines" -eq 1 ] && grep -qF -- "$want" "$tmp/err"; then
+    pass=$((pass + 1))
+  else
+    fail=$((fail + 1))
+    echo "FAIL $name: rc=$rc lines=$lines stderr: $(cat "$tmp/err")"
+  fi
+}
+
+check_bad unknown-scenario "unknown scenario 'nosuch'" run --scenario nosuch
+check_bad unknown-key "force.kq: unknown parameter key" run --scenario fig5.4 --set force.kq=1
+check_bad unparsable "force.kp = 'abc': not a number; valid range [0, 1000] W/N" run --scenario fig5.4 --set force.kp=abc
+check_bad nan "force.kp = nan: not a finite number; valid range [0, 1000]" run --scenario fig5.4 --set force.kp=nan
+check_bad inf "rapid.phi = inf: not a finite number; valid range [0, 57.6] W" run --scenario fig5.4 --set rapid.phi=inf
+check_bad negative "force.ti = -0.1: out of range; valid range [0, 100] s" run --scenario fig5.4 --set force.ti=-0.1
+check_bad too-big "antioverload.fmax = 12: out of range; valid range [0.1, 9] N" run --scenario fig5.4 --set antioverload.fmax=12
+check_bad not-integer "antioverload.mode = 1.5: not a whole number" run --scenario fig5.4 --set antioverload.mode=1.5
+check_bad inconsistent "rapid.rt = 95: inconsistent with other parameters; valid range [1, 1000] ohm" run --scenario fig5.4 --set rapid.rt=95
+check_bad plant-negative "plant.mass = -1: out of range; valid range [0, 10] kg" run --scenario fig5.4 --set plant.mass=-1
+check_bad plant-inconsistent "plant.rhot = 95: inconsistent with other parameters" run --scenario fig5.4 --set plant.rhot=95
+check_bad no-equals "--set 'force.kp': expected key=value" run --scenario fig5.4 --set force.kp
+check_bad bad-duration "--duration 'x'" run --scenario fig5.4 --duration x
+check_bad bad-seed "--seed '-3'" run --scenario fig5.4 --seed -3
+check_bad bad-every "--every '0'" run --scenario fig5.4 --every 0
+check_bad bad-plant "--plant 'moon'" run --scenario fig5.4 --plant moon
+check_bad unknown-option "unknown option '--frobnicate'" run --scenario fig5.4 --frobnicate 1
+check_bad unknown-command "unknown command 'fly'" fly
+check_bad no-scenario "--scenario NAME is required" run
+
+# A CSV that cannot be written fails before the run starts: quickly, even
+# for a simulated hour, and without output on stdout.
+start=$(date +%s%N)
+check_bad csv-unwritable "--csv $tmp/nodir/x.csv: cannot write" run --scenario fig6.22 --duration 3600 --csv "$tmp/nodir/x.csv"
+elapsed_ms=$(( ($(date +%s%N) - start) / 1000000 ))
+if [ -s "$tmp/out" ] || [ "$elapsed_ms" -gt 2000 ]; then
+  fail=$((fail + 1)); echo "FAIL csv-unwritable ran anyway (${elapsed_ms} ms, stdout $(wc -c <"$tmp/out") bytes)"
+else
+  pass=$((pass + 1))
+fi
+
+# A scenario file with a bad line names the file and line.
+printf 'name = bad\nmode = diff\nduration = 1\nref 0 hold 1\nset force.kp = 5000\n' >"$tmp/bad.scn"
+check_bad scenario-bad-set "bad.scn: force.kp = 5000: out of range" run --scenario "$tmp/bad.scn"
+printf 'name = bad\nmode = diff\nduration = 1\nref 0 jump 1\n' >"$tmp/bad2.scn"
+check_bad scenario-bad-kind "bad2.scn:4: unknown segment kind 'jump'" run --scenario "$tmp/bad2.scn"
+
+# Good paths: list names every scenario file, params lists every key.
+nscn=$(ls "$SMA_SCENARIO_DIR"/*.scn | wc -l)
+if "$SIM" list >"$tmp/list" && [ "$(wc -l <"$tmp/list")" -eq "$nscn" ] && ! grep -q invalid "$tmp/list"; then
+  pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL list: $(head -3 "$tmp/list")"; fi
+if "$SIM" params >"$tmp/params" && grep -q '^force.kp  *70 ' "$tmp/params" && grep -q '^sensor.noise ' "$tmp/params"; then
+  pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL params"; fi
+
+# Determinism: the same seed gives the same CSV byte for byte, another seed
+# another one (noise on), and --every N keeps every N-th row.
+"$SIM" run --scenario fig5.7 --duration 1 --set sensor.noise=0.002 --seed 7 --csv "$tmp/a.csv" --quiet
+"$SIM" run --scenario fig5.7 --duration 1 --set sensor.noise=0.002 --seed 7 --csv "$tmp/b.csv" --quiet
+"$SIM" run --scenario fig5.7 --duration 1 --set sensor.noise=0.002 --seed 8 --csv "$tmp/c.csv" --quiet
+"$SIM" run --scenario fig5.7 --duration 1 --every 10 --csv "$tmp/d.csv" --quiet
+if cmp -s "$tmp/a.csv" "$tmp/b.csv" && ! cmp -s "$tmp/a.csv" "$tmp/c.csv"; then
+  pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL seed determinism"; fi
+# 1 s at 5 kHz = 5000 ticks; every 10th -> 500 rows plus the header.
+if [ "$(wc -l <"$tmp/a.csv")" -eq 5001 ] && [ "$(wc -l <"$tmp/d.csv")" -eq 501 ] &&
+   head -1 "$tmp/a.csv" | grep -q '^t_s,mode,f_ref_n,theta_ref_deg,f_l_n,f_r_n,fm_l_n,fm_r_n,f_diff_n,p_l_w,p_r_w,i_l_a,i_r_a,r_l_ohm,r_r_ohm,theta_deg,fault'; then
+  pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL csv rows/header"; fi
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs what smadrive needs from Debian/Ubuntu packages, only if missing.
+# Runs apt-get as root, or through sudo when run as a normal user.
+set -euo pipefail
+
+pkgs=(build-essential cmake pkg-config libcmocka-dev libeigen3-dev
+      python3 python3-numpy python3-matplotlib)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ "${#missing[@]}" -eq 0 ]; then
+  echo "setup: all packages present"
+  exit 0
+fi
+echo "setup: installing ${missing[*]}"
+if [ "$(id -u)" -eq 0 ]; then SUDO=(); else SUDO=(sudo); fi
+"${SUDO[@]}" apt-get update -qq
+DEBIAN_FRONTEND=noninteractive "${SUDO[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

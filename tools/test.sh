@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# The whole test suite: set up, build the host and the sanitizer (ASan +
+# UBSan) configurations, run every CTest test in both.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/setup.sh
+jobs=$(nproc 2>/dev/null || echo 2)
+for preset in host sanitize; do
+  echo "== build: $preset"
+  cmake --preset "$preset" >/dev/null
+  cmake --build --preset "$preset" -j"$jobs"
+  echo "== test: $preset"
+  ctest --preset "$preset" -j"$jobs"
+done
