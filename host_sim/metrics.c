@@ -151,3 +151,42 @@ long met_slope_sign_changes(const double *y, size_t i0, size_t i1, double eps)
     }
     return changes;
 }
+
+long met_reversals(const double *y, size_t i0, size_t i1, double h)
+{
+    /* A reversal is counted when y moves back by more than h from the
+     * extreme it reached since the previous reversal (hysteresis h keeps
+     * one-LSB dither from counting as chatter). */
+    if (i1 <= i0) {
+        return 0;
+    }
+    long n = 0;
+    int dir = 0;
+    const double y0 = y[i0];
+    double ext = y0;
+    for (size_t i = i0 + 1; i < i1; ++i) {
+        if (dir == 0) {
+            if (y[i] > y0 + h || y[i] < y0 - h) {
+                dir = y[i] > y0 ? 1 : -1;
+                ext = y[i];
+            }
+        } else if (dir == 1) {
+            if (y[i] > ext) {
+                ext = y[i];
+            } else if (y[i] < ext - h) {
+                dir = -1;
+                ext = y[i];
+                ++n;
+            }
+        } else {
+            if (y[i] < ext) {
+                ext = y[i];
+            } else if (y[i] > ext + h) {
+                dir = 1;
+                ext = y[i];
+                ++n;
+            }
+        }
+    }
+    return n;
+}

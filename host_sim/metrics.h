@@ -36,4 +36,8 @@ int met_zero_phase(double *y, size_t n, double wc_rad_s, double rate_hz);
  * smaller than eps per sample (a chatter count). */
 long met_slope_sign_changes(const double *y, size_t i0, size_t i1, double eps);
 
+/* Reversals of y within [i0, i1) larger than h (hysteresis): the chatter
+ * count used for the anti-overload comparison. */
+long met_reversals(const double *y, size_t i0, size_t i1, double h);
+
 #endif
