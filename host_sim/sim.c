@@ -137,7 +137,9 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         const double t = (double)k / rate;
         const double ref = scn_eval(&su->scn.ref, t);
         const double slide_m = scn_eval(&su->scn.slide, t) * 1e-3;
-        cmd.ref_q22 = (int32_t)lround(ref * 4194304.0);
+        /* Round to Q22 (|ref| is far inside the int32 range of Q22). */
+        const double rq = ref * 4194304.0;
+        cmd.ref_q22 = (int32_t)(rq >= 0.0 ? rq + 0.5 : rq - 0.5);
 
         hal_sim_sample(sens, &pl->out, i_a, &raw);
         ctl_step(cs, &cfg, &cmd, &raw, &out, &tlm);

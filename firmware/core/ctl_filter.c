@@ -72,10 +72,12 @@ static int32_t s_biquad_step(ctl_biquad_state_t *s, const ctl_biquad_coef_t *c,
     /* Error feedback: the residuals e1, e2 are the parts of y1, y2 below
      * one LSB (in Q52); feeding them through the same a-coefficients makes
      * the recursion act on the unrounded outputs. */
-    acc -= q_rshift64((int64_t)c->a1 * s->e1, CTL_BIQUAD_Q);
-    acc -= q_rshift64((int64_t)c->a2 * s->e2, CTL_BIQUAD_Q);
+    /* |a| e < 2^31 * 2^29 = 2^60 and |acc| < 2^62 + 2^61 even for
+     * saturated Q22 histories: inside q_rshift64_fast's precondition. */
+    acc -= q_rshift64_fast((int64_t)c->a1 * s->e1, CTL_BIQUAD_Q);
+    acc -= q_rshift64_fast((int64_t)c->a2 * s->e2, CTL_BIQUAD_Q);
 
-    const int64_t y = q_rshift64(acc, CTL_BIQUAD_Q);
+    const int64_t y = q_rshift64_fast(acc, CTL_BIQUAD_Q);
     const int32_t y32 = q_sat32(y);
     const int64_t e = (y32 == y) ? acc - y * (int64_t)Q_ONE(CTL_BIQUAD_Q) : 0;
 

@@ -4,11 +4,13 @@
 uint32_t q_isqrt64(uint64_t x)
 {
     uint64_t res = 0U;
-    uint64_t bit = (uint64_t)1 << 62;
-
-    while (bit > x) {
-        bit >>= 2;
+    if (x == 0U) {
+        return 0U;
     }
+    /* Start at the highest even bit position not above x's top bit. */
+    const unsigned top = 63U - (unsigned)__builtin_clzll(x);
+    uint64_t bit = (uint64_t)1 << (top & ~1U);
+
     while (bit != 0U) {
         if (x >= res + bit) {
             x -= res + bit;

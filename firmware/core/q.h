@@ -59,6 +59,17 @@ static inline int64_t q_rshift64(int64_t x, unsigned sh)
     return -((-x + half) >> sh);
 }
 
+/* Round-half-up right shift (sh in 1..62) for x <= INT64_MAX - 2^(sh-1),
+ * a precondition the caller proves from its Q formats: branch-free and
+ * without shifting a negative number, by biasing x into the unsigned range
+ * (x + 2^63 is exact modulo 2^64 for every int64 x). */
+static inline int64_t q_rshift64_fast(int64_t x, unsigned sh)
+{
+    const uint64_t bias = (uint64_t)1 << 63; /* a multiple of 2^sh */
+    const uint64_t u = (uint64_t)x + bias + ((uint64_t)1 << (sh - 1U));
+    return (int64_t)(u >> sh) - (int64_t)(bias >> sh);
+}
+
 /* a (Qa) * b (Qb) -> Q(a+b-sh), rounded, saturated. */
 static inline int32_t q_mul(int32_t a, int32_t b, unsigned sh)
 {

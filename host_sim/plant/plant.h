@@ -32,6 +32,7 @@ typedef struct {
     double hk, h_ratio;  /* W/m, T1/T2 */
     double alpha_r;      /* exp(-dt/T) for the resistance's thermal lag */
     double alpha_tw;     /* exp(-dt/tau_twoway) */
+    double inv_twoway_p; /* 1 / twoway_p, 1/W */
     double dt;
     int delay;           /* L / dt samples */
     /* state per wire */

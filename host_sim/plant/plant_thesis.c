@@ -36,6 +36,7 @@ void plant_thesis_init(plant_thesis_t *pl, const plant_params_t *p,
     pl->hk = p->v[PL_P_HK];
     pl->h_ratio = (double)p->v[PL_P_HT1] / (double)p->v[PL_P_HT2];
     pl->alpha_tw = exp(-dt / p->v[PL_P_TWOWAY_TAU]);
+    pl->inv_twoway_p = 1.0 / p->v[PL_P_TWOWAY_P];
     int d = (int)lround(p->v[PL_P_HL] * rate_hz);
     pl->delay = d < 0 ? 0 : (d >= PLANT_DELAY_MAX ? PLANT_DELAY_MAX - 1 : d);
     for (int ch = 0; ch < 2; ++ch) {
@@ -86,8 +87,10 @@ void plant_thesis_step(plant_thesis_t *pl, const plant_in_t *in)
         pl->p_lag[ch] = pl->alpha_r * pl->p_lag[ch] + (1.0 - pl->alpha_r) * pw;
 
         /* Two-way effect: a cold wire (lagged power well below twoway_p)
-         * tends to the full slack, a warm one to none. */
-        const double cold = exp(-pl->p_lag[ch] / p->v[PL_P_TWOWAY_P]);
+         * tends to the full slack, a warm one to none, with the smooth
+         * weight 1 / (1 + (P / twoway_p)^2). */
+        const double u = pl->p_lag[ch] * pl->inv_twoway_p;
+        const double cold = 1.0 / (1.0 + u * u);
         const double target = p->v[PL_P_TWOWAY] * cold;
         pl->slack[ch] = pl->alpha_tw * pl->slack[ch] + (1.0 - pl->alpha_tw) * target;
 

@@ -81,7 +81,7 @@ static uint16_t s_adc16(double v, double lo, double hi)
     if (code >= 65535.0) {
         return 65535U;
     }
-    return (uint16_t)lround(code);
+    return (uint16_t)(code + 0.5); /* code >= 0 here: round half up */
 }
 
 uint16_t sensors_loadcell(sensors_t *s, unsigned ch, double f_n)

@@ -1,0 +1,96 @@
+/* Closed loop with load-cell noise on (thesis 5.1.3: about 0.01 N peak to
+ * peak, i.e. a standard deviation of ~1.7 mN), results post-conditioned as
+ * the thesis did (zero-phase 4th-order Butterworth, 200 rad/s), against the
+ * thesis's accuracy claims. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "cl_run.h"
+
+static const char *const s_noise[] = {"sensor.noise=0.0017", NULL};
+
+typedef struct {
+    const double *y;
+    double worst;
+    int n;
+} hold_err_t;
+
+static void s_hold_err(const cl_trace_t *c, size_t i0, size_t i1, double from,
+                       double to, void *user)
+{
+    (void)from;
+    hold_err_t *h = user;
+    if (to < 0.1 && to > -0.1) {
+        return; /* the 0.01 N rests of fig. 5.4 are not setpoints it claims */
+    }
+    /* The zero-phase filter is non-causal: the next step leaks back into
+     * the end of the hold. Its slowest pole decays at 200 cos(67.5 deg) =
+     * 76.5 1/s, so a 5 N step falls below 1 mN (2e-4) within ln(5000)/76.5
+     * = 0.11 s; the last 0.15 s of each hold are left out. */
+    const size_t guard = (size_t)(0.15 * c->rate);
+    const size_t s0 = i1 - (i1 - i0) / 4;
+    const size_t s1 = i1 > s0 + guard ? i1 - guard : s0;
+    double e = 0.0;
+    for (size_t i = s0; i < s1; ++i) {
+        e = fmax(e, fabs(to - h->y[i]));
+    }
+    printf("  hold %.2f N at t=%.2f s: post-filtered steady error %.3f mN\n", to,
+           (double)i0 / c->rate, 1e3 * e);
+    h->worst = fmax(h->worst, e);
+    h->n++;
+}
+
+static void test_fig5_4_noisy(void **state)
+{
+    (void)state;
+    cl_trace_t c;
+    assert_int_equal(cl_run(&c, "fig5.4", s_noise), 0);
+    assert_int_equal(met_zero_phase(c.fm_l, c.n, 200.0, c.rate), 0);
+    hold_err_t h = {c.fm_l, 0.0, 0};
+    cl_each_step(&c, 1.0, s_hold_err, &h);
+    assert_int_equal(h.n, 3);
+    /* 5.1.3 / 5.2.1: post-conditioned steady-state error < 0.001 N. */
+    assert_true(h.worst < 1e-3);
+    cl_free(&c);
+}
+
+static void test_fig5_7_noisy(void **state)
+{
+    (void)state;
+    cl_trace_t c;
+    assert_int_equal(cl_run(&c, "fig5.7", s_noise), 0);
+    assert_int_equal(met_zero_phase(c.fm_l, c.n, 200.0, c.rate), 0);
+    const double e = met_max_abs_diff(c.ref, c.fm_l, cl_idx(&c, 2.0), c.n);
+    printf("fig5.7 noisy: post-filtered tracking error %.3f mN\n", 1e3 * e);
+    /* fig. 5.7(c): error < 0.001 N at 1 Hz. */
+    assert_true(e < 1e-3);
+    cl_free(&c);
+}
+
+static void test_fig6_16_noisy(void **state)
+{
+    (void)state;
+    cl_trace_t c;
+    assert_int_equal(cl_run(&c, "fig6.16", s_noise), 0);
+    assert_int_equal(met_zero_phase(c.fm_diff, c.n, 200.0, c.rate), 0);
+    hold_err_t h = {c.fm_diff, 0.0, 0};
+    cl_each_step(&c, 1.0, s_hold_err, &h);
+    assert_true(h.n >= 2);
+    /* fig. 6.16: 'the steady-state error is still less than 0.001 N'. */
+    assert_true(h.worst < 1e-3);
+    cl_free(&c);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_fig5_4_noisy),
+        cmocka_unit_test(test_fig5_7_noisy),
+        cmocka_unit_test(test_fig6_16_noisy),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,347 @@
+/* Unit tests for firmware/core/q.h and q.c: saturating int32/int64
+ * arithmetic, symmetric rounding shift, integer square root, rounded
+ * division. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include "core_test_util.h"
+#include "q.h"
+
+__extension__ typedef __int128 i128;
+
+/* ---- saturation at the int32 edges ----------------------------------- */
+
+static void test_add_sub_neg_saturate(void **state)
+{
+    (void)state;
+    assert_int_equal(q_add(INT32_MAX, 1), INT32_MAX);
+    assert_int_equal(q_add(INT32_MAX, INT32_MAX), INT32_MAX);
+    assert_int_equal(q_add(INT32_MIN, -1), INT32_MIN);
+    assert_int_equal(q_add(INT32_MIN, INT32_MIN), INT32_MIN);
+    assert_int_equal(q_add(INT32_MAX, INT32_MIN), -1);
+    assert_int_equal(q_add(-5, 3), -2);
+
+    assert_int_equal(q_sub(INT32_MIN, 1), INT32_MIN);
+    assert_int_equal(q_sub(INT32_MAX, -1), INT32_MAX);
+    assert_int_equal(q_sub(0, INT32_MIN), INT32_MAX);
+    assert_int_equal(q_sub(-1, INT32_MIN), INT32_MAX);
+    assert_int_equal(q_sub(-2, INT32_MAX), INT32_MIN);
+    assert_int_equal(q_sub(3, 5), -2);
+
+    assert_int_equal(q_neg(INT32_MIN), INT32_MAX);
+    assert_int_equal(q_neg(INT32_MAX), -INT32_MAX);
+    assert_int_equal(q_neg(0), 0);
+    assert_int_equal(q_neg(-7), 7);
+
+    assert_int_equal(q_sat32((int64_t)INT32_MAX + 1), INT32_MAX);
+    assert_int_equal(q_sat32((int64_t)INT32_MIN - 1), INT32_MIN);
+    assert_int_equal(q_sat32(INT64_MAX), INT32_MAX);
+    assert_int_equal(q_sat32(INT64_MIN), INT32_MIN);
+}
+
+static void test_mul_saturate_and_round(void **state)
+{
+    (void)state;
+    /* 1.5 * 2.0 = 3.0 in Q22, exact. */
+    assert_int_equal(q_mul(tq(1.5, 22), tq(2.0, 22), 22U), tq(3.0, 22));
+    /* -1.5 LSB rounds away from zero to -2; +1.5 to +2; 0.5 to 1. */
+    assert_int_equal(q_mul(-3, 1, 1U), -2);
+    assert_int_equal(q_mul(3, 1, 1U), 2);
+    assert_int_equal(q_mul(1, 1, 1U), 1);
+    assert_int_equal(q_mul(-1, 1, 1U), -1);
+    /* 1.25 -> 1, -1.25 -> -1 (below the tie). */
+    assert_int_equal(q_mul(5, 1, 2U), 1);
+    assert_int_equal(q_mul(-5, 1, 2U), -1);
+    /* Saturation, sh == 0 path and shifted path. */
+    assert_int_equal(q_mul(INT32_MAX, INT32_MAX, 0U), INT32_MAX);
+    assert_int_equal(q_mul(INT32_MIN, INT32_MAX, 0U), INT32_MIN);
+    assert_int_equal(q_mul(INT32_MIN, INT32_MIN, 0U), INT32_MAX);
+    /* (-2^31)^2 / 2^31 = 2^31: one above INT32_MAX -> saturates. */
+    assert_int_equal(q_mul(INT32_MIN, INT32_MIN, 31U), INT32_MAX);
+    /* -2^31 * 2^30 / 2^30 = -2^31 exactly representable. */
+    assert_int_equal(q_mul(INT32_MIN, 1 << 30, 30U), INT32_MIN);
+    assert_int_equal(q_mul(INT32_MAX, 1 << 30, 30U), INT32_MAX);
+    /* 1000 W (Q22 would be 2^32) saturates instead of wrapping negative. */
+    assert_int_equal(q_mul(tq(100.0, 22), tq(10.0, 16), 16U), INT32_MAX);
+    assert_int_equal(q_mul(tq(-100.0, 22), tq(10.0, 16), 16U), INT32_MIN);
+}
+
+static void test_add64_saturate(void **state)
+{
+    (void)state;
+    ASSERT_I64_EQ(q_add64(INT64_MAX, 1), INT64_MAX);
+    ASSERT_I64_EQ(q_add64(INT64_MAX, INT64_MAX), INT64_MAX);
+    ASSERT_I64_EQ(q_add64(INT64_MIN, -1), INT64_MIN);
+    ASSERT_I64_EQ(q_add64(INT64_MIN, INT64_MIN), INT64_MIN);
+    ASSERT_I64_EQ(q_add64(INT64_MAX, INT64_MIN), -1);
+    ASSERT_I64_EQ(q_add64(INT64_MAX - 5, 5), INT64_MAX);
+    ASSERT_I64_EQ(q_add64(INT64_MIN + 5, -5), INT64_MIN);
+    ASSERT_I64_EQ(q_add64(-3, 10), 7);
+}
+
+static void test_lshift64_saturate(void **state)
+{
+    (void)state;
+    ASSERT_I64_EQ(q_lshift64(1, 62U), (int64_t)1 << 62);
+    ASSERT_I64_EQ(q_lshift64(-1, 62U), -((int64_t)1 << 62));
+    ASSERT_I64_EQ(q_lshift64(2, 62U), INT64_MAX);
+    ASSERT_I64_EQ(q_lshift64(INT64_MAX, 1U), INT64_MAX);
+    const int64_t lim = INT64_MAX >> 28;
+    ASSERT_I64_EQ(q_lshift64(lim, 28U), lim * ((int64_t)1 << 28));
+    ASSERT_I64_EQ(q_lshift64(lim + 1, 28U), INT64_MAX);
+    ASSERT_I64_EQ(q_lshift64(-lim, 28U), -lim * ((int64_t)1 << 28));
+    /* Negative saturation is symmetric by design (q.h: clip to the
+     * symmetric range): -INT64_MAX. INT64_MIN would also be a correct
+     * clip; anything above -INT64_MAX would be wrapping. */
+    assert_true(q_lshift64(-2, 62U) <= -INT64_MAX);
+    assert_true(q_lshift64(-lim - 2, 28U) <= -INT64_MAX);
+    assert_true(q_lshift64(INT64_MIN, 1U) <= -INT64_MAX);
+    /* The PID's use: int32 Q22 << 28 never saturates. */
+    ASSERT_I64_EQ(q_lshift64(INT32_MIN, 28U), (int64_t)INT32_MIN * (1 << 28));
+    ASSERT_I64_EQ(q_lshift64(INT32_MAX, 28U), (int64_t)INT32_MAX * (1 << 28));
+}
+
+/* ---- symmetric rounding of q_rshift64 --------------------------------- */
+
+/* Independent reference: round(x / 2^sh), ties away from zero, computed
+ * from quotient and remainder of |x| (no overflow anywhere). */
+static int64_t ref_rshift(int64_t x, unsigned sh)
+{
+    const uint64_t mag = (x < 0) ? (uint64_t)0 - (uint64_t)x : (uint64_t)x;
+    const uint64_t half = (uint64_t)1 << (sh - 1U);
+    const uint64_t q = (mag >> sh) + (((mag & ((half << 1) - 1U)) >= half) ? 1U : 0U);
+    return (x < 0) ? -(int64_t)q : (int64_t)q;
+}
+
+static void test_rshift64_small_exhaustive(void **state)
+{
+    (void)state;
+    for (unsigned sh = 1U; sh <= 12U; ++sh) {
+        const int64_t one = (int64_t)1 << sh;
+        for (int64_t x = -20000; x <= 20000; ++x) {
+            const int64_t r = q_rshift64(x, sh);
+            /* |err| <= 0.5 LSB: |x - r 2^sh| <= 2^(sh-1). */
+            const int64_t err = x - r * one;
+            if (err > one / 2 || err < -one / 2) {
+                print_error("x=%" PRId64 " sh=%u r=%" PRId64 "\n", x, sh, r);
+                fail();
+            }
+            /* Ties go away from zero. */
+            if (err == one / 2 || err == -one / 2) {
+                assert_true((x > 0 && r * one > x) || (x < 0 && r * one < x));
+            }
+            /* Odd symmetry: round(-x) = -round(x). */
+            ASSERT_I64_EQ(q_rshift64(-x, sh), -r);
+        }
+    }
+    /* Named cases, negative values. */
+    ASSERT_I64_EQ(q_rshift64(-1, 1U), -1);  /* -0.5 -> -1 */
+    ASSERT_I64_EQ(q_rshift64(-3, 1U), -2);  /* -1.5 -> -2 */
+    ASSERT_I64_EQ(q_rshift64(-5, 2U), -1);  /* -1.25 -> -1 */
+    ASSERT_I64_EQ(q_rshift64(-7, 2U), -2);  /* -1.75 -> -2 */
+    ASSERT_I64_EQ(q_rshift64(-6, 2U), -2);  /* -1.5 -> -2 */
+    ASSERT_I64_EQ(q_rshift64(6, 2U), 2);    /* 1.5 -> 2 */
+    ASSERT_I64_EQ(q_rshift64(-1, 2U), 0);   /* -0.25 -> 0 */
+}
+
+static void test_rshift64_random_large(void **state)
+{
+    (void)state;
+    uint64_t seed = 0x1234567887654321ULL;
+    for (int i = 0; i < 200000; ++i) {
+        const unsigned sh = 1U + (unsigned)(tu_rand(&seed) % 62U);
+        /* Magnitudes up to 2^62 (below the internal clip). */
+        const unsigned bits = (unsigned)(tu_rand(&seed) % 63U);
+        int64_t x = (int64_t)(tu_rand(&seed) >> (64U - (bits == 0U ? 1U : bits)));
+        if ((tu_rand(&seed) & 1U) != 0U) {
+            x = -x;
+        }
+        ASSERT_I64_EQ(q_rshift64(x, sh), ref_rshift(x, sh));
+    }
+}
+
+/* BUG (q.h q_rshift64, the magnitude clip "x = INT64_MAX - half"): for
+ * |x| within half an output LSB of 2^63 the clip changes the result, so
+ * the error reaches 1 LSB instead of <= 0.5 LSB, e.g.
+ * q_rshift64(INT64_MIN, 1) = -2^62 + 1 although -2^63 / 2 = -2^62 is exact,
+ * and q_rshift64(INT64_MAX, 30) = 2^33 - 1 instead of 2^33. */
+static void test_rshift64_int64_edges(void **state)
+{
+    (void)state;
+    ASSERT_I64_EQ(q_rshift64(INT64_MIN, 1U), -((int64_t)1 << 62));
+    ASSERT_I64_EQ(q_rshift64(INT64_MIN, 30U), -((int64_t)1 << 33));
+    ASSERT_I64_EQ(q_rshift64(INT64_MIN, 62U), -2);
+    ASSERT_I64_EQ(q_rshift64(INT64_MAX, 30U), (int64_t)1 << 33);
+    ASSERT_I64_EQ(q_rshift64(INT64_MAX, 1U), (int64_t)1 << 62); /* tie, away */
+    ASSERT_I64_EQ(q_rshift64(-INT64_MAX, 1U), -((int64_t)1 << 62));
+}
+
+/* ---- integer square root ---------------------------------------------- */
+
+static int is_floor_sqrt(uint64_t x, uint32_t r)
+{
+    const uint64_t r64 = r;
+    if (r64 * r64 > x) {
+        return 0;
+    }
+    if (r == UINT32_MAX) {
+        return 1; /* (r+1)^2 = 2^64 > any x */
+    }
+    return (r64 + 1U) * (r64 + 1U) > x;
+}
+
+static void test_isqrt_edges(void **state)
+{
+    (void)state;
+    assert_int_equal(q_isqrt64(0U), 0U);
+    assert_int_equal(q_isqrt64(1U), 1U);
+    assert_int_equal(q_isqrt64(2U), 1U);
+    assert_int_equal(q_isqrt64(3U), 1U);
+    assert_int_equal(q_isqrt64(4U), 2U);
+    assert_int_equal(q_isqrt64(UINT64_MAX), UINT32_MAX);
+    const uint64_t m = (uint64_t)UINT32_MAX * UINT32_MAX; /* (2^32-1)^2 */
+    assert_int_equal(q_isqrt64(m), UINT32_MAX);
+    assert_int_equal(q_isqrt64(m - 1U), UINT32_MAX - 1U);
+    assert_int_equal(q_isqrt64((uint64_t)1 << 62), 1U << 31);
+    assert_int_equal(q_isqrt64(((uint64_t)1 << 62) - 1U), (1U << 31) - 1U);
+    assert_int_equal(q_isqrt64((uint64_t)1 << 63), 3037000499U);
+    /* Perfect squares k^2 and their neighbours, k across the range. */
+    for (uint64_t k = 1U; k < ((uint64_t)1 << 32); k = k * 3U + 1U) {
+        const uint64_t sq = k * k;
+        assert_int_equal(q_isqrt64(sq), k);
+        assert_int_equal(q_isqrt64(sq - 1U), k - 1U);
+        if (k < UINT32_MAX) {
+            assert_int_equal(q_isqrt64(sq + 2U * k), k); /* (k+1)^2 - 1 */
+        }
+    }
+    for (uint64_t k = 0U; k <= 70000U; ++k) {
+        assert_int_equal(q_isqrt64(k * k), k);
+        if (k > 0U) {
+            assert_int_equal(q_isqrt64(k * k - 1U), k - 1U);
+        }
+    }
+}
+
+static void test_isqrt_random_floor(void **state)
+{
+    (void)state;
+    uint64_t seed = 42U;
+    for (int i = 0; i < 200000; ++i) {
+        const unsigned bits = 1U + (unsigned)(tu_rand(&seed) % 64U);
+        const uint64_t x = tu_rand(&seed) >> (64U - bits);
+        const uint32_t r = q_isqrt64(x);
+        if (!is_floor_sqrt(x, r)) {
+            print_error("isqrt(%" PRIu64 ") = %u\n", x, r);
+            fail();
+        }
+    }
+}
+
+/* ---- rounded division --------------------------------------------------- */
+
+static void test_div_round_basic(void **state)
+{
+    (void)state;
+    assert_int_equal(q_div_round(7, 2), 4);    /* 3.5 -> 4 */
+    assert_int_equal(q_div_round(-7, 2), -4);  /* -3.5 -> -4 */
+    assert_int_equal(q_div_round(5, 3), 2);    /* 1.67 -> 2 */
+    assert_int_equal(q_div_round(4, 3), 1);    /* 1.33 -> 1 */
+    assert_int_equal(q_div_round(-4, 3), -1);
+    assert_int_equal(q_div_round(0, 5), 0);
+    /* Negative divisor. */
+    assert_int_equal(q_div_round(7, -2), -4);
+    assert_int_equal(q_div_round(-7, -2), 4);
+    assert_int_equal(q_div_round(5, -2), -3);  /* -2.5 -> -3 */
+    assert_int_equal(q_div_round(1, -3), 0);
+    assert_int_equal(q_div_round(2, -3), -1);
+    assert_int_equal(q_div_round(-2, -3), 1);
+    /* b == 0: saturated sign of a. */
+    assert_int_equal(q_div_round(5, 0), INT32_MAX);
+    assert_int_equal(q_div_round(0, 0), INT32_MAX);
+    assert_int_equal(q_div_round(-1, 0), INT32_MIN);
+    assert_int_equal(q_div_round(INT64_MIN, 0), INT32_MIN);
+    /* Saturation of the quotient. */
+    assert_int_equal(q_div_round((int64_t)1 << 40, 2), INT32_MAX);
+    assert_int_equal(q_div_round(-((int64_t)1 << 40), 2), INT32_MIN);
+    assert_int_equal(q_div_round((int64_t)1 << 40, -2), INT32_MIN);
+    /* INT64_MIN: no UB, right sign. */
+    assert_int_equal(q_div_round(INT64_MIN, 1), INT32_MIN);
+    assert_int_equal(q_div_round(INT64_MIN, -1), INT32_MAX);
+    assert_int_equal(q_div_round(INT64_MIN, INT64_MIN), 1);
+    assert_int_equal(q_div_round(INT64_MAX, INT64_MIN), -1);
+    assert_int_equal(q_div_round(INT64_MIN, INT64_MAX), -1);
+    assert_int_equal(q_div_round(1, INT64_MIN), 0);
+    assert_int_equal(q_div_round(INT64_MIN, (int64_t)1 << 33), -(1 << 30));
+}
+
+static void test_div_round_random(void **state)
+{
+    (void)state;
+    uint64_t seed = 7U;
+    for (int i = 0; i < 200000; ++i) {
+        /* |a| < 2^61, |b| >= 1; the quotient may saturate. */
+        const unsigned abits = 1U + (unsigned)(tu_rand(&seed) % 61U);
+        const unsigned bbits = 1U + (unsigned)(tu_rand(&seed) % 61U);
+        int64_t a = (int64_t)(tu_rand(&seed) >> (64U - abits));
+        int64_t b = (int64_t)(tu_rand(&seed) >> (64U - bbits));
+        if (b == 0) {
+            b = 1;
+        }
+        if ((tu_rand(&seed) & 1U) != 0U) {
+            a = -a;
+        }
+        if ((tu_rand(&seed) & 1U) != 0U) {
+            b = -b;
+        }
+        const int32_t r = q_div_round(a, b);
+        /* Exact reference in 128 bits: nearest, ties away from zero. */
+        const i128 A = a, B = b;
+        const i128 aa = A < 0 ? -A : A, bb = B < 0 ? -B : B;
+        i128 q = (2 * aa + bb) / (2 * bb);
+        if ((A < 0) != (B < 0)) {
+            q = -q;
+        }
+        const i128 sat = q > INT32_MAX ? INT32_MAX : (q < INT32_MIN ? INT32_MIN : q);
+        if ((i128)r != sat) {
+            print_error("q_div_round(%" PRId64 ", %" PRId64 ") = %d, expected %" PRId64 "\n",
+                        a, b, r, (int64_t)sat);
+            fail();
+        }
+    }
+}
+
+/* BUG (q.c q_div_round, the "a > INT64_MAX - half ? a / b" and
+ * "a < INT64_MIN + half ? a / b" fallbacks): near the int64 edges the
+ * quotient is truncated instead of rounded, an error of up to 1 LSB, e.g.
+ * q_div_round(INT64_MAX, 2^33) = 2^30 - 1 (exact 2^30 - 2^-33 -> 2^30) and
+ * q_div_round(INT64_MIN + 1, 2^33) = -2^30 + 1 (should be -2^30). */
+static void test_div_round_int64_edges(void **state)
+{
+    (void)state;
+    const int64_t b = (int64_t)1 << 33;
+    assert_int_equal(q_div_round(INT64_MAX, b), 1 << 30);
+    assert_int_equal(q_div_round(INT64_MIN + 1, b), -(1 << 30));
+    assert_int_equal(q_div_round(INT64_MAX, -b), -(1 << 30));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_add_sub_neg_saturate),
+        cmocka_unit_test(test_mul_saturate_and_round),
+        cmocka_unit_test(test_add64_saturate),
+        cmocka_unit_test(test_lshift64_saturate),
+        cmocka_unit_test(test_rshift64_small_exhaustive),
+        cmocka_unit_test(test_rshift64_random_large),
+        cmocka_unit_test(test_rshift64_int64_edges),
+        cmocka_unit_test(test_isqrt_edges),
+        cmocka_unit_test(test_isqrt_random_floor),
+        cmocka_unit_test(test_div_round_basic),
+        cmocka_unit_test(test_div_round_random),
+        cmocka_unit_test(test_div_round_int64_edges),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
