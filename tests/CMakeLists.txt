@@ -32,7 +32,8 @@ sma_add_tests(closed_loop closed_loop)
 # The command-line contract (exit codes, messages) and the Python tools.
 add_test(NAME host_sim/cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/cli_test.sh
          $<TARGET_FILE:sma_sim>)
-set_tests_properties(host_sim/cli PROPERTIES LABELS unit)
+set_tests_properties(host_sim/cli PROPERTIES LABELS unit
+  ENVIRONMENT "SMA_SCENARIO_DIR=${CMAKE_SOURCE_DIR}/host_sim/scenarios")
 add_test(NAME tools/python
          COMMAND /usr/bin/python3 -m unittest discover -s tests/tools -p test_*.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
