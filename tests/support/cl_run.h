@@ -60,7 +60,8 @@ static inline void cl_free(cl_trace_t *c)
     c->fault = c->limits = NULL;
 }
 
-/* Run scenario with extra "key=value" overrides (NULL-terminated list).
+/* Run scenario with extra "key=value" overrides (NULL-terminated list;
+ * "seed=N" sets the noise seed).
  * Returns 0 or -1 (message printed). */
 static inline int cl_run(cl_trace_t *c, const char *scenario,
                          const char *const *sets)
@@ -80,6 +81,10 @@ static inline int cl_run(cl_trace_t *c, const char *scenario,
             return -1;
         }
         *eq = '\0';
+        if (strcmp(kv, "seed") == 0) {
+            su.seed = (uint64_t)strtoull(eq + 1, NULL, 10);
+            continue;
+        }
         if (sim_setup_set(&su, kv, eq + 1, err, sizeof err) != 0) {
             fprintf(stderr, "cl_run: %s\n", err);
             return -1;
