@@ -202,6 +202,13 @@ int scn_load(scenario_t *s, const char *name_or_path, char *err, size_t errlen)
             }
         } else if (strcmp(key, "name") == 0) {
             snprintf(s->name, sizeof s->name, "%s", val);
+        } else if (strcmp(key, "thesis") == 0) {
+            if (s->nthesis >= SCN_MAX_THESIS) {
+                snprintf(err, errlen, "%s: more than %d 'thesis' lines", where, SCN_MAX_THESIS);
+                rc = -1;
+            } else {
+                snprintf(s->thesis[s->nthesis++], sizeof s->thesis[0], "%s", val);
+            }
         } else if (strcmp(key, "description") == 0) {
             snprintf(s->description, sizeof s->description, "%s", val);
         } else if (strcmp(key, "mode") == 0) {
@@ -284,9 +291,30 @@ double scn_eval(const scn_wave_t *w, double t)
     return s_seg_value(&w->seg[i], t);
 }
 
+/* Natural order, so fig6.5 sorts before fig6.10. */
 static int s_cmp(const void *a, const void *b)
 {
-    return strcmp(*(const char *const *)a, *(const char *const *)b);
+    const char *x = *(const char *const *)a;
+    const char *y = *(const char *const *)b;
+    while (*x != '\0' && *y != '\0') {
+        if (isdigit((unsigned char)*x) && isdigit((unsigned char)*y)) {
+            char *ex, *ey;
+            const unsigned long nx = strtoul(x, &ex, 10);
+            const unsigned long ny = strtoul(y, &ey, 10);
+            if (nx != ny) {
+                return nx < ny ? -1 : 1;
+            }
+            x = ex;
+            y = ey;
+        } else {
+            if (*x != *y) {
+                return (unsigned char)*x < (unsigned char)*y ? -1 : 1;
+            }
+            ++x;
+            ++y;
+        }
+    }
+    return (unsigned char)*x - (unsigned char)*y;
 }
 
 int scn_list(void)

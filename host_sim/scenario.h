@@ -12,6 +12,7 @@
 #define SCN_MAX_SEG 256
 #define SCN_MAX_SET 64
 #define SCN_KEY_LEN 48
+#define SCN_MAX_THESIS 8
 
 typedef enum { SCN_HOLD = 0, SCN_RAMP = 1, SCN_SINE = 2 } scn_kind_t;
 
@@ -43,6 +44,8 @@ typedef struct {
     scn_wave_t slide; /* mm */
     scn_set_t set[SCN_MAX_SET];
     int nset;
+    char thesis[SCN_MAX_THESIS][160]; /* the thesis's numbers, printed beside ours */
+    int nthesis;
 } scenario_t;
 
 /* Directory the scenarios are read from: $SMA_SCENARIO_DIR, else the

@@ -95,6 +95,9 @@ void summary_print(const summary_t *s, const sim_setup_t *su, FILE *out)
         fprintf(out, "# peak current: left %.3f A, right %.3f A\n",
                 met_max(s->il, 0, s->n), met_max(s->ir, 0, s->n));
     }
+    for (int t = 0; t < su->scn.nthesis; ++t) {
+        fprintf(out, "# thesis: %s\n", su->scn.thesis[t]);
+    }
 }
 
 void summary_free(summary_t *s)
