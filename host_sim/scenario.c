@@ -168,6 +168,27 @@ int scn_load(scenario_t *s, const char *name_or_path, char *err, size_t errlen)
             rc = s_parse_seg(&s->slide, p + 6, err, errlen, where);
             continue;
         }
+        if (strncmp(p, "change ", 7) == 0) {
+            /* change <t> <key> = <value> */
+            char key[SCN_KEY_LEN] = {0};
+            double t = 0.0, v = 0.0;
+            char tail;
+            if (sscanf(p + 7, "%lf %47s = %lf %c", &t, key, &v, &tail) != 3 ||
+                !isfinite(t) || t < 0.0 || !isfinite(v)) {
+                snprintf(err, errlen, "%s: expected 'change <t> <key> = <value>'", where);
+                rc = -1;
+            } else if (s->nchange >= SCN_MAX_CHANGE ||
+                       (s->nchange > 0 && t < s->change[s->nchange - 1].t)) {
+                snprintf(err, errlen, "%s: too many 'change' lines, or not in time order", where);
+                rc = -1;
+            } else {
+                scn_change_t *c = &s->change[s->nchange++];
+                c->t = t;
+                snprintf(c->key, sizeof c->key, "%s", key);
+                c->value = (float)v;
+            }
+            continue;
+        }
         if (strncmp(p, "repeat ", 7) == 0) {
             double v = 0.0;
             if (s_num(s_trim(p + 7), &v) != 0 || !(v > 0.0)) {

@@ -34,6 +34,14 @@ typedef struct {
 } scn_set_t;
 
 typedef struct {
+    double t;          /* s */
+    char key[SCN_KEY_LEN];
+    float value;
+} scn_change_t;
+
+#define SCN_MAX_CHANGE 32
+
+typedef struct {
     char name[64];
     char description[160];
     char path[512];
@@ -44,6 +52,8 @@ typedef struct {
     scn_wave_t slide; /* mm */
     scn_set_t set[SCN_MAX_SET];
     int nset;
+    scn_change_t change[SCN_MAX_CHANGE]; /* 'change T key = value', in time order */
+    int nchange;
     char thesis[SCN_MAX_THESIS][160]; /* the thesis's numbers, printed beside ours */
     int nthesis;
 } scenario_t;

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ctl_cfgbuf.h"
 #include "ctl_config.h"
 #include "hal_sim.h"
 #include "sensors.h"
@@ -63,6 +64,28 @@ int sim_setup_validate(const sim_setup_t *su, char *err, size_t errlen)
         s_range_msg(&ctl_param_defs[bad], e, v, err, errlen);
         return -1;
     }
+    /* Every mid-run change must name a controller key and leave a set that
+     * compiles, so a scenario cannot fail half-way through a run. */
+    ctl_params_t live = su->ctl;
+    for (int i = 0; i < su->scn.nchange; ++i) {
+        const scn_change_t *ch = &su->scn.change[i];
+        const int idx = prm_find(ctl_param_defs, CTL_P_COUNT, ch->key);
+        if (idx < 0) {
+            snprintf(err, errlen, "change at %g s: %s: unknown controller parameter key",
+                     ch->t, ch->key);
+            return -1;
+        }
+        live.v[idx] = ch->value;
+        e = ctl_config_compile(&live, &cfg, &bad);
+        if (e != PRM_OK) {
+            char v[32];
+            snprintf(v, sizeof v, "%g", (double)live.v[bad]);
+            char m[400];
+            s_range_msg(&ctl_param_defs[bad], e, v, m, sizeof m);
+            snprintf(err, errlen, "change at %g s: %s", ch->t, m);
+            return -1;
+        }
+    }
     e = plant_params_validate(&su->plant, &bad);
     if (e != PRM_OK) {
         char v[32];
@@ -104,10 +127,16 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         snprintf(err, errlen, "plant: only 'thesis' is available in this build");
         return -1;
     }
-    ctl_cfg_t cfg;
+    /* The board's path for parameters: validated and compiled by the main
+     * loop, handed to the tick through the double buffer. */
+    ctl_cfgbuf_t *cfgbuf = malloc(sizeof *cfgbuf);
     int bad = -1;
-    (void)ctl_config_compile(&su->ctl, &cfg, &bad);
-    const double rate = (double)cfg.rate_hz;
+    if (cfgbuf == NULL || ctl_cfgbuf_init(cfgbuf, &su->ctl, &bad) != PRM_OK) {
+        free(cfgbuf);
+        snprintf(err, errlen, "parameter set does not compile");
+        return -1;
+    }
+    const double rate = (double)isr_ctl_cfgbuf_current(cfgbuf)->rate_hz;
 
     /* The plant and controller state are large; keep them off the stack. */
     plant_thesis_t *pl = malloc(sizeof *pl);
@@ -117,6 +146,7 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         free(pl);
         free(cs);
         free(sens);
+        free(cfgbuf);
         snprintf(err, errlen, "out of memory");
         return -1;
     }
@@ -133,6 +163,8 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
     tlm_snapshot_t tlm;
     cmd.mode = su->scn.mode;
     long logged = 0;
+    int next_change = 0;
+    ctl_params_t live = su->ctl;
     for (long k = -n_settle; k < n_run; ++k) {
         const double t = (double)k / rate;
         const double ref = scn_eval(&su->scn.ref, t);
@@ -142,7 +174,22 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         cmd.ref_q22 = (int32_t)(rq >= 0.0 ? rq + 0.5 : rq - 0.5);
 
         hal_sim_sample(sens, &pl->out, i_a, &raw);
-        ctl_step(cs, &cfg, &cmd, &raw, &out, &tlm);
+        /* Mid-run parameter changes (scenario 'change' lines) take the
+         * board's path: main loop compiles, the next tick sees it whole. */
+        while (next_change < su->scn.nchange && su->scn.change[next_change].t <= t) {
+            const scn_change_t *ch = &su->scn.change[next_change++];
+            const int idx = prm_find(ctl_param_defs, CTL_P_COUNT, ch->key);
+            live.v[idx] = ch->value;
+            if (ctl_cfgbuf_apply(cfgbuf, &live, &bad) != PRM_OK) {
+                snprintf(err, errlen, "change at %g s: %s rejected", ch->t, ch->key);
+                logged = -1;
+                break;
+            }
+        }
+        if (logged < 0) {
+            break;
+        }
+        ctl_step(cs, isr_ctl_cfgbuf_current(cfgbuf), &cmd, &raw, &out, &tlm);
         hal_sim_drive(sens, &out, i_a);
 
         plant_in_t in = {{i_a[0], i_a[1]}, slide_m};
@@ -160,5 +207,6 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
     free(pl);
     free(cs);
     free(sens);
+    free(cfgbuf);
     return logged;
 }

@@ -61,6 +61,11 @@ check_bad scenario-bad-set "bad.scn: force.kp = 5000: out of range" run --scenar
 printf 'name = bad\nmode = diff\nduration = 1\nref 0 jump 1\n' >"$tmp/bad2.scn"
 check_bad scenario-bad-kind "bad2.scn:4: unknown segment kind 'jump'" run --scenario "$tmp/bad2.scn"
 
+printf 'name = bad\nmode = single\nduration = 1\nref 0 hold 1\nchange 0.5 force.ti = 1e-9\n' >"$tmp/bad3.scn"
+check_bad scenario-bad-change "change at 0.5 s: force.ti = 1e-09: inconsistent with other parameters" run --scenario "$tmp/bad3.scn"
+printf 'name = bad\nmode = single\nduration = 1\nref 0 hold 1\nchange 0.5 plant.k = 2\n' >"$tmp/bad4.scn"
+check_bad scenario-change-plant "plant.k: unknown controller parameter key" run --scenario "$tmp/bad4.scn"
+
 # Good paths: list names every scenario file, params lists every key.
 nscn=$(ls "$SMA_SCENARIO_DIR"/*.scn | wc -l)
 if "$SIM" list >"$tmp/list" && [ "$(wc -l <"$tmp/list")" -eq "$nscn" ] && ! grep -q invalid "$tmp/list"; then

@@ -1,0 +1,38 @@
+/* Double buffer that carries a validated configuration from the main loop
+ * to the control ISR, whole: the main loop compiles a new parameter set
+ * into the slot the ISR is not using and then publishes it with one atomic
+ * store; the ISR picks up the published slot at the start of a tick and
+ * uses it for the whole tick. A set that fails validation is never
+ * published, so the ISR keeps running the old one.
+ *
+ * Safe because the only reader is the ISR, which preempts the writer and
+ * is never preempted by it: the writer can be interrupted while filling
+ * the inactive slot, but the ISR never reads that slot before the publish.
+ */
+#ifndef CTL_CFGBUF_H
+#define CTL_CFGBUF_H
+
+#include <stdatomic.h>
+#include <stdint.h>
+
+#include "ctl_config.h"
+#include "ctl_params.h"
+
+typedef struct {
+    ctl_cfg_t slot[2];
+    atomic_uint active;   /* index of the published slot */
+    uint32_t generation;  /* number of sets published, for telemetry */
+} ctl_cfgbuf_t;
+
+/* Compile p into slot 0 and publish it. Returns the validation result;
+ * on error nothing is published (the buffer must not be used then). */
+prm_err_t ctl_cfgbuf_init(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key);
+
+/* Main loop: validate and compile p into the inactive slot, then publish.
+ * On error returns the code and bad_key; the published set is untouched. */
+prm_err_t ctl_cfgbuf_apply(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key);
+
+/* ISR, once per tick: the configuration to use for this tick. */
+const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b);
+
+#endif

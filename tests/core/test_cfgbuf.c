@@ -1,0 +1,57 @@
+/* The configuration double buffer (ctl_cfgbuf): a set reaches the tick
+ * whole or not at all. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "ctl_cfgbuf.h"
+
+static void test_publish_and_reject(void **state)
+{
+    (void)state;
+    static ctl_cfgbuf_t b;
+    ctl_params_t p;
+    ctl_params_defaults(&p);
+    int bad = -1;
+    assert_int_equal(ctl_cfgbuf_init(&b, &p, &bad), PRM_OK);
+    const ctl_cfg_t *c0 = isr_ctl_cfgbuf_current(&b);
+    const int32_t kp0 = c0->force_pid.kp_q16;
+    assert_int_equal(kp0, 70 * 65536);
+
+    /* A good change is published into the other slot, whole. */
+    assert_int_equal(ctl_params_set(&p, "force.kp", 100.0f), PRM_OK);
+    assert_int_equal(ctl_cfgbuf_apply(&b, &p, &bad), PRM_OK);
+    const ctl_cfg_t *c1 = isr_ctl_cfgbuf_current(&b);
+    assert_ptr_not_equal(c0, c1);
+    assert_int_equal(c1->force_pid.kp_q16, 100 * 65536);
+    assert_int_equal(b.generation, 2U);
+
+    /* An inconsistent set (Rt >= Rramp) is rejected: the published slot
+     * keeps every byte, the generation does not move. */
+    ctl_cfg_t before;
+    memcpy(&before, c1, sizeof before);
+    assert_int_equal(ctl_params_set(&p, "force.kp", 120.0f), PRM_OK);
+    assert_int_equal(ctl_params_set(&p, "rapid.rt", 95.0f), PRM_OK);
+    assert_int_equal(ctl_cfgbuf_apply(&b, &p, &bad), PRM_E_INCONSISTENT);
+    assert_int_equal(bad, (int)CTL_P_RAPID_RT);
+    assert_ptr_equal(isr_ctl_cfgbuf_current(&b), c1);
+    assert_memory_equal(isr_ctl_cfgbuf_current(&b), &before, sizeof before);
+    assert_int_equal(b.generation, 2U);
+
+    /* Fixing the set publishes both changes together. */
+    assert_int_equal(ctl_params_set(&p, "rapid.rt", 85.0f), PRM_OK);
+    assert_int_equal(ctl_cfgbuf_apply(&b, &p, &bad), PRM_OK);
+    const ctl_cfg_t *c2 = isr_ctl_cfgbuf_current(&b);
+    assert_int_equal(c2->force_pid.kp_q16, 120 * 65536);
+    assert_int_equal(c2->rapid.rt_q16, 85 * 65536);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {cmocka_unit_test(test_publish_and_reject)};
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
