@@ -32,8 +32,8 @@ uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22)
     /* I^2 = P / Rnom: Q22 * Q32 = Q54, >> 6 -> Q48; sqrt -> Q24 A. */
     const int64_t i2_q48 = q_rshift64((int64_t)p_q22 * c->inv_rnom_q32, 6U);
     const int64_t i_q24 = (int64_t)q_isqrt64((uint64_t)i2_q48);
-    /* code = I * codes/A: Q24 * Q16 = Q40. */
-    const int64_t code = q_rshift64(i_q24 * (int64_t)c->code_per_a_q16, 40U);
+    /* code = I * codes/A: Q24 * Q12 = Q36; |I| < 2^8 A keeps it < 2^63. */
+    const int64_t code = q_rshift64(i_q24 * (int64_t)c->code_per_a_q12, 36U);
     return (uint16_t)q_clamp64(code, 0, 4095);
 }
 

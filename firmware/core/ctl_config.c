@@ -42,13 +42,27 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
         ctl_filter_design(&c.filter, P(FILTER_WC), rate) != 0) {
         FAIL(FILTER_WC);
     }
-    if (ctl_pid_design(&c.force_pid, P(FORCE_KP), P(FORCE_TI), P(FORCE_TD),
-                       P(FORCE_TF), rate) != 0) {
+    switch (ctl_pid_design(&c.force_pid, P(FORCE_KP), P(FORCE_TI),
+                           P(FORCE_TD), P(FORCE_TF), rate)) {
+    case 0:
+        break;
+    case CTL_PID_E_KI:
         FAIL(FORCE_TI);
+    case CTL_PID_E_KD:
+        FAIL(FORCE_TD);
+    default:
+        FAIL(FORCE_KP);
     }
-    if (ctl_pid_design(&c.pos_pid, P(POS_KP), P(POS_TI), P(POS_TD),
-                       P(POS_TF), rate) != 0) {
+    switch (ctl_pid_design(&c.pos_pid, P(POS_KP), P(POS_TI), P(POS_TD),
+                           P(POS_TF), rate)) {
+    case 0:
+        break;
+    case CTL_PID_E_KI:
         FAIL(POS_TI);
+    case CTL_PID_E_KD:
+        FAIL(POS_TD);
+    default:
+        FAIL(POS_KP);
     }
     if (ctl_softsat_design(&c.softsat, P(SOFTSAT_A)) != 0) {
         FAIL(SOFTSAT_A);
@@ -61,7 +75,7 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     }
     if (ctl_rapid_design(&c.rapid, P(RAPID_PLO), P(RAPID_PHI), P(RAPID_RT),
                          P(RAPID_RRAMP), P(RAPID_PTRUST), P(DRIVE_RNOM)) != 0) {
-        FAIL(RAPID_PHI);
+        FAIL(RAPID_RRAMP); /* the ramp (Phi - Plo)/(Rramp - Rt) is too steep */
     }
     if (!(P(ANTISLACK_FMIN) < P(AO_FMAX))) {
         FAIL(ANTISLACK_FMIN);
@@ -100,7 +114,7 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     c.cal.deg_per_count_q30 = s_q(360.0 / P(CAL_ENC_CPR), 30U);
     const double fs = P(CAL_DAC_FS);
     c.cal.a_per_code_q32 = s_q(fs / 4095.0, 32U);
-    c.cal.code_per_a_q16 = s_q(4095.0 / fs, 16U);
+    c.cal.code_per_a_q12 = s_q(4095.0 / fs, 12U);
     c.cal.inv_rnom_q32 = s_q(1.0 / P(DRIVE_RNOM), 32U);
 
     *cfg = c;

@@ -23,7 +23,7 @@ typedef struct {
     int32_t enc_zero;           /* count */
     int32_t deg_per_count_q30;  /* degrees per count, Q30 */
     int32_t a_per_code_q32;     /* A per DAC code, Q32 */
-    int32_t code_per_a_q16;     /* DAC codes per A, Q16 */
+    int32_t code_per_a_q12;     /* DAC codes per A, Q12 (40950 at 0.1 A FS fits) */
     int32_t inv_rnom_q32;       /* 1 / Rnom, 1/ohm, Q32 */
 } ctl_cal_coef_t;
 

@@ -19,19 +19,24 @@ int ctl_pid_design(ctl_pid_coef_t *c, double kp, double ti_s, double td_s,
                    double tf_s, double rate_hz)
 {
     if (!(rate_hz > 0.0) || !(kp >= 0.0) || !(ti_s >= 0.0) ||
-        !(td_s >= 0.0) || !(tf_s >= 0.0)) {
-        return -1;
+        !(td_s >= 0.0) || !(tf_s >= 0.0) || !isfinite(kp) || !isfinite(ti_s) ||
+        !isfinite(td_s) || !isfinite(tf_s) || !isfinite(rate_hz)) {
+        return CTL_PID_E_ARG;
     }
     const double ts = 1.0 / rate_hz;
     const double ki = (ti_s > 0.0) ? kp * ts / ti_s : 0.0;
     const double kd = (td_s > 0.0) ? kp * td_s / (tf_s + ts) : 0.0;
     const double ad = (td_s > 0.0) ? tf_s / (tf_s + ts) : 0.0;
-    if (s_fit(kp, CTL_PID_KP_Q, &c->kp_q16) != 0 ||
-        s_fit(ki, CTL_PID_KI_Q, &c->ki_q28) != 0 ||
-        s_fit(kd, CTL_PID_KD_Q, &c->kd_q16) != 0 ||
+    if (s_fit(kp, CTL_PID_KP_Q, &c->kp_q16) != 0) {
+        return CTL_PID_E_KP;
+    }
+    if (s_fit(ki, CTL_PID_KI_Q, &c->ki_q28) != 0) {
+        return CTL_PID_E_KI;
+    }
+    if (s_fit(kd, CTL_PID_KD_Q, &c->kd_q16) != 0 ||
         c->kd_q16 >= (int32_t)(1L << 30) || /* keeps de * kd < 2^63 */
         s_fit(ad, CTL_PID_AD_Q, &c->ad_q30) != 0) {
-        return -1;
+        return CTL_PID_E_KD;
     }
     return 0;
 }
@@ -78,13 +83,21 @@ void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c,
     const int64_t lo_acc = q_lshift64(lo_q22, CTL_PID_KI_Q);
     const int64_t hi_acc = q_lshift64(hi_q22, CTL_PID_KI_Q);
 
-    /* Conditional integration: skip the increment when the unclipped output
-     * is already beyond the limit the increment pushes towards. */
+    /* Conditional integration: an increment that would push the unclipped
+     * output beyond the limit it pushes towards is cut so the output lands
+     * exactly on the limit (never further), and never undoes integral
+     * already held. */
     const int64_t di = (int64_t)c->ki_q28 * (int64_t)e_q22; /* Q50 */
     const int64_t i_try = q_add64(s->i_acc, di);
-    const int64_t u_try = (int64_t)p + s->d_q22 +
-                          q_rshift64(i_try, CTL_PID_KI_Q);
-    if (!((di > 0 && u_try > hi_q22) || (di < 0 && u_try < lo_q22))) {
+    const int64_t pd = (int64_t)p + s->d_q22;
+    const int64_t u_try = pd + q_rshift64(i_try, CTL_PID_KI_Q);
+    if (di > 0 && u_try > hi_q22) {
+        const int64_t i_room = q_lshift64(hi_q22 - pd, CTL_PID_KI_Q);
+        s->i_acc = q_clamp64(i_room, s->i_acc, i_try);
+    } else if (di < 0 && u_try < lo_q22) {
+        const int64_t i_room = q_lshift64(lo_q22 - pd, CTL_PID_KI_Q);
+        s->i_acc = q_clamp64(i_room, i_try, s->i_acc);
+    } else {
         s->i_acc = i_try;
     }
     /* Moving limits: the integral alone never exceeds what can be output. */

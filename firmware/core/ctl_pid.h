@@ -7,8 +7,8 @@
  *   I[n] = I[n-1] + Kp Ts/Ti e[n]               (if not winding up)
  *   D[n] = Tf/(Tf+Ts) D[n-1] + Kp Td/(Tf+Ts) (e[n] - e[n-1])
  *   u[n] = clamp(P + I + D, lo[n], hi[n])
- * Anti-windup (thesis 6.2.2, dynamic saturation): the integrator does not
- * move further into a limit that the output is already pressed against,
+ * Anti-windup (thesis 6.2.2, dynamic saturation): the integrator moves
+ * the output up to a limit but not beyond it,
  * and after every tick it is clipped into [lo[n], hi[n]], so when a limit
  * moves (rapid heating drops Pmax from 14.4 W to 2.92 W in a few ms) the
  * stored integral can never hold more than the output could deliver.
@@ -48,9 +48,15 @@ typedef struct {
     uint8_t saturated; /* 1 = at hi, -1 as 2 = at lo, 0 = inside */
 } ctl_pid_out_t;
 
+/* Design errors: which coefficient does not fit its Q format. */
+#define CTL_PID_E_ARG (-1) /* negative or non-finite argument */
+#define CTL_PID_E_KP (-2)
+#define CTL_PID_E_KI (-3)  /* Kp Ts / Ti too large: Ti too small for Kp */
+#define CTL_PID_E_KD (-4)  /* Kp Td / (Tf + Ts) too large */
+
 /* Compute coefficients from the thesis's parameters (configuration time).
- * ti_s == 0 disables I, td_s == 0 disables D. Returns 0, or -1 when a
- * coefficient does not fit its Q format (e.g. Ti far too small for Kp). */
+ * ti_s == 0 disables I, td_s == 0 disables D. Returns 0 or a CTL_PID_E_*
+ * code naming the coefficient that does not fit. */
 int ctl_pid_design(ctl_pid_coef_t *c, double kp, double ti_s, double td_s,
                    double tf_s, double rate_hz);
 

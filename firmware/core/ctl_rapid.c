@@ -14,12 +14,17 @@ int ctl_rapid_design(ctl_rapid_coef_t *c, double plo_w, double phi_w,
         !(p_trust_w >= 0.0) || !(r_nom_ohm > 0.0)) {
         return -1;
     }
+    /* The ramp's slope must fit Q22 W/ohm (< 512 W/ohm): a ramp of 0.1 ohm
+     * over 57.6 W is 576 W/ohm, a set to refuse, not to wrap. */
+    const double slope = (phi_w - plo_w) / (rramp_ohm - rt_ohm);
+    if (!(slope < 511.0)) {
+        return -1;
+    }
     c->plo_q22 = (int32_t)lround(plo_w * 4194304.0);
     c->phi_q22 = (int32_t)lround(phi_w * 4194304.0);
     c->rt_q16 = (int32_t)lround(rt_ohm * 65536.0);
     c->rramp_q16 = (int32_t)lround(rramp_ohm * 65536.0);
-    c->slope_q22 = (int32_t)lround((phi_w - plo_w) / (rramp_ohm - rt_ohm) *
-                                   4194304.0);
+    c->slope_q22 = (int32_t)lround(slope * 4194304.0);
     /* I = sqrt(P / Rnom): the current at which the power reaches p_trust. */
     c->i_trust_q24 = (int32_t)lround(sqrt(p_trust_w / r_nom_ohm) * 16777216.0);
     if (c->i_trust_q24 < 1) {

@@ -12,6 +12,8 @@
 void ctl_init(ctl_state_t *s)
 {
     memset(s, 0, sizeof *s);
+    s->r_held_q16[0] = -1;
+    s->r_held_q16[1] = -1;
     ctl_pid_reset(&s->force_pid);
     ctl_pid_reset(&s->pos_pid);
 }
@@ -70,7 +72,16 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
         p_l = q_add(p_l, p_ao);
         p_r = q_add(p_r, p_ao);
     }
-    s_power_pair_t out = {q_clamp(p_l, 0, pmax_l), q_clamp(p_r, 0, pmax_r)};
+    /* Final ceilings. In mode 2 the anti-overload also lowers them, so a
+     * severe overload can cut a wire to zero (the soft saturation alone
+     * would still give S(0) = a to both); the anti-slack power is always
+     * allowed, so a slack passive wire is still taken up. */
+    int32_t ceil_l = pmax_l, ceil_r = pmax_r;
+    if (cfg->ao_mode == 2U) {
+        ceil_l = q_max(q_add(pmax_l, p_ao), p_as);
+        ceil_r = q_max(q_add(pmax_r, p_ao), p_as);
+    }
+    s_power_pair_t out = {q_clamp(p_l, 0, ceil_l), q_clamp(p_r, 0, ceil_r)};
 
     tlm->p_diff_q22 = po.u_q22;
     tlm->p_as_q22 = p_as;
@@ -123,13 +134,22 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
 
     /* 2. Resistance from the voltage and the current that was flowing
      *    while it was sampled (set by the previous tick), then the
-     *    rapid-heating ceilings (eq. 6.3). */
+     *    rapid-heating ceilings (eq. 6.3). While the current is too small
+     *    for V/I to be trusted the last trusted R is held: the wire is then
+     *    receiving less than rapid.ptrust and can only cool, so its R can
+     *    only have risen, and the held value is the conservative one. With
+     *    no trusted R yet the ceiling is Plo. (Without the hold, a wire cut
+     *    to zero current by anti-overload reads as untrusted, drops to Plo,
+     *    and the ceiling toggles tick by tick.) */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
         const int32_t v = ctl_cal_voltage(cal, ch, raw->v_code[ch]);
         const int32_t r = ctl_rapid_resistance(&cfg->rapid, v,
                                                s->i_prev_q24[ch]);
-        tlm->r_q16[ch] = r;
-        tlm->pmax_q22[ch] = ctl_rapid_pmax(&cfg->rapid, r);
+        if (r >= 0) {
+            s->r_held_q16[ch] = r;
+        }
+        tlm->r_q16[ch] = s->r_held_q16[ch];
+        tlm->pmax_q22[ch] = ctl_rapid_pmax(&cfg->rapid, s->r_held_q16[ch]);
     }
     if (tlm->pmax_q22[0] < cfg->rapid.phi_q22) {
         tlm->limits |= CTL_LIM_RAPID_L;
@@ -139,10 +159,15 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     }
 
     /* 3. Supervisor: the thesis's software overload trip (B.2, 9 N). It
-     *    acts on the unfiltered force so the filter's lag cannot delay it. */
+     *    acts on the unfiltered force so the filter's lag cannot delay it.
+     *    A code at either rail of the 16-bit ADC means the force is at or
+     *    beyond the converter's span (+-9 N on the reference board), so it
+     *    trips too: with the span equal to the trip level the largest
+     *    in-range reading, 8.9997 N, could otherwise never reach 9 N. */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
-        if (tlm->fraw_q22[ch] > cfg->fover_q22 ||
-            tlm->fraw_q22[ch] < -cfg->fover_q22) {
+        if (tlm->fraw_q22[ch] >= cfg->fover_q22 ||
+            tlm->fraw_q22[ch] <= -cfg->fover_q22 || raw->lc_code[ch] == 0U ||
+            raw->lc_code[ch] == 0xFFFFU) {
             s->fault = CTL_FAULT_OVERFORCE;
         }
     }

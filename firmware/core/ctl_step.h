@@ -63,7 +63,7 @@ typedef struct {
     int32_t fraw_q22[2];    /* calibrated, unfiltered */
     int32_t fm_q22[2];      /* filtered: what the controller uses */
     int32_t theta_q22;
-    int32_t r_q16[2];       /* -1 = untrusted */
+    int32_t r_q16[2];       /* R the ceiling used (last trusted), -1 = none */
     int32_t pmax_q22[2];
     int32_t p_diff_q22;
     int32_t p_as_q22;
@@ -77,6 +77,7 @@ typedef struct {
     ctl_pid_state_t force_pid;
     ctl_pid_state_t pos_pid;
     int32_t i_prev_q24[2]; /* current flowing while V was sampled */
+    int32_t r_held_q16[2]; /* last trusted R = V / I, -1 = none yet */
     int32_t pos_ref_q22;   /* low-passed position-loop output, N */
     uint8_t mode;
     uint8_t fault;

@@ -28,19 +28,18 @@ int32_t q_div_round(int64_t a, int64_t b)
     if (b == 0) {
         return a >= 0 ? INT32_MAX : INT32_MIN;
     }
-    if (b < 0) {
-        /* -INT64_MIN is UB; clip both to the symmetric range first. */
-        a = (a == INT64_MIN) ? -INT64_MAX : a;
-        b = (b == INT64_MIN) ? -INT64_MAX : b;
-        a = -a;
-        b = -b;
+    /* Magnitudes as uint64 (|INT64_MIN| = 2^63 fits), round half away
+     * from zero on the remainder, then sign and saturate. */
+    const uint64_t ua = (a < 0) ? (uint64_t)(-(a + 1)) + 1U : (uint64_t)a;
+    const uint64_t ub = (b < 0) ? (uint64_t)(-(b + 1)) + 1U : (uint64_t)b;
+    uint64_t q = ua / ub;
+    const uint64_t r = ua % ub;
+    if (r >= ub - r) {
+        ++q;
     }
-    const int64_t half = b / 2;
-    int64_t q;
-    if (a >= 0) {
-        q = (a > INT64_MAX - half) ? (a / b) : ((a + half) / b);
-    } else {
-        q = (a < INT64_MIN + half) ? (a / b) : ((a - half) / b);
+    const int neg = (a < 0) != (b < 0);
+    if (q > (uint64_t)INT32_MAX) {
+        return neg ? INT32_MIN : INT32_MAX;
     }
-    return q_sat32(q);
+    return neg ? -(int32_t)q : (int32_t)q;
 }

@@ -42,21 +42,15 @@ static inline int32_t q_neg(int32_t a)
     return q_sat32(-(int64_t)a);
 }
 
-/* Symmetric rounding right shift of a 64-bit value (sh in 1..62).
- * Saturates the magnitude first so that adding the half-LSB cannot overflow. */
+/* Symmetric rounding right shift of a 64-bit value (sh in 1..62): rounds
+ * to nearest, ties away from zero, exact over the whole int64 range. The
+ * magnitude is taken as uint64 (|INT64_MIN| = 2^63 fits), and the half-LSB
+ * is added as the bit below the cut, so nothing can overflow. */
 static inline int64_t q_rshift64(int64_t x, unsigned sh)
 {
-    const int64_t half = (int64_t)1 << (sh - 1U);
-    if (x >= 0) {
-        if (x > INT64_MAX - half) {
-            x = INT64_MAX - half;
-        }
-        return (x + half) >> sh;
-    }
-    if (x < -(INT64_MAX - half)) {
-        x = -(INT64_MAX - half);
-    }
-    return -((-x + half) >> sh);
+    const uint64_t mag = (x < 0) ? (uint64_t)(-(x + 1)) + 1U : (uint64_t)x;
+    const uint64_t r = (mag >> sh) + ((mag >> (sh - 1U)) & 1U);
+    return (x < 0) ? -(int64_t)r : (int64_t)r;
 }
 
 /* Round-half-up right shift (sh in 1..62) for x <= INT64_MAX - 2^(sh-1),

@@ -163,7 +163,7 @@ static void test_rshift64_random_large(void **state)
     }
 }
 
-/* BUG (q.h q_rshift64, the magnitude clip "x = INT64_MAX - half"): for
+/* Regression test for a bug found and fixed (was: q.h q_rshift64, the magnitude clip "x = INT64_MAX - half"): for
  * |x| within half an output LSB of 2^63 the clip changes the result, so
  * the error reaches 1 LSB instead of <= 0.5 LSB, e.g.
  * q_rshift64(INT64_MIN, 1) = -2^62 + 1 although -2^63 / 2 = -2^62 is exact,
@@ -177,6 +177,56 @@ static void test_rshift64_int64_edges(void **state)
     ASSERT_I64_EQ(q_rshift64(INT64_MAX, 30U), (int64_t)1 << 33);
     ASSERT_I64_EQ(q_rshift64(INT64_MAX, 1U), (int64_t)1 << 62); /* tie, away */
     ASSERT_I64_EQ(q_rshift64(-INT64_MAX, 1U), -((int64_t)1 << 62));
+}
+
+/* q_rshift64_fast: round half up, floor((x + 2^(sh-1)) / 2^sh), for
+ * x <= INT64_MAX - 2^(sh-1) (its precondition), |err| <= 0.5 LSB. Checked
+ * against an exact 128-bit floor division, including INT64_MIN and the
+ * top of the precondition range. */
+static int64_t ref_round_half_up(int64_t x, unsigned sh)
+{
+    const i128 num = (i128)x + ((i128)1 << (sh - 1U));
+    const i128 den = (i128)1 << sh;
+    i128 q = num / den;
+    if (num % den != 0 && num < 0) {
+        q -= 1;
+    }
+    return (int64_t)q;
+}
+
+static void test_rshift64_fast(void **state)
+{
+    (void)state;
+    ASSERT_I64_EQ(q_rshift64_fast(-3, 1U), -1); /* -1.5 -> -1 (half up) */
+    ASSERT_I64_EQ(q_rshift64_fast(3, 1U), 2);   /* 1.5 -> 2 */
+    ASSERT_I64_EQ(q_rshift64_fast(-5, 2U), -1); /* -1.25 -> -1 */
+    ASSERT_I64_EQ(q_rshift64_fast(-7, 2U), -2); /* -1.75 -> -2 */
+    ASSERT_I64_EQ(q_rshift64_fast(-1, 2U), 0);
+    ASSERT_I64_EQ(q_rshift64_fast(INT64_MIN, 1U), -((int64_t)1 << 62));
+    ASSERT_I64_EQ(q_rshift64_fast(INT64_MIN, 30U), -((int64_t)1 << 33));
+    for (unsigned sh = 1U; sh <= 62U; ++sh) {
+        const int64_t top = INT64_MAX - ((int64_t)1 << (sh - 1U));
+        ASSERT_I64_EQ(q_rshift64_fast(top, sh), ref_round_half_up(top, sh));
+        ASSERT_I64_EQ(q_rshift64_fast(INT64_MIN, sh), ref_round_half_up(INT64_MIN, sh));
+        ASSERT_I64_EQ(q_rshift64_fast(INT64_MIN + 1, sh), ref_round_half_up(INT64_MIN + 1, sh));
+    }
+    for (unsigned sh = 1U; sh <= 12U; ++sh) {
+        for (int64_t x = -5000; x <= 5000; ++x) {
+            const int64_t r = q_rshift64_fast(x, sh);
+            ASSERT_I64_EQ(r, ref_round_half_up(x, sh));
+            const int64_t err = x - r * ((int64_t)1 << sh);
+            assert_true(err >= -((int64_t)1 << (sh - 1U)) && err < ((int64_t)1 << (sh - 1U)));
+        }
+    }
+    uint64_t seed = 0xABCDEFU;
+    for (int i = 0; i < 200000; ++i) {
+        const unsigned sh = 1U + (unsigned)(tu_rand(&seed) % 62U);
+        int64_t x = (int64_t)tu_rand(&seed);
+        if (x > INT64_MAX - ((int64_t)1 << (sh - 1U))) {
+            continue;
+        }
+        ASSERT_I64_EQ(q_rshift64_fast(x, sh), ref_round_half_up(x, sh));
+    }
 }
 
 /* ---- integer square root ---------------------------------------------- */
@@ -313,7 +363,7 @@ static void test_div_round_random(void **state)
     }
 }
 
-/* BUG (q.c q_div_round, the "a > INT64_MAX - half ? a / b" and
+/* Regression test for a bug found and fixed (was: q.c q_div_round, the "a > INT64_MAX - half ? a / b" and
  * "a < INT64_MIN + half ? a / b" fallbacks): near the int64 edges the
  * quotient is truncated instead of rounded, an error of up to 1 LSB, e.g.
  * q_div_round(INT64_MAX, 2^33) = 2^30 - 1 (exact 2^30 - 2^-33 -> 2^30) and
@@ -337,6 +387,7 @@ int main(void)
         cmocka_unit_test(test_rshift64_small_exhaustive),
         cmocka_unit_test(test_rshift64_random_large),
         cmocka_unit_test(test_rshift64_int64_edges),
+        cmocka_unit_test(test_rshift64_fast),
         cmocka_unit_test(test_isqrt_edges),
         cmocka_unit_test(test_isqrt_random_floor),
         cmocka_unit_test(test_div_round_basic),

@@ -1,0 +1,322 @@
+/* Unit tests for the force filter: 4th-order Butterworth low-pass, thesis
+ * eq. B.4, wc = 600 rad/s at 5 kHz, two Q30 biquads with error feedback,
+ * signals in Q22.
+ *
+ * Settling bounds ("after N ticks the output is exactly x") are derived
+ * from the pole radii. For section i (poles r_i e^{+-j theta_i}) the
+ * impulse response obeys |h_i[n]| <= C_i r_i^n (C_i = sup |h_i[n]| / r_i^n,
+ * measured over many periods of the oscillation and raised by 1% for the
+ * sampling of the sup). Section 1 (r1 ~ 0.89) feeds section 2 (r2 ~ 0.96).
+ * If the deviation of section 1's unrounded output from the final value c
+ * is <= e1 r1^n, its rounded output equals c exactly once e1 r1^n < 0.5
+ * (tick N1); before that section 2 sees deviations <= e1 r1^k + 0.5. Then
+ * section 2's deviation is bounded by
+ *   B(n) = e2 r2^n + C2 r2^n [e1 / (1 - r1/r2) + 0.5 r2 (r2^-N1 - 1)/(1 - r2)]
+ * (e2: section 2's own tail), and the output is exactly c once B(n) < 0.5.
+ * The error feedback keeps each section's unrounded state within a few
+ * 2^-30 LSB of the ideal recursion (ctl_filter.h); MARGIN = 0.01 LSB
+ * covers that. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include "core_test_util.h"
+#include "ctl_filter.h"
+
+#define WC 600.0
+#define FS 5000.0
+#define PI 3.14159265358979323846
+#define MARGIN 0.01 /* LSB, error-feedback residual, see above */
+
+typedef struct {
+    double r[2];   /* pole radius per section */
+    double C[2];   /* envelope constant per section */
+    double G[2];   /* sum |h_i| (l1 norm) per section */
+} s_env_t;
+
+static ctl_filter_coef_t s_design(void)
+{
+    ctl_filter_coef_t c;
+    assert_int_equal(ctl_filter_design(&c, WC, FS), 0);
+    return c;
+}
+
+static double s_q30(int32_t v)
+{
+    return (double)v / 1073741824.0;
+}
+
+/* Envelope constants of the quantised sections (double recursion). */
+static s_env_t s_envelope(const ctl_filter_coef_t *c)
+{
+    s_env_t e;
+    for (unsigned i = 0U; i < 2U; ++i) {
+        const ctl_biquad_coef_t *b = &c->sec[i];
+        const double a1 = s_q30(b->a1), a2 = s_q30(b->a2);
+        assert_true(a1 * a1 < 4.0 * a2); /* complex pair */
+        e.r[i] = sqrt(a2);
+        double x1 = 0, x2 = 0, y1 = 0, y2 = 0, sup = 0, l1 = 0;
+        for (int n = 0; n < 3000; ++n) {
+            const double x = (n == 0) ? 1.0 : 0.0;
+            const double y = s_q30(b->b0) * x + s_q30(b->b1) * x1 + s_q30(b->b2) * x2 -
+                             a1 * y1 - a2 * y2;
+            x2 = x1;
+            x1 = x;
+            y2 = y1;
+            y1 = y;
+            sup = fmax(sup, fabs(y) / pow(e.r[i], n));
+            l1 += fabs(y);
+        }
+        e.C[i] = 1.01 * sup;
+        e.G[i] = l1;
+    }
+    assert_true(e.r[0] < e.r[1]);
+    return e;
+}
+
+/* Smallest N with B(n) < 0.5 - MARGIN (formula in the file comment). */
+static int s_settle(const s_env_t *e, double e1, double e2)
+{
+    const double r1 = e->r[0], r2 = e->r[1], C2 = e->C[1];
+    int n1 = 0;
+    while (e1 * pow(r1, n1) >= 0.5 - MARGIN) {
+        ++n1;
+    }
+    for (int n = 0; n < 100000; ++n) {
+        const double b = e2 * pow(r2, n) +
+                         C2 * pow(r2, n) *
+                             (e1 / (1.0 - r1 / r2) +
+                              0.5 * r2 * (pow(r2, -n1) - 1.0) / (1.0 - r2));
+        if (b < 0.5 - MARGIN) {
+            return n;
+        }
+    }
+    fail_msg("no settling bound");
+    return -1;
+}
+
+static void test_coefficients_unity_dc(void **state)
+{
+    (void)state;
+    const ctl_filter_coef_t c = s_design();
+    for (unsigned i = 0U; i < 2U; ++i) {
+        const ctl_biquad_coef_t *b = &c.sec[i];
+        assert_true((int64_t)b->b0 + b->b1 + b->b2 ==
+                    ((int64_t)1 << 30) + b->a1 + b->a2);
+        assert_true(b->b0 == b->b2);
+    }
+    const s_env_t e = s_envelope(&c);
+    /* Header: |z| ~ 0.89 .. 0.95 at 5 kHz. */
+    ASSERT_NEAR(e.r[0], 0.895, 0.01);
+    ASSERT_NEAR(e.r[1], 0.955, 0.01);
+}
+
+/* Constant input from a zero state: exactly the input after N ticks (step
+ * case: section 1 deviation <= |c| C1 r1^(n+1)/(1-r1), section 2's own
+ * tail <= |c| C2 r2^(n+1)/(1-r2)). */
+static void test_dc_gain_exact(void **state)
+{
+    (void)state;
+    const ctl_filter_coef_t c = s_design();
+    const s_env_t e = s_envelope(&c);
+    const int32_t xs[] = {tq(1.0, 22), tq(-1.0, 22), tq(0.2, 22), tq(9.0, 22),
+                          tq(-9.0, 22), tq(100.0, 22), tq(-300.0, 22), 1, -1, 12345};
+    for (size_t k = 0; k < sizeof xs / sizeof xs[0]; ++k) {
+        const double a = fabs((double)xs[k]);
+        const int n_settle = s_settle(&e, a * e.C[0] * e.r[0] / (1.0 - e.r[0]),
+                                      a * e.C[1] * e.r[1] / (1.0 - e.r[1]));
+        assert_true(n_settle < 1500); /* 0.3 s, a sanity cap */
+        ctl_filter_state_t s;
+        ctl_filter_reset(&s, 0);
+        for (int n = 0; n < n_settle + 20000; ++n) {
+            const int32_t y = ctl_filter_step(&s, &c, xs[k]);
+            if (n >= n_settle && y != xs[k]) {
+                print_error("x = %d: y[%d] = %d (N = %d)\n", xs[k], n, y, n_settle);
+                fail();
+            }
+        }
+    }
+}
+
+static void test_reset_steady_state(void **state)
+{
+    (void)state;
+    const ctl_filter_coef_t c = s_design();
+    const int32_t xs[] = {0, tq(0.2, 22), tq(-3.3, 22), tq(9.0, 22), INT32_MAX / 2};
+    for (size_t k = 0; k < sizeof xs / sizeof xs[0]; ++k) {
+        ctl_filter_state_t s;
+        ctl_filter_reset(&s, xs[k]);
+        for (int n = 0; n < 1000; ++n) {
+            assert_int_equal(ctl_filter_step(&s, &c, xs[k]), xs[k]);
+        }
+    }
+}
+
+/* Impulse of amplitude A then zeros: exactly zero after N ticks (impulse
+ * case: e1 = A C1, e2 = 0), and no limit cycle afterwards. */
+static void test_impulse_decays_to_exact_zero(void **state)
+{
+    (void)state;
+    const ctl_filter_coef_t c = s_design();
+    const s_env_t e = s_envelope(&c);
+    const int32_t as[] = {tq(1.0, 22), tq(-1.0, 22), tq(9.0, 22), tq(-100.0, 22), 3, -7777};
+    for (size_t k = 0; k < sizeof as / sizeof as[0]; ++k) {
+        const int n_zero = s_settle(&e, fabs((double)as[k]) * e.C[0], 0.0);
+        assert_true(n_zero < 1500);
+        ctl_filter_state_t s;
+        ctl_filter_reset(&s, 0);
+        int nonzero = 0;
+        for (int n = 0; n < n_zero + 50000; ++n) {
+            const int32_t y = ctl_filter_step(&s, &c, n == 0 ? as[k] : 0);
+            nonzero |= (y != 0);
+            if (n >= n_zero && y != 0) {
+                print_error("A = %d: y[%d] = %d (N = %d)\n", as[k], n, y, n_zero);
+                fail();
+            }
+        }
+        if (as[k] > 1000 || as[k] < -1000) {
+            assert_true(nonzero); /* the impulse did get through */
+        }
+    }
+}
+
+/* A burst of noise (|x| <= M) then zeros. Relative to the end of the
+ * burst: section 1 deviation <= M C1 r1^(n+1)/(1-r1); section 2 input
+ * during the burst <= M G1 + 0.5, its own tail <= that * C2 r2^(n+1)/(1-r2). */
+static void test_noise_burst_decays_to_exact_zero(void **state)
+{
+    (void)state;
+    const ctl_filter_coef_t c = s_design();
+    const s_env_t e = s_envelope(&c);
+    const double m = tq(9.0, 22);
+    const int n_zero = s_settle(&e, m * e.C[0] * e.r[0] / (1.0 - e.r[0]),
+                                (m * e.G[0] + 0.5) * e.C[1] * e.r[1] / (1.0 - e.r[1]));
+    assert_true(n_zero < 1500);
+    uint64_t seed = 5U;
+    ctl_filter_state_t s;
+    ctl_filter_reset(&s, 0);
+    for (int n = 0; n < 3000; ++n) {
+        const int32_t x = (int32_t)(tu_rand(&seed) % (2U * (uint32_t)m + 1U)) - (int32_t)m;
+        (void)ctl_filter_step(&s, &c, x);
+    }
+    for (int n = 0; n < n_zero + 50000; ++n) {
+        const int32_t y = ctl_filter_step(&s, &c, 0);
+        if (n >= n_zero && y != 0) {
+            print_error("y[%d] = %d (N = %d)\n", n, y, n_zero);
+            fail();
+        }
+    }
+}
+
+/* Exact 4th-order digital Butterworth with pre-warping:
+ * |H(w)| = 1 / sqrt(1 + (tan(w T/2) / tan(wc T/2))^8). */
+static double s_butter_mag(double w)
+{
+    const double r = tan(w / (2.0 * FS)) / tan(WC / (2.0 * FS));
+    return 1.0 / sqrt(1.0 + pow(r, 8.0));
+}
+
+/* |A(e^jw)| and |B(e^jw)| of one section (ideal-ish, quantised values). */
+static void s_section_mag(const ctl_biquad_coef_t *b, double w, double *am, double *bm)
+{
+    const double c1 = cos(w), s1 = sin(w), c2 = cos(2.0 * w), s2 = sin(2.0 * w);
+    const double ar = 1.0 + s_q30(b->a1) * c1 + s_q30(b->a2) * c2;
+    const double ai = -s_q30(b->a1) * s1 - s_q30(b->a2) * s2;
+    const double br = s_q30(b->b0) + s_q30(b->b1) * c1 + s_q30(b->b2) * c2;
+    const double bi = -s_q30(b->b1) * s1 - s_q30(b->b2) * s2;
+    *am = sqrt(ar * ar + ai * ai);
+    *bm = sqrt(br * br + bi * bi);
+}
+
+/* Measured gain of a sine of amplitude 4 N at w, by least squares on sin
+ * and cos over 20000 samples after a 2000-tick transient (r2^2000 ~
+ * 1e-40). Tolerance:
+ *  - coefficients: a1, a2 rounded to Q30 (|dA| <= 2^-30), b's rebuilt from
+ *    them (|dB| <= 4 * 2^-30); first order |dH/H| <= sum_i (|dA_i|/|A_i| +
+ *    |dB_i|/|B_i|). The pre-warped design itself is exact at wc.
+ *  - measurement: input and output rounding, <= 0.5 LSB each, the input's
+ *    through the filter (l1 norm G1 G2): E = 0.5 (1 + G1 G2) LSB; bounded
+ *    noise moves each LSQ coefficient by <= (2/M) sum |e||sin| ~ (4/pi) E,
+ *    the amplitude by <= sqrt(2) (4/pi) E = 1.8 E. */
+static void s_check_gain(double w)
+{
+    const ctl_filter_coef_t c = s_design();
+    const s_env_t e = s_envelope(&c);
+    const double amp = 4.0 / LSB_Q22;
+    ctl_filter_state_t s;
+    ctl_filter_reset(&s, 0);
+    double ss = 0, sc = 0, cc = 0, ys = 0, yc = 0;
+    for (int n = 0; n < 22000; ++n) {
+        const double ph = w * n / FS;
+        const int32_t y = ctl_filter_step(&s, &c, (int32_t)lround(amp * sin(ph)));
+        if (n >= 2000) {
+            const double sn = sin(ph), cn = cos(ph);
+            ss += sn * sn;
+            sc += sn * cn;
+            cc += cn * cn;
+            ys += y * sn;
+            yc += y * cn;
+        }
+    }
+    const double det = ss * cc - sc * sc;
+    const double ks = (ys * cc - yc * sc) / det, kc = (yc * ss - ys * sc) / det;
+    const double gain = sqrt(ks * ks + kc * kc) / amp;
+
+    double rel = 0.0;
+    for (unsigned i = 0U; i < 2U; ++i) {
+        double am, bm;
+        s_section_mag(&c.sec[i], w / FS, &am, &bm);
+        rel += ldexp(1.0, -30) / am + 4.0 * ldexp(1.0, -30) / bm;
+    }
+    const double expect = s_butter_mag(w);
+    const double meas = 1.8 * 0.5 * (1.0 + e.G[0] * e.G[1]) / amp;
+    ASSERT_NEAR(gain, expect, expect * rel + meas);
+}
+
+static void test_minus_3db_at_wc(void **state)
+{
+    (void)state;
+    assert_true(fabs(s_butter_mag(WC) - sqrt(0.5)) < 1e-15);
+    s_check_gain(WC); /* -3.0103 dB */
+    /* Passband, the corner's neighbourhood and the stopband follow the
+     * same exact curve. */
+    s_check_gain(60.0);
+    s_check_gain(300.0);
+    s_check_gain(1200.0);
+    s_check_gain(6000.0);
+}
+
+static void test_design_rejects_nyquist(void **state)
+{
+    (void)state;
+    ctl_filter_coef_t c;
+    assert_int_equal(ctl_filter_design(&c, PI * FS, FS), -1);
+    assert_int_equal(ctl_filter_design(&c, PI * FS * 1.001, FS), -1);
+    assert_int_equal(ctl_filter_design(&c, 1e9, FS), -1);
+    assert_int_equal(ctl_filter_design(&c, PI * FS * 0.999, FS), 0);
+    assert_int_equal(ctl_filter_design(&c, 0.0, FS), -1);
+    assert_int_equal(ctl_filter_design(&c, -600.0, FS), -1);
+    assert_int_equal(ctl_filter_design(&c, WC, 0.0), -1);
+    assert_int_equal(ctl_filter_design(&c, NAN, FS), -1);
+    assert_int_equal(ctl_filter_design(&c, WC, NAN), -1);
+    ctl_biquad_coef_t b;
+    assert_int_equal(ctl_biquad_design_lowpass(&b, WC, FS, 0.0), -1);
+    assert_int_equal(ctl_biquad_design_lowpass(&b, WC, FS, -1.0), -1);
+    assert_int_equal(ctl_biquad_design_lowpass(&b, PI * FS, FS, 0.7), -1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_coefficients_unity_dc),
+        cmocka_unit_test(test_dc_gain_exact),
+        cmocka_unit_test(test_reset_steady_state),
+        cmocka_unit_test(test_impulse_decays_to_exact_zero),
+        cmocka_unit_test(test_noise_burst_decays_to_exact_zero),
+        cmocka_unit_test(test_minus_3db_at_wc),
+        cmocka_unit_test(test_design_rejects_nyquist),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

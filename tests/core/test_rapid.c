@@ -1,0 +1,220 @@
+/* Unit tests for rapid heating, thesis eq. 6.3 (fig. 6.13):
+ *   Pmax = Plo (R < Rt); Plo + (Phi - Plo)(R - Rt)/(Rramp - Rt) (Rt <= R <
+ *   Rramp); Phi (R >= Rramp), with Plo 2.92 W, Phi 14.4 W, Rt 85, Rramp 90,
+ * p_trust 0.1 W at Rnom 90 ohm; untrusted or implausible R -> Plo.
+ *
+ * Ramp error bound (RAMP_TOL, Q22 LSB) against the exact eq. 6.3 with the
+ * ideal parameters, from ctl_rapid.c:
+ *   Plo rounded to Q22                              0.5
+ *   slope rounded to Q22 W/ohm: 0.5 LSB * (R - Rt) <= 0.5 * 5 ohm   2.5
+ *   product rounded to Q22                          0.5
+ *   Rt rounded to Q16 (85 is exact)                 0
+ *   total 3.5 LSB.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include "core_test_util.h"
+#include "ctl_rapid.h"
+
+#define PLO 2.92
+#define PHI 14.4
+#define RT 85.0
+#define RRAMP 90.0
+#define PTRUST 0.1
+#define RNOM 90.0
+#define RAMP_TOL 3.5 /* Q22 LSB, derived above */
+
+static ctl_rapid_coef_t s_coef(void)
+{
+    ctl_rapid_coef_t c;
+    assert_int_equal(ctl_rapid_design(&c, PLO, PHI, RT, RRAMP, PTRUST, RNOM), 0);
+    return c;
+}
+
+static double s_exact_lsb(double r)
+{
+    double p;
+    if (r < RT) {
+        p = PLO;
+    } else if (r < RRAMP) {
+        p = PLO + (PHI - PLO) * (r - RT) / (RRAMP - RT);
+    } else {
+        p = PHI;
+    }
+    return p / LSB_Q22;
+}
+
+static void test_pmax_breakpoints_and_mid(void **state)
+{
+    (void)state;
+    const ctl_rapid_coef_t c = s_coef();
+    const int32_t plo = tq(PLO, 22), phi = tq(PHI, 22);
+    const int32_t rt = tq(RT, 16), rr = tq(RRAMP, 16);
+    /* Below Rt: Plo exactly; at Rt the ramp starts at Plo exactly. */
+    assert_int_equal(ctl_rapid_pmax(&c, rt - 1), plo);
+    assert_int_equal(ctl_rapid_pmax(&c, tq(81.4, 16)), plo); /* hot wire */
+    assert_int_equal(ctl_rapid_pmax(&c, rt), plo);
+    /* At and above Rramp: Phi exactly. */
+    assert_int_equal(ctl_rapid_pmax(&c, rr), phi);
+    assert_int_equal(ctl_rapid_pmax(&c, tq(94.0, 16)), phi); /* cold wire */
+    /* Mid-ramp 87.5 ohm: (2.92 + 14.4) / 2 = 8.66 W. */
+    ASSERT_NEAR(ctl_rapid_pmax(&c, tq(87.5, 16)), 8.66 / LSB_Q22, RAMP_TOL);
+    ASSERT_NEAR(ctl_rapid_pmax(&c, tq(86.0, 16)), s_exact_lsb(86.0), RAMP_TOL);
+    ASSERT_NEAR(ctl_rapid_pmax(&c, tq(89.0, 16)), s_exact_lsb(89.0), RAMP_TOL);
+    /* Sweep across the whole ramp, every 1/64 ohm. */
+    for (int32_t r = rt - 4096; r <= rr + 4096; r += 1024) {
+        ASSERT_NEAR(ctl_rapid_pmax(&c, r), s_exact_lsb(fq(r, 16U)), RAMP_TOL);
+    }
+}
+
+/* One Q16 LSB of R moves the ramp by slope * 2^-16 ohm =
+ * 2.296 W/ohm * 2^-16 ohm = 3.5e-5 W = 147 Q22 LSB; plus RAMP_TOL. */
+static void test_pmax_continuity(void **state)
+{
+    (void)state;
+    const ctl_rapid_coef_t c = s_coef();
+    const int32_t rt = tq(RT, 16), rr = tq(RRAMP, 16);
+    const double step = (PHI - PLO) / (RRAMP - RT) * LSB_Q16 / LSB_Q22;
+    ASSERT_NEAR(ctl_rapid_pmax(&c, rt + 1) - ctl_rapid_pmax(&c, rt), step, RAMP_TOL);
+    ASSERT_NEAR(ctl_rapid_pmax(&c, rt) - ctl_rapid_pmax(&c, rt - 1), 0.0, 0.0);
+    ASSERT_NEAR(ctl_rapid_pmax(&c, rr) - ctl_rapid_pmax(&c, rr - 1), step, RAMP_TOL);
+    ASSERT_NEAR(ctl_rapid_pmax(&c, rr + 1) - ctl_rapid_pmax(&c, rr), 0.0, 0.0);
+    /* Monotone non-decreasing in R over the trusted window. */
+    int32_t prev = ctl_rapid_pmax(&c, tq(30.0, 16));
+    for (int32_t r = tq(30.0, 16); r <= tq(300.0, 16); r += 97) {
+        const int32_t p = ctl_rapid_pmax(&c, r);
+        assert_true(p >= prev);
+        prev = p;
+    }
+}
+
+static void test_untrusted_current_gives_plo(void **state)
+{
+    (void)state;
+    const ctl_rapid_coef_t c = s_coef();
+    const int32_t plo = tq(PLO, 22), phi = tq(PHI, 22);
+    /* Trust level: I = sqrt(0.1 W / 90 ohm) = 33.3 mA, Q24 rounded. */
+    const int32_t it = tq(sqrt(PTRUST / RNOM), 24);
+    ASSERT_NEAR(c.i_trust_q24, it, 0.0);
+    /* A cold wire (94 ohm, would mean Phi) seen with a tiny current. */
+    const int32_t i_lo = it - 1;
+    const int32_t v = tq(94.0 * fq(i_lo, 24U), 16);
+    assert_int_equal(ctl_rapid_resistance(&c, v, i_lo), -1);
+    assert_int_equal(ctl_rapid_pmax(&c, ctl_rapid_resistance(&c, v, i_lo)), plo);
+    assert_int_equal(ctl_rapid_resistance(&c, v, 0), -1);
+    assert_int_equal(ctl_rapid_resistance(&c, v, -tq(0.2, 24)), -1);
+    assert_int_equal(ctl_rapid_resistance(&c, tq(10.0, 16), tq(0.01, 24)), -1);
+    assert_int_equal(ctl_rapid_pmax(&c, -1), plo);
+    /* Right at the trust level the measurement is used. */
+    const int32_t v2 = tq(94.0 * fq(it, 24U), 16);
+    const int32_t r2 = ctl_rapid_resistance(&c, v2, it);
+    assert_true(r2 > 0);
+    assert_int_equal(ctl_rapid_pmax(&c, r2), phi);
+}
+
+static void test_implausible_r_gives_plo(void **state)
+{
+    (void)state;
+    const ctl_rapid_coef_t c = s_coef();
+    const int32_t plo = tq(PLO, 22), phi = tq(PHI, 22);
+    /* Window: Rnom/4 .. 4 Rnom = 22.5 .. 360 ohm. */
+    assert_int_equal(ctl_rapid_pmax(&c, tq(200.0, 16)), phi);
+    assert_int_equal(ctl_rapid_pmax(&c, tq(360.0, 16)), phi);
+    /* Open wire: R far above nominal must not license Phi. */
+    assert_int_equal(ctl_rapid_pmax(&c, tq(360.0, 16) + 1), plo);
+    assert_int_equal(ctl_rapid_pmax(&c, tq(1000.0, 16)), plo);
+    assert_int_equal(ctl_rapid_pmax(&c, tq(30000.0, 16)), plo);
+    assert_int_equal(ctl_rapid_pmax(&c, INT32_MAX), plo);
+    /* Short: R far below nominal. */
+    assert_int_equal(ctl_rapid_pmax(&c, tq(22.5, 16) - 1), plo);
+    assert_int_equal(ctl_rapid_pmax(&c, 0), plo);
+    assert_int_equal(ctl_rapid_pmax(&c, INT32_MIN), plo);
+    /* Through the measurement: full-scale voltage with 0.18 A is 555 ohm
+     * (open), negative voltage gives a negative R. */
+    const int32_t i = tq(0.18, 24);
+    assert_int_equal(ctl_rapid_pmax(&c, ctl_rapid_resistance(&c, tq(100.0, 16), i)), plo);
+    assert_int_equal(ctl_rapid_pmax(&c, ctl_rapid_resistance(&c, tq(-17.0, 16), i)), plo);
+    assert_int_equal(ctl_rapid_pmax(&c, ctl_rapid_resistance(&c, INT32_MAX, c.i_trust_q24)), plo);
+}
+
+/* R = V / I. Against the exact quotient of the Q16/Q24 inputs the result
+ * is the rounded value: |err| <= 0.5 Q16 LSB. Against the physical R the
+ * input quantisation adds R * (0.5 LSB_V / V + 0.5 LSB_I / I). */
+static void test_resistance_accuracy(void **state)
+{
+    (void)state;
+    const ctl_rapid_coef_t c = s_coef();
+    const double rs[] = {81.4, 85.0, 87.5, 90.0, 94.0, 95.0, 120.0};
+    const double is[] = {0.0334, 0.05, 0.18, 0.4, 0.8};
+    for (size_t a = 0; a < sizeof rs / sizeof rs[0]; ++a) {
+        for (size_t b = 0; b < sizeof is / sizeof is[0]; ++b) {
+            const int32_t iq = tq(is[b], 24);
+            const int32_t vq = tq(rs[a] * is[b], 16);
+            const int32_t r = ctl_rapid_resistance(&c, vq, iq);
+            const double exact_q = (double)vq * 16777216.0 / (double)iq;
+            ASSERT_NEAR(r, exact_q, 0.5 + 1e-6);
+            const double v = rs[a] * is[b];
+            const double tol = 0.5 + rs[a] * (0.5 * LSB_Q16 / v + 0.5 * LSB_Q24 / is[b]) / LSB_Q16;
+            ASSERT_NEAR(r, rs[a] / LSB_Q16, tol);
+        }
+    }
+    /* The hot/cold decision is right through the full path. */
+    const int32_t i = tq(0.18, 24);
+    assert_int_equal(ctl_rapid_pmax(&c, ctl_rapid_resistance(&c, tq(0.18 * 95.0, 16), i)), tq(PHI, 22));
+    assert_int_equal(ctl_rapid_pmax(&c, ctl_rapid_resistance(&c, tq(0.18 * 82.0, 16), i)), tq(PLO, 22));
+}
+
+static void test_design_rejects(void **state)
+{
+    (void)state;
+    ctl_rapid_coef_t c;
+    assert_int_equal(ctl_rapid_design(&c, PLO, PHI, 90.0, 90.0, PTRUST, RNOM), -1);
+    assert_int_equal(ctl_rapid_design(&c, PLO, PHI, 95.0, 90.0, PTRUST, RNOM), -1);
+    assert_int_equal(ctl_rapid_design(&c, 15.0, PHI, RT, RRAMP, PTRUST, RNOM), -1);
+    assert_int_equal(ctl_rapid_design(&c, -1.0, PHI, RT, RRAMP, PTRUST, RNOM), -1);
+    assert_int_equal(ctl_rapid_design(&c, PLO, PHI, RT, RRAMP, PTRUST, 0.0), -1);
+    assert_int_equal(ctl_rapid_design(&c, PLO, NAN, RT, RRAMP, PTRUST, RNOM), -1);
+    /* Phi == Plo turns rapid heating off: Plo everywhere. */
+    assert_int_equal(ctl_rapid_design(&c, PLO, PLO, RT, RRAMP, PTRUST, RNOM), 0);
+    assert_int_equal(ctl_rapid_pmax(&c, tq(87.5, 16)), tq(PLO, 22));
+    assert_int_equal(ctl_rapid_pmax(&c, tq(95.0, 16)), tq(PLO, 22));
+}
+
+/* Regression test for a bug found and fixed (was: ctl_rapid.c ctl_rapid_design, slope_q22 = lround(...) with no range
+ * check): a steep ramp that the parameter ranges allow (Plo 0, Phi 57.6 W,
+ * Rt 85, Rramp 85.1 ohm: 576 W/ohm = 2.4e9 in Q22 > INT32_MAX) wraps the
+ * slope to a negative int32, so mid-ramp Pmax comes out negative
+ * (about -22 W) instead of 28.8 W. The design must either reject the set or
+ * compute the ramp correctly. Expected: eq. 6.3 at the Q16 R actually
+ * passed, 576 W/ohm * (R - 85); tolerance: slope rounding 0.5 LSB * 0.05
+ * ohm + product rounding 0.5 LSB -> 0.525, rounded up to 1 LSB. */
+static void test_design_steep_ramp(void **state)
+{
+    (void)state;
+    ctl_rapid_coef_t c;
+    if (ctl_rapid_design(&c, 0.0, 57.6, 85.0, 85.1, PTRUST, RNOM) != 0) {
+        return; /* rejecting the set is also correct */
+    }
+    const int32_t r = tq(85.05, 16);
+    const int32_t p = ctl_rapid_pmax(&c, r);
+    ASSERT_NEAR(p, 57.6 / 0.1 * (fq(r, 16U) - 85.0) / LSB_Q22, 1.0);
+    assert_true(p >= 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_pmax_breakpoints_and_mid),
+        cmocka_unit_test(test_pmax_continuity),
+        cmocka_unit_test(test_untrusted_current_gives_plo),
+        cmocka_unit_test(test_implausible_r_gives_plo),
+        cmocka_unit_test(test_resistance_accuracy),
+        cmocka_unit_test(test_design_rejects),
+        cmocka_unit_test(test_design_steep_ramp),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
