@@ -29,12 +29,17 @@ uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22)
     if (p_q22 <= 0) {
         return 0U;
     }
-    /* I^2 = P / Rnom: Q22 * Q32 = Q54, >> 6 -> Q48; sqrt -> Q24 A. */
-    const int64_t i2_q48 = q_rshift64((int64_t)p_q22 * c->inv_rnom_q32, 6U);
-    const int64_t i_q24 = (int64_t)q_isqrt64((uint64_t)i2_q48);
-    /* code = I * codes/A: Q24 * Q12 = Q36; |I| < 2^8 A keeps it < 2^63. */
-    const int64_t code = q_rshift64(i_q24 * (int64_t)c->code_per_a_q12, 36U);
-    return (uint16_t)q_clamp64(code, 0, 4095);
+    if (p_q22 >= c->p_fs_q22) {
+        return 4095U;
+    }
+    /* code = sqrt(P / Rnom) * 4095 / I_fs, i.e. code^2 = P * (4095/I_fs)^2
+     * / Rnom. Below full scale code^2 < 4095^2 < 2^24, so code^2 in Q8
+     * fits 32 bits and a 32-bit square root gives the code in Q4:
+     * P (Q22) * C (Q16) = Q38, >> 30 -> Q8; P_fs * C = 4095^2 * 2^38 < 2^63. */
+    const uint32_t code2_q8 =
+        (uint32_t)q_rshift64((int64_t)p_q22 * c->code2_per_w_q16, 30U);
+    const uint32_t code_q4 = q_isqrt32(code2_q8);
+    return (uint16_t)q_min((int32_t)((code_q4 + 8U) >> 4), 4095);
 }
 
 int32_t ctl_cal_code_current(const ctl_cal_coef_t *c, uint16_t code)

@@ -19,8 +19,9 @@ int32_t ctl_cal_voltage(const ctl_cal_coef_t *c, unsigned ch, uint16_t code);
 /* Encoder: (count - zero) * 360 / cpr -> Q22 degrees. */
 int32_t ctl_cal_angle(const ctl_cal_coef_t *c, int32_t count);
 
-/* Power (Q22 W, >= 0) -> DAC code for I = sqrt(P / Rnom), rounded and
- * clipped to the 12-bit range. */
+/* Power (Q22 W, >= 0) -> DAC code for I = sqrt(P / Rnom), rounded (the
+ * square root is taken in Q4, so the code is within 0.5 + 1/16 of exact)
+ * and clipped to the 12-bit range. */
 uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22);
 
 /* DAC code -> the current the amplifier delivers, Q24 A. */

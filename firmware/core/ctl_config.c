@@ -116,6 +116,10 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     c.cal.a_per_code_q32 = s_q(fs / 4095.0, 32U);
     c.cal.code_per_a_q12 = s_q(4095.0 / fs, 12U);
     c.cal.inv_rnom_q32 = s_q(1.0 / P(DRIVE_RNOM), 32U);
+    c.cal.code2_per_w_q16 =
+        llround(4095.0 * 4095.0 / (fs * fs * P(DRIVE_RNOM)) * 65536.0);
+    const double p_fs = fs * fs * P(DRIVE_RNOM);
+    c.cal.p_fs_q22 = s_fits(p_fs, 22U) ? s_q(p_fs, 22U) : INT32_MAX;
 
     *cfg = c;
     return PRM_OK;

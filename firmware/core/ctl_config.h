@@ -25,6 +25,8 @@ typedef struct {
     int32_t a_per_code_q32;     /* A per DAC code, Q32 */
     int32_t code_per_a_q12;     /* DAC codes per A, Q12 (40950 at 0.1 A FS fits) */
     int32_t inv_rnom_q32;       /* 1 / Rnom, 1/ohm, Q32 */
+    int64_t code2_per_w_q16;    /* (4095 / I_fs)^2 / Rnom, codes^2 per W, Q16 */
+    int32_t p_fs_q22;           /* power at DAC full scale, I_fs^2 Rnom, W */
 } ctl_cal_coef_t;
 
 typedef struct {

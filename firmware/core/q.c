@@ -23,6 +23,26 @@ uint32_t q_isqrt64(uint64_t x)
     return (uint32_t)res;
 }
 
+uint32_t q_isqrt32(uint32_t x)
+{
+    uint32_t res = 0U;
+    if (x == 0U) {
+        return 0U;
+    }
+    const unsigned top = 31U - (unsigned)__builtin_clz(x);
+    uint32_t bit = (uint32_t)1 << (top & ~1U);
+    while (bit != 0U) {
+        if (x >= res + bit) {
+            x -= res + bit;
+            res = (res >> 1) + bit;
+        } else {
+            res >>= 1;
+        }
+        bit >>= 2;
+    }
+    return res;
+}
+
 int32_t q_div_round(int64_t a, int64_t b)
 {
     if (b == 0) {

@@ -120,6 +120,9 @@ static inline int64_t q_lshift64(int64_t x, unsigned sh)
  * Bit-by-bit method, 32 iterations, no division; negative input gives 0. */
 uint32_t q_isqrt64(uint64_t x);
 
+/* The same for 32-bit values: 16 iterations of single-word operations. */
+uint32_t q_isqrt32(uint32_t x);
+
 /* Rounded division a / b of 64-bit values, saturated to int32; b == 0 gives
  * the saturated sign of a (callers treat that as "no measurement"). */
 int32_t q_div_round(int64_t a, int64_t b);

@@ -126,10 +126,11 @@ static void test_angle(void **state)
 
 /* Power -> code: code = sqrt(P / Rnom) / FS * 4095, rounded. Tolerance
  * against that exact value, DAC_TOL: 0.5 code (the 12-bit rounding) +
- * current error (isqrt floor and the Q48 rounding: < 1.5 * 2^-24 A, times
- * 4095/0.8 codes/A = 4.6e-4 code) + inv_rnom Q32 rounding (relative 1e-8)
- * + code_per_a Q16 rounding (0.5*2^-16 * 0.8 A = 6e-6 code): < 0.5005. */
-#define DAC_TOL 0.5005
+ * the Q4 square root's floor (< 1/16 code) + the Q8 rounding of code^2
+ * (0.5 * 2^-8 code^2, i.e. < 2^-9 / (2 code) code for code >= 1) + the
+ * Q16 rounding of the codes^2-per-W coefficient (relative 2^-17 / 2.9e5,
+ * negligible): < 0.5 + 0.0625 + 0.001 = 0.5635. */
+#define DAC_TOL 0.5635
 
 static double s_code_exact(double p_w, double fs)
 {
