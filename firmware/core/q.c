@@ -1,28 +1,8 @@
 /* Fixed-point helpers that are too large to inline (see q.h). */
 #include "q.h"
 
-uint32_t q_isqrt64(uint64_t x)
-{
-    uint64_t res = 0U;
-    if (x == 0U) {
-        return 0U;
-    }
-    /* Start at the highest even bit position not above x's top bit. */
-    const unsigned top = 63U - (unsigned)__builtin_clzll(x);
-    uint64_t bit = (uint64_t)1 << (top & ~1U);
-
-    while (bit != 0U) {
-        if (x >= res + bit) {
-            x -= res + bit;
-            res = (res >> 1) + bit;
-        } else {
-            res >>= 1;
-        }
-        bit >>= 2;
-    }
-    return (uint32_t)res;
-}
-
+/* Integer square root: the bit-by-bit method (one result bit per pass,
+ * no division), starting at the highest even bit not above x's top bit. */
 uint32_t q_isqrt32(uint32_t x)
 {
     uint32_t res = 0U;

@@ -116,11 +116,8 @@ static inline int64_t q_lshift64(int64_t x, unsigned sh)
     return x * ((int64_t)1 << sh);
 }
 
-/* Integer square root of a non-negative 64-bit value: floor(sqrt(x)).
- * Bit-by-bit method, 32 iterations, no division; negative input gives 0. */
-uint32_t q_isqrt64(uint64_t x);
-
-/* The same for 32-bit values: 16 iterations of single-word operations. */
+/* Integer square root: floor(sqrt(x)), at most 16 passes of single-word
+ * operations (cheap on a Cortex-M4), no division. */
 uint32_t q_isqrt32(uint32_t x);
 
 /* Rounded division a / b of 64-bit values, saturated to int32; b == 0 gives

@@ -246,31 +246,24 @@ static int is_floor_sqrt(uint64_t x, uint32_t r)
 static void test_isqrt_edges(void **state)
 {
     (void)state;
-    assert_int_equal(q_isqrt64(0U), 0U);
-    assert_int_equal(q_isqrt64(1U), 1U);
-    assert_int_equal(q_isqrt64(2U), 1U);
-    assert_int_equal(q_isqrt64(3U), 1U);
-    assert_int_equal(q_isqrt64(4U), 2U);
-    assert_int_equal(q_isqrt64(UINT64_MAX), UINT32_MAX);
-    const uint64_t m = (uint64_t)UINT32_MAX * UINT32_MAX; /* (2^32-1)^2 */
-    assert_int_equal(q_isqrt64(m), UINT32_MAX);
-    assert_int_equal(q_isqrt64(m - 1U), UINT32_MAX - 1U);
-    assert_int_equal(q_isqrt64((uint64_t)1 << 62), 1U << 31);
-    assert_int_equal(q_isqrt64(((uint64_t)1 << 62) - 1U), (1U << 31) - 1U);
-    assert_int_equal(q_isqrt64((uint64_t)1 << 63), 3037000499U);
-    /* Perfect squares k^2 and their neighbours, k across the range. */
-    for (uint64_t k = 1U; k < ((uint64_t)1 << 32); k = k * 3U + 1U) {
-        const uint64_t sq = k * k;
-        assert_int_equal(q_isqrt64(sq), k);
-        assert_int_equal(q_isqrt64(sq - 1U), k - 1U);
-        if (k < UINT32_MAX) {
-            assert_int_equal(q_isqrt64(sq + 2U * k), k); /* (k+1)^2 - 1 */
-        }
-    }
-    for (uint64_t k = 0U; k <= 70000U; ++k) {
-        assert_int_equal(q_isqrt64(k * k), k);
-        if (k > 0U) {
-            assert_int_equal(q_isqrt64(k * k - 1U), k - 1U);
+    assert_int_equal(q_isqrt32(0U), 0U);
+    assert_int_equal(q_isqrt32(1U), 1U);
+    assert_int_equal(q_isqrt32(2U), 1U);
+    assert_int_equal(q_isqrt32(3U), 1U);
+    assert_int_equal(q_isqrt32(4U), 2U);
+    assert_int_equal(q_isqrt32(UINT32_MAX), 65535U);
+    assert_int_equal(q_isqrt32(65535U * 65535U), 65535U);
+    assert_int_equal(q_isqrt32(65535U * 65535U - 1U), 65534U);
+    assert_int_equal(q_isqrt32(1U << 30), 1U << 15);
+    assert_int_equal(q_isqrt32((1U << 30) - 1U), (1U << 15) - 1U);
+    assert_int_equal(q_isqrt32(1U << 31), 46340U);
+    /* Every perfect square k^2 and its neighbours. */
+    for (uint32_t k = 1U; k <= 65535U; ++k) {
+        const uint32_t sq = k * k;
+        assert_int_equal(q_isqrt32(sq), k);
+        assert_int_equal(q_isqrt32(sq - 1U), k - 1U);
+        if (k < 65535U) {
+            assert_int_equal(q_isqrt32(sq + 2U * k), k); /* (k+1)^2 - 1 */
         }
     }
 }
@@ -280,11 +273,11 @@ static void test_isqrt_random_floor(void **state)
     (void)state;
     uint64_t seed = 42U;
     for (int i = 0; i < 200000; ++i) {
-        const unsigned bits = 1U + (unsigned)(tu_rand(&seed) % 64U);
-        const uint64_t x = tu_rand(&seed) >> (64U - bits);
-        const uint32_t r = q_isqrt64(x);
+        const unsigned bits = 1U + (unsigned)(tu_rand(&seed) % 32U);
+        const uint32_t x = (uint32_t)(tu_rand(&seed) >> (64U - bits));
+        const uint32_t r = q_isqrt32(x);
         if (!is_floor_sqrt(x, r)) {
-            print_error("isqrt(%" PRIu64 ") = %u\n", x, r);
+            print_error("isqrt(%u) = %u\n", x, r);
             fail();
         }
     }

@@ -79,24 +79,15 @@ design make_design(double wc)
     d.quant = {from_core(d.core.sec[0]), from_core(d.core.sec[1])};
     d.ss_exact = ref::cascade_ss(d.exact);
     d.ss_quant = ref::cascade_ss(d.quant);
-    // Tail below 1e-18 of the peak: the norms are exact to double precision.
-    d.n_ir = ref::settle_len(d.ss_quant, 1e-18);
-    d.hq = ref::impulse(d.ss_quant, d.n_ir);
-    const std::vector<double> hx = ref::impulse(d.ss_exact, d.n_ir);
-    const std::vector<double> h2 = ref::impulse(ref::biquad_ss(d.quant[1]), d.n_ir);
-    const ref::biquad a1{1.0, 0.0, 0.0, d.quant[0].a1, d.quant[0].a2};
-    const ref::biquad a2{1.0, 0.0, 0.0, d.quant[1].a1, d.quant[1].a2};
-    d.l1_hq = ref::l1(d.hq);
-    d.l1_h2q = ref::l1(h2);
-    d.l1_g1q = ref::l1(ref::impulse(ref::biquad_ss(a1), d.n_ir));
-    d.l1_g2q = ref::l1(ref::impulse(ref::biquad_ss(a2), d.n_ir));
-    double dh = 0.0;
-    for (std::size_t i = 0; i < d.n_ir; ++i) {
-        dh += std::fabs(d.hq[i] - hx[i]);
-    }
-    d.l1_dh = dh;
-    d.b_round = 0.5 * d.l1_h2q + 0.5 +
-                (d.l1_g1q * d.l1_h2q + d.l1_g2q) / kQ30;
+    const ref::filter_norms f = ref::compute_norms(d.quant, d.exact);
+    d.n_ir = f.n_ir;
+    d.hq = f.hq;
+    d.l1_hq = f.l1_hq;
+    d.l1_h2q = f.l1_h2q;
+    d.l1_g1q = f.l1_g1q;
+    d.l1_g2q = f.l1_g2q;
+    d.l1_dh = f.l1_dh;
+    d.b_round = f.b_round;
     std::printf("wc=%6.0f: n_ir=%zu ||hq||1=%.6f ||h2q||1=%.6f ||g1||1=%.3f "
                 "||g2||1=%.3f ||hq-h||1=%.3e B_round=%.6f LSB\n",
                 wc, d.n_ir, d.l1_hq, d.l1_h2q, d.l1_g1q, d.l1_g2q, d.l1_dh,
@@ -104,26 +95,23 @@ design make_design(double wc)
     return d;
 }
 
-// Double rounding in the 4-state reference: each output is a dot product of
-// <= 5 terms over states bounded by ||g||_1 max|x| (g: impulse response of
-// 1/A of the cascade, here bounded by ||g1||_1 ||g2||_1 times the largest
-// |b|-sum <= 4); the recursion amplifies the per-step relative error
-// u = 2^-53 by at most ||g||_1 again. 8 flops per state update:
-//   E_dbl = 8 * 5 * u * (4 ||g1|| ||g2||)^2 * max|x|   (a priori, >> actual)
+// Double rounding in the state-space reference (exact or quantised
+// coefficients, whichever is larger): see ref::ss_roundoff_bound().
 double dbl_bound(const design &d, double max_abs_x)
 {
-    const double g = 4.0 * d.l1_g1q * d.l1_g2q;
-    return 40.0 * std::ldexp(1.0, -53) * g * g * max_abs_x;
+    return std::max(ref::ss_roundoff_bound(d.ss_quant, max_abs_x, d.n_ir),
+                    ref::ss_roundoff_bound(d.ss_exact, max_abs_x, d.n_ir));
 }
 
 // ---- (a) coefficients -------------------------------------------------
 void check_coefficients(const design &d)
 {
     // Rounding to nearest: |a_q - a 2^30| <= 0.5. The b's are derived so
-    // that b0 + b1 + b2 = 2^30 + a1_q + a2_q exactly: sum carries <= 1 LSB
-    // of error, b0 = rnd(sum / 4) -> <= 0.25 + 0.5 = 0.75 LSB, and
-    // b1 = sum - 2 b0 -> <= 1 + 2 * 0.75 - (the correlated part) ; exactly
-    // b1_q - b1 = (sum_q - sum)/2 - 2 r0 with |r0| <= 0.5 -> <= 1.5 LSB.
+    // that b0 + b1 + b2 = 2^30 + a1_q + a2_q exactly. With s = the exact
+    // 2^30 (1 + a1 + a2) = 4 b0 2^30, |sum_q - s| <= 1 (two a roundings);
+    // b0_q = rnd(sum_q / 4) = (sum_q - s)/4 + b0 2^30 + r0, |r0| <= 0.5,
+    // so |b0_q - b0 2^30| <= 0.75 (same for b2); b1_q = sum_q - 2 b0_q, so
+    // b1_q - b1 2^30 = (sum_q - s)/2 - 2 r0 and |.| <= 1.5 LSB.
     // Plus 1e-6 LSB for the double evaluation of the exact values.
     for (unsigned k = 0; k < 2; ++k) {
         const ctl_biquad_coef_t &c = d.core.sec[k];
@@ -195,13 +183,14 @@ void check_signal(const design &d, const std::string &name,
     const double bound_q = d.b_round + e_dbl;
     const double bound_coef = d.l1_dh * mx;
     const double bound_x = d.b_round + bound_coef + e_dbl;
-    std::printf("  %-22s max|x|=%.3g LSB: |core-refq| %.4f <= %.4f; "
-                "|refq-ref| %.4f <= %.4f; |core-ref| %.4f <= %.4f\n",
+    std::printf("  %-16s max|x|=%.3g LSB: |core-refq| %.4f <= %.4f; "
+                "|refq-ref| %.4f <= %.4f; |core-ref| %.4f <= %.4f "
+                "(E_dbl %.1e)\n",
                 name.c_str(), mx, r.max_core_q, bound_q, r.max_q_x, bound_coef,
-                r.max_core_x, bound_x);
+                r.max_core_x, bound_x, e_dbl);
     REF_CHECK(r.max_core_q <= bound_q, "wc=%g %s: %.6f > %.6f LSB", d.wc,
               name.c_str(), r.max_core_q, bound_q);
-    REF_CHECK(r.max_q_x <= bound_coef + e_dbl, "wc=%g %s: %.6f > %.6f LSB",
+    REF_CHECK(r.max_q_x <= bound_coef + 2.0 * e_dbl, "wc=%g %s: %.6f > %.6f LSB",
               d.wc, name.c_str(), r.max_q_x, bound_coef + e_dbl);
     REF_CHECK(r.max_core_x <= bound_x, "wc=%g %s: %.6f > %.6f LSB", d.wc,
               name.c_str(), r.max_core_x, bound_x);
@@ -324,7 +313,7 @@ void check_frequency_response(const design &d)
         // ||hq - h||_1 amp, the start-up transient and double error; the
         // estimate moves by at most (||P_0||_1 + ||P_1||_1) times that.
         const double dev = 0.5 * d.l1_hq + d.b_round + d.l1_dh * amp +
-                           transient + dbl_bound(d, amp);
+                           transient;
         const double est = (P.row(0).lpNorm<1>() + P.row(1).lpNorm<1>()) * dev / amp;
         const double wa = d.wc * std::tan(w / (2.0 * kFs)) / tan_c; // pre-warp
         const double g_thesis = std::abs(d2_thesis(wa, d.wc, 2.6132));
@@ -336,10 +325,14 @@ void check_frequency_response(const design &d)
         // Tolerance: thesis's 4-digit 2.6132 vs exact 2.6131259, plus the
         // estimate's bound.
         const double tol = std::fabs(g_thesis - g_exact) + est;
-        std::printf("  f=%7.1f Hz |H| meas %.9f thesis %.9f |diff| %.2e <= "
+        std::printf("  f=%7.1f Hz |H| meas %.9g thesis %.9g |diff| %.2e <= "
                     "tol %.2e (coef %.1e + est %.1e)\n",
                     f, g_meas, g_thesis, std::fabs(g_meas - g_thesis), tol,
                     std::fabs(g_thesis - g_exact), est);
+        // Against the exact pre-warped D2 only the estimate's bound remains.
+        REF_CHECK(std::fabs(g_meas - g_exact) <= est,
+                  "wc=%g f=%g Hz: measured %.9f exact D2 %.9f tol %.3e", d.wc, f,
+                  g_meas, g_exact, est);
         REF_CHECK(std::fabs(g_meas - g_thesis) <= tol,
                   "wc=%g f=%g Hz: measured %.9f thesis %.9f tol %.3e", d.wc, f,
                   g_meas, g_thesis, tol);

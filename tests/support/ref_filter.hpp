@@ -162,6 +162,41 @@ inline double l1(const std::vector<double> &h)
     return s;
 }
 
+// A-priori bound on the double rounding error of ss_sim::step() for inputs
+// |u| <= max_u (standard first-order model, u = 2^-53):
+//   x^[n+1] = A x^ + B u + delta,  |delta_i| <= g_m (|A||x| + |B||u|)_i
+//   y^ = C x^ + D u + eta,         |eta|     <= g_m (|C||x| + |D||u|)
+// with g_m = m u / (1 - m u), m = terms per dot product (states + 1); the
+// state is bounded by xmax_i = sum_k |(A^k B)_i| max_u, and an injected
+// delta reaches y through C A^j, so
+//   |y^ - y| <= sum_j sum_i |(C A^j)_i| dmax_i + emax.
+// The sums run over n terms (n chosen so that the tails are negligible).
+inline double ss_roundoff_bound(const state_space &m, double max_u,
+                                std::size_t n)
+{
+    const Eigen::Index ns = m.A.rows();
+    const double u = std::ldexp(1.0, -53);
+    const double mt = static_cast<double>(ns + 1);
+    const double g = mt * u / (1.0 - mt * u);
+    Eigen::VectorXd xmax = Eigen::VectorXd::Zero(ns);
+    Eigen::VectorXd akb = m.B;
+    Eigen::RowVectorXd cak = m.C;
+    Eigen::RowVectorXd gain = Eigen::RowVectorXd::Zero(ns);
+    for (std::size_t k = 0; k < n; ++k) {
+        xmax += akb.cwiseAbs();
+        gain += cak.cwiseAbs();
+        akb = m.A * akb;
+        cak = cak * m.A;
+    }
+    xmax *= max_u;
+    const Eigen::VectorXd dmax =
+        g * (m.A.cwiseAbs() * xmax + m.B.cwiseAbs() * max_u);
+    const double emax =
+        g * (m.C.cwiseAbs().dot(xmax) + std::fabs(m.D) * max_u);
+    // 1 % allowance for the second-order terms (error in x^ itself).
+    return 1.01 * (gain.dot(dmax) + emax);
+}
+
 // Spectral radius of A (largest pole modulus), for choosing lengths.
 inline double pole_radius(const state_space &m)
 {
@@ -181,6 +216,45 @@ inline std::size_t settle_len(const state_space &m, double tol)
     const double r = pole_radius(m);
     const double n = std::log(tol) / std::log(r);
     return static_cast<std::size_t>(std::ceil(2.0 * n)) + 64U;
+}
+
+// Norms that the fixed-point filter's error bound is made of (see
+// tests/reference/test_filter.cpp for the derivation):
+//   B_round = 0.5 ||h2q||_1 + 0.5 + 2^-30 (||g1q||_1 ||h2q||_1 + ||g2q||_1)
+// is the bound on |y_core - Hq x| in output LSB for the two-section
+// error-feedback cascade, and ||hq - h||_1 the coefficient-quantisation
+// gain (times max|x|).
+struct filter_norms {
+    std::size_t n_ir = 0;
+    double l1_hq = 0, l1_h2q = 0, l1_g1q = 0, l1_g2q = 0, l1_dh = 0;
+    double b_round = 0;
+    std::vector<double> hq;
+};
+
+inline filter_norms compute_norms(const std::array<biquad, 2> &quant,
+                                  const std::array<biquad, 2> &exact)
+{
+    filter_norms f;
+    const state_space sq = cascade_ss(quant);
+    const state_space sx = cascade_ss(exact);
+    // Tail below 1e-18 of the peak: the norms are exact to double precision.
+    f.n_ir = settle_len(sq, 1e-18);
+    f.hq = impulse(sq, f.n_ir);
+    const std::vector<double> hx = impulse(sx, f.n_ir);
+    const biquad a1{1.0, 0.0, 0.0, quant[0].a1, quant[0].a2};
+    const biquad a2{1.0, 0.0, 0.0, quant[1].a1, quant[1].a2};
+    f.l1_hq = l1(f.hq);
+    f.l1_h2q = l1(impulse(biquad_ss(quant[1]), f.n_ir));
+    f.l1_g1q = l1(impulse(biquad_ss(a1), f.n_ir));
+    f.l1_g2q = l1(impulse(biquad_ss(a2), f.n_ir));
+    double dh = 0.0;
+    for (std::size_t i = 0; i < f.n_ir; ++i) {
+        dh += std::fabs(f.hq[i] - hx[i]);
+    }
+    f.l1_dh = dh;
+    f.b_round = 0.5 * f.l1_h2q + 0.5 +
+                (f.l1_g1q * f.l1_h2q + f.l1_g2q) * std::ldexp(1.0, -30);
+    return f;
 }
 
 // Transposed-direct-form-II biquad state in double: the reference used for
