@@ -121,6 +121,33 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     const double p_fs = fs * fs * P(DRIVE_RNOM);
     c.cal.p_fs_q22 = s_fits(p_fs, 22U) ? s_q(p_fs, 22U) : INT32_MAX;
 
+    /* Supervisor (sup_supervisor.h); the durations become tick counts. */
+    if (!(P(SUP_VSUP_MIN) <= P(SUP_VSUP_MAX))) {
+        FAIL(SUP_VSUP_MIN);
+    }
+    if (!(P(SUP_R_SHORT) < P(SUP_R_OPEN))) {
+        FAIL(SUP_R_SHORT);
+    }
+    c.sup.fover_q22 = c.fover_q22;
+    c.sup.lc_jump_q22 = s_q(P(SUP_LC_JUMP), 22U);
+    c.sup.stale_ticks = (uint16_t)P(SUP_STALE);
+    c.sup.stuck_ticks = (uint16_t)P(SUP_STUCK);
+    c.sup.enc_max_step = (int32_t)P(SUP_ENC_STEP);
+    c.sup.wire_ticks = (uint16_t)P(SUP_WIRE_TICKS);
+    c.sup.r_open_q16 = s_q(P(SUP_R_OPEN), 16U);
+    c.sup.r_short_q16 = s_q(P(SUP_R_SHORT), 16U);
+    c.sup.r_hot_q16 = c.rapid.rt_q16;
+    c.sup.p_hot_q22 = s_q(P(SUP_P_HOT), 22U);
+    c.sup.hot_ticks = (uint32_t)lround(P(SUP_HOT_S) * rate);
+    c.sup.p_resp_q22 = s_q(P(SUP_P_RESP), 22U);
+    c.sup.f_resp_q22 = s_q(P(SUP_F_RESP), 22U);
+    c.sup.resp_ticks = (uint32_t)lround(P(SUP_RESP_S) * rate);
+    c.sup.keepalive_ticks = (uint32_t)lround(P(SUP_KEEPALIVE_S) * rate);
+    c.sup.vsup_min_q16 = s_q(P(SUP_VSUP_MIN), 16U);
+    c.sup.vsup_max_q16 = s_q(P(SUP_VSUP_MAX), 16U);
+    c.sup.vsup_gain_q32 = s_q(P(CAL_VSUP_GAIN), 32U);
+    c.sup.boot_ticks = (uint16_t)P(SUP_BOOT_TICKS);
+
     *cfg = c;
     return PRM_OK;
 }

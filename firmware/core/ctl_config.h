@@ -15,6 +15,7 @@
 #include "ctl_pid.h"
 #include "ctl_rapid.h"
 #include "ctl_softsat.h"
+#include "sup_supervisor.h"
 
 typedef struct {
     int32_t lc_off[2];          /* load-cell zero, ADC code */
@@ -38,6 +39,7 @@ typedef struct {
     ctl_antioverload_coef_t antioverload;
     ctl_rapid_coef_t rapid;
     ctl_cal_coef_t cal;
+    sup_cfg_t sup;
     int32_t single_pmax_q22;
     int32_t pos_fmax_q22;
     int32_t fover_q22;

@@ -90,7 +90,41 @@
     X(CAL_ENC_ZERO, "cal.enc_zero", "count", 0.0f, -1.0e6f, 1.0e6f, 1,          \
       "encoder count at the pendulum's rest position")                         \
     X(CAL_ENC_CPR, "cal.enc_cpr", "count/rev", 8192.0f, 256.0f, 1.0e6f, 1,        \
-      "encoder counts per pulley revolution")
+      "encoder counts per pulley revolution")                                   \
+    X(SUP_LC_JUMP, "sup.lc_jump", "N", 1.0f, 0.05f, 9.0f, 0,                    \
+      "a rail code reached from more than this below sup.fover is an open")     \
+    X(SUP_STALE, "sup.stale_ticks", "tick", 3.0f, 1.0f, 1000.0f, 1,             \
+      "consecutive stale-ADC ticks before the adc_stale fault")                 \
+    X(SUP_STUCK, "sup.stuck_ticks", "tick", 500.0f, 0.0f, 60000.0f, 1,          \
+      "ticks of frozen ADC codes while the DAC moves (0 disables)")             \
+    X(SUP_ENC_STEP, "sup.enc_max_step", "count", 40.0f, 1.0f, 10000.0f, 1,      \
+      "largest plausible encoder step per tick (40: 8800 deg/s)")              \
+    X(SUP_WIRE_TICKS, "sup.wire_ticks", "tick", 5.0f, 1.0f, 1000.0f, 1,         \
+      "debounce of the wire open/short and supply checks")                      \
+    X(SUP_R_OPEN, "sup.r_open", "ohm", 360.0f, 10.0f, 30000.0f, 0,              \
+      "R = V/I above this is an open wire (4 x Rnom)")                          \
+    X(SUP_R_SHORT, "sup.r_short", "ohm", 22.5f, 0.1f, 1000.0f, 0,               \
+      "R = V/I below this is a shorted wire (Rnom / 4)")                        \
+    X(SUP_P_HOT, "sup.p_hot", "W", 2.92f, 0.1f, 57.6f, 0,                       \
+      "over-temperature: power held while R < rapid.rt (0.18 A, table 6.1)")    \
+    X(SUP_HOT_S, "sup.hot_s", "s", 0.5f, 0.001f, 60.0f, 0,                      \
+      "over-temperature: how long R < rapid.rt at >= sup.p_hot")                \
+    X(SUP_P_RESP, "sup.p_resp", "W", 1.0f, 0.01f, 57.6f, 0,                     \
+      "no-response check: heating power that must produce force")              \
+    X(SUP_F_RESP, "sup.f_resp", "N", 0.05f, 0.0f, 5.0f, 0,                      \
+      "no-response check: force below which a heated wire is broken")          \
+    X(SUP_RESP_S, "sup.resp_s", "s", 1.0f, 0.01f, 60.0f, 0,                     \
+      "no-response check: heating time at >= sup.p_resp")                       \
+    X(SUP_KEEPALIVE_S, "sup.keepalive_s", "s", 0.0f, 0.0f, 600.0f, 0,           \
+      "keepalive timeout, latched until cleared (0 disables)")                  \
+    X(SUP_VSUP_MIN, "sup.vsup_min", "V", 0.0f, 0.0f, 100.0f, 0,                 \
+      "supply window low end (min = max = 0: supply not measured)")            \
+    X(SUP_VSUP_MAX, "sup.vsup_max", "V", 0.0f, 0.0f, 100.0f, 0,                 \
+      "supply window high end")                                                 \
+    X(CAL_VSUP_GAIN, "cal.vsup_gain", "V/code", 1.0e-3f, 1e-6f, 0.01f, 0,       \
+      "supply sense: volts per ADC code")                                       \
+    X(SUP_BOOT_TICKS, "sup.boot_ticks", "tick", 50.0f, 1.0f, 10000.0f, 1,       \
+      "ticks in boot (filters priming) before requests are taken")
 
 #define CTL_PARAM_ENUM(id, key, unit, def, lo, hi, integer, help) CTL_P_##id,
 typedef enum { CTL_PARAM_TABLE(CTL_PARAM_ENUM) CTL_P_COUNT } ctl_param_id_t;

@@ -1,0 +1,288 @@
+/* The safety supervisor (sup_supervisor.c) on its own: states, every
+ * fault detected within its stated bound, output cut in the detecting
+ * tick, no automatic re-arm, clear only once the cause has gone. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "ctl_config.h"
+#include "sup_supervisor.h"
+
+#define Q22(x) ((int32_t)((x) * 4194304.0))
+#define Q16(x) ((int32_t)((x) * 65536.0))
+
+typedef struct {
+    ctl_cfg_t cfg;
+    sup_t s;
+    sup_in_t in;
+    uint8_t seq;
+} s_rig_t;
+
+/* A healthy running pair: 1 N on each wire, 0.5 W, R = 90 ohm, live codes. */
+static void s_rig(s_rig_t *r)
+{
+    ctl_params_t p;
+    ctl_params_defaults(&p);
+    int bad = -1;
+    assert_int_equal(ctl_config_compile(&p, &r->cfg, &bad), PRM_OK);
+    sup_init(&r->s, 0U);
+    memset(&r->in, 0, sizeof r->in);
+    for (int ch = 0; ch < 2; ++ch) {
+        r->in.lc_code[ch] = 32768U + 3641U; /* ~1 N */
+        r->in.f_raw_q22[ch] = Q22(1.0);
+        r->in.f_filt_q22[ch] = Q22(1.0);
+        r->in.r_fresh_q16[ch] = Q16(90.0);
+        r->in.p_prev_q22[ch] = Q22(0.5);
+        r->in.v_code[ch] = 4000U;
+        r->in.dac_prev[ch] = 380U;
+    }
+    r->in.mode_active = 1U;
+    r->seq = 0U;
+}
+
+static uint8_t s_tick(s_rig_t *r)
+{
+    /* Live ADC: the low bit of every code toggles, as a 16-bit converter's
+     * noise does, so the stuck check sees fresh data. */
+    for (int ch = 0; ch < 2; ++ch) {
+        if (r->in.lc_code[ch] != 0U && r->in.lc_code[ch] != 0xFFFFU) {
+            r->in.lc_code[ch] ^= 1U;
+        }
+        r->in.v_code[ch] ^= 1U;
+    }
+    return isr_sup_step(&r->s, &r->cfg.sup, &r->in);
+}
+
+static void s_request(s_rig_t *r, uint8_t req)
+{
+    r->in.req = req;
+    r->in.req_seq = ++r->seq;
+}
+
+/* Boot, arm, run. */
+static void s_run(s_rig_t *r)
+{
+    for (unsigned i = 0; i < r->cfg.sup.boot_ticks; ++i) {
+        assert_int_equal(s_tick(r), 0);
+    }
+    assert_int_equal(r->s.state, SUP_DISARMED);
+    s_request(r, SUP_REQ_ARM);
+    assert_int_equal(s_tick(r), 1);
+    assert_int_equal(r->s.state, SUP_RUNNING);
+}
+
+static void test_states(void **state)
+{
+    (void)state;
+    s_rig_t r;
+    s_rig(&r);
+    /* An arm request during boot waits for the end of boot (the first tick
+     * only adopts the request sequence). */
+    assert_int_equal(s_tick(&r), 0);
+    s_request(&r, SUP_REQ_ARM);
+    for (unsigned i = 0; i + 2 < r.cfg.sup.boot_ticks; ++i) {
+        assert_int_equal(s_tick(&r), 0);
+        assert_int_equal(r.s.state, SUP_BOOT);
+    }
+    assert_int_equal(s_tick(&r), 1);
+    assert_int_equal(r.s.state, SUP_RUNNING);
+    r.in.mode_active = 0U;
+    assert_int_equal(s_tick(&r), 0);
+    assert_int_equal(r.s.state, SUP_ARMED);
+    s_request(&r, SUP_REQ_DISARM);
+    r.in.mode_active = 1U;
+    assert_int_equal(s_tick(&r), 0);
+    assert_int_equal(r.s.state, SUP_DISARMED);
+    /* Repeating the same request (same seq) does nothing. */
+    assert_int_equal(s_tick(&r), 0);
+    assert_int_equal(r.s.state, SUP_DISARMED);
+}
+
+typedef struct {
+    sup_fault_t code;
+    unsigned bound;     /* detection bound in ticks after the cause starts */
+    void (*cause)(s_rig_t *);
+    void (*heal)(s_rig_t *);
+} s_case_t;
+
+static void c_overforce(s_rig_t *r) { r->in.f_raw_q22[1] = Q22(9.0); }
+static void h_overforce(s_rig_t *r) { r->in.f_raw_q22[1] = Q22(1.0); }
+static void c_lc_open(s_rig_t *r) { r->in.lc_code[0] = 0xFFFFU; }
+static void h_lc_open(s_rig_t *r) { r->in.lc_code[0] = 32768U + 3641U; }
+static void c_lc_short(s_rig_t *r) { r->in.lc_code[1] = 0U; }
+static void h_lc_short(s_rig_t *r) { r->in.lc_code[1] = 32768U + 3641U; }
+static void c_stale(s_rig_t *r) { r->in.status |= SUP_ST_ADC_STALE; }
+static void h_stale(s_rig_t *r) { r->in.status &= (uint8_t)~SUP_ST_ADC_STALE; }
+static void c_enc(s_rig_t *r) { r->in.enc_count += 1000; }
+static void h_none(s_rig_t *r) { (void)r; }
+static void c_wire_open(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(2000.0); }
+static void h_wire(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(90.0); r->in.r_fresh_q16[1] = Q16(90.0); }
+static void c_wire_short(s_rig_t *r) { r->in.r_fresh_q16[1] = Q16(5.0); }
+static void c_overtemp(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(82.0); r->in.p_prev_q22[0] = Q22(3.5); }
+static void h_overtemp(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(90.0); r->in.p_prev_q22[0] = Q22(0.5); }
+static void c_noresp(s_rig_t *r) { r->in.p_prev_q22[1] = Q22(2.0); r->in.f_filt_q22[1] = Q22(0.0); }
+static void h_noresp(s_rig_t *r) { r->in.p_prev_q22[1] = Q22(0.5); r->in.f_filt_q22[1] = Q22(1.0); }
+static void c_limit(s_rig_t *r) { r->in.din |= SUP_DIN_LIMIT_HI; }
+static void h_limit(s_rig_t *r) { r->in.din = 0U; }
+static void c_estop(s_rig_t *r) { r->in.din |= SUP_DIN_ESTOP; }
+static void c_busoff(s_rig_t *r) { r->in.link |= SUP_LINK_BUS_OFF; }
+static void h_busoff(s_rig_t *r) { r->in.link = 0U; }
+static void c_overrun(s_rig_t *r) { r->in.status |= SUP_ST_ISR_OVERRUN; }
+static void h_overrun(s_rig_t *r) { r->in.status &= (uint8_t)~SUP_ST_ISR_OVERRUN; }
+
+static void s_check_case(const s_case_t *k)
+{
+    s_rig_t r;
+    s_rig(&r);
+    s_run(&r);
+    k->cause(&r);
+    unsigned t = 0;
+    uint8_t out = 1;
+    while (out != 0U && t < k->bound + 10U) {
+        out = s_tick(&r);
+        ++t;
+    }
+    /* Detected within the bound, and the output is cut in that very tick. */
+    printf("%-16s detected after %u tick(s), bound %u\n", sup_fault_name(k->code), t, k->bound);
+    assert_int_equal(out, 0);
+    assert_true(t <= k->bound);
+    assert_int_equal(r.s.first_fault, k->code);
+    assert_int_equal(r.s.counter[k->code], 1);
+    assert_true(r.s.state == SUP_FAULT || r.s.state == SUP_ESTOP);
+    /* Latched: still off after the cause has gone, no automatic re-arm. */
+    k->heal(&r);
+    for (int i = 0; i < 20; ++i) {
+        assert_int_equal(s_tick(&r), 0);
+    }
+    /* Clear works once the cause has gone and leaves the board disarmed. */
+    s_request(&r, SUP_REQ_CLEAR);
+    assert_int_equal(s_tick(&r), 0);
+    assert_int_equal(r.s.latched, 0U);
+    assert_int_equal(r.s.state, SUP_DISARMED);
+    s_request(&r, SUP_REQ_ARM);
+    assert_int_equal(s_tick(&r), 1);
+}
+
+static void test_every_fault(void **state)
+{
+    (void)state;
+    s_rig_t r;
+    s_rig(&r);
+    const sup_cfg_t *c = &r.cfg.sup;
+    const s_case_t cases[] = {
+        {SUP_F_OVERFORCE, 1, c_overforce, h_overforce},
+        {SUP_F_LC_OPEN, 1, c_lc_open, h_lc_open},
+        {SUP_F_LC_SHORT, 1, c_lc_short, h_lc_short},
+        {SUP_F_ADC_STALE, c->stale_ticks, c_stale, h_stale},
+        {SUP_F_ENC_GLITCH, 1, c_enc, h_none},
+        {SUP_F_WIRE_OPEN, c->wire_ticks, c_wire_open, h_wire},
+        {SUP_F_WIRE_SHORT, c->wire_ticks, c_wire_short, h_wire},
+        {SUP_F_OVERTEMP, c->hot_ticks, c_overtemp, h_overtemp},
+        {SUP_F_NO_RESPONSE, c->resp_ticks, c_noresp, h_noresp},
+        {SUP_F_LIMIT, 1, c_limit, h_limit},
+        {SUP_F_ESTOP, 1, c_estop, h_limit},
+        {SUP_F_BUS_OFF, 1, c_busoff, h_busoff},
+        {SUP_F_ISR_OVERRUN, 1, c_overrun, h_overrun},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        s_check_case(&cases[i]);
+    }
+}
+
+static void test_clear_refused_while_cause_present(void **state)
+{
+    (void)state;
+    s_rig_t r;
+    s_rig(&r);
+    s_run(&r);
+    c_limit(&r);
+    assert_int_equal(s_tick(&r), 0);
+    s_request(&r, SUP_REQ_CLEAR);
+    assert_int_equal(s_tick(&r), 0);
+    assert_int_not_equal(r.s.latched, 0U);
+    assert_int_equal(r.s.events[SUP_EV_REQ_REFUSED], 1);
+    /* Arming is refused while a fault is latched. */
+    s_request(&r, SUP_REQ_ARM);
+    assert_int_equal(s_tick(&r), 0);
+    assert_int_equal(r.s.state, SUP_FAULT);
+}
+
+static void test_stuck_adc(void **state)
+{
+    (void)state;
+    s_rig_t r;
+    s_rig(&r);
+    s_run(&r);
+    /* Frozen codes while the DAC moves: detected after sup.stuck_ticks. */
+    unsigned t = 0;
+    uint8_t out = 1;
+    while (out != 0U && t < r.cfg.sup.stuck_ticks + 10U) {
+        r.in.dac_prev[0] = (uint16_t)(380U + (t & 1U));
+        out = isr_sup_step(&r.s, &r.cfg.sup, &r.in); /* no toggling: frozen */
+        ++t;
+    }
+    printf("adc_stuck detected after %u ticks, bound %u\n", t, r.cfg.sup.stuck_ticks + 1U);
+    assert_int_equal(r.s.first_fault, SUP_F_ADC_STUCK);
+    assert_true(t <= r.cfg.sup.stuck_ticks + 1U);
+    /* Frozen codes with a steady output (a quiet, settled loop) are not. */
+    s_rig(&r);
+    s_run(&r);
+    for (unsigned i = 0; i < 2U * r.cfg.sup.stuck_ticks; ++i) {
+        assert_int_equal(isr_sup_step(&r.s, &r.cfg.sup, &r.in), 1);
+    }
+}
+
+static void test_keepalive_and_boot_reasons(void **state)
+{
+    (void)state;
+    ctl_params_t p;
+    ctl_params_defaults(&p);
+    assert_int_equal(ctl_params_set(&p, "sup.keepalive_s", 0.1f), PRM_OK);
+    s_rig_t r;
+    s_rig(&r);
+    int bad = -1;
+    assert_int_equal(ctl_config_compile(&p, &r.cfg, &bad), PRM_OK);
+    s_run(&r);
+    unsigned t = 0;
+    while (s_tick(&r) != 0U && t < 1000U) {
+        ++t;
+    }
+    /* 0.1 s at 5 kHz = 500 ticks without a keepalive. */
+    assert_int_equal(r.s.first_fault, SUP_F_KEEPALIVE);
+    assert_true(t + 1U <= 500U);
+    /* Released only by a clear, once keepalives flow again. */
+    s_request(&r, SUP_REQ_CLEAR);
+    assert_int_equal(s_tick(&r), 0);
+    assert_int_not_equal(r.s.latched, 0U);
+    r.in.keepalive_seq++;
+    s_request(&r, SUP_REQ_CLEAR);
+    assert_int_equal(s_tick(&r), 0);
+    assert_int_equal(r.s.latched, 0U);
+
+    /* A watchdog reset is reported at the next boot and must be cleared. */
+    sup_init(&r.s, SUP_BOOT_WDG);
+    assert_int_equal(r.s.first_fault, SUP_F_WDG_RESET);
+    r.in.keepalive_seq++;
+    for (unsigned i = 0; i < r.cfg.sup.boot_ticks + 5U; ++i) {
+        r.in.keepalive_seq++;
+        assert_int_equal(s_tick(&r), 0);
+    }
+    assert_int_equal(r.s.state, SUP_FAULT);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_states),
+        cmocka_unit_test(test_every_fault),
+        cmocka_unit_test(test_clear_refused_while_cause_present),
+        cmocka_unit_test(test_stuck_adc),
+        cmocka_unit_test(test_keepalive_and_boot_reasons),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
