@@ -23,6 +23,18 @@ void ctl_clear_fault(ctl_state_t *s)
     s->fault = CTL_FAULT_NONE;
 }
 
+void ctl_cut_output(ctl_state_t *s, ctl_out_t *out, tlm_snapshot_t *tlm)
+{
+    out->dac_code[0] = 0U;
+    out->dac_code[1] = 0U;
+    out->amp_enable = 0U;
+    for (unsigned ch = 0U; ch < 2U; ++ch) {
+        s->i_prev_q24[ch] = 0;
+        tlm->i_q24[ch] = 0;
+        tlm->p_q22[ch] = 0;
+    }
+}
+
 typedef struct {
     int32_t p_l, p_r;
 } s_power_pair_t;
@@ -145,6 +157,7 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
         const int32_t v = ctl_cal_voltage(cal, ch, raw->v_code[ch]);
         const int32_t r = ctl_rapid_resistance(&cfg->rapid, v,
                                                s->i_prev_q24[ch]);
+        tlm->r_fresh_q16[ch] = r;
         if (r >= 0) {
             s->r_held_q16[ch] = r;
         }

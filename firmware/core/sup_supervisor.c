@@ -96,10 +96,11 @@ static void s_detect(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
         }
         /* Over-temperature, bound sup.hot_s: the resistance says the wire
          * has transformed (R < Rt, eq. 6.3's threshold) and it is still
-         * being driven at or above the power that is safe indefinitely
-         * (Plo, 0.18 A), so its temperature can only climb. */
+         * being driven above the power that is safe indefinitely (Plo,
+         * 0.18 A: eq. 6.3 itself caps a hot wire at exactly that), so its
+         * temperature can only climb. */
         if (s_held32(&s->hot_n[ch],
-                     r >= 0 && r < c->r_hot_q16 && in->p_prev_q22[ch] >= c->p_hot_q22,
+                     r >= 0 && r < c->r_hot_q16 && in->p_prev_q22[ch] > c->p_hot_q22,
                      c->hot_ticks)) {
             s_cause(s, SUP_F_OVERTEMP);
         }

@@ -665,7 +665,9 @@ std::size_t run(const ctl_params_t &prm, const char *label)
             raw.v_code[ch] = static_cast<uint16_t>(std::clamp(std::lround(vc), 0L, 65535L));
         }
         raw.enc_count = 0;
-        const ctl_cmd_t cmd{static_cast<uint8_t>(CTL_MODE_DIFF), f_ref_at(t)};
+        ctl_cmd_t cmd{};
+        cmd.mode = static_cast<uint8_t>(CTL_MODE_DIFF);
+        cmd.ref_q22 = f_ref_at(t);
         ctl_out_t out;
         tlm_snapshot_t tlm;
         ctl_step(&s, &cfg, &cmd, &raw, &out, &tlm);

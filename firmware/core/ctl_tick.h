@@ -1,0 +1,34 @@
+/* One control tick of the board: the control law (ctl_step) under the
+ * safety supervisor (sup_supervisor). This is the function the firmware's
+ * ADC-complete interrupt and host_sim call, once per tick.
+ *
+ * Order within the tick: the control law runs on the fresh samples in the
+ * mode the supervisor allowed at the end of the previous tick (OFF unless
+ * RUNNING); the supervisor then checks this tick's measurements and, if
+ * anything is wrong, cuts the output before it leaves the tick. A fault is
+ * therefore acted on in the tick that detects it.
+ */
+#ifndef CTL_TICK_H
+#define CTL_TICK_H
+
+#include <stdint.h>
+
+#include "ctl_config.h"
+#include "ctl_step.h"
+#include "sup_supervisor.h"
+
+typedef struct {
+    ctl_state_t ctl;
+    sup_t sup;
+    uint8_t allowed;       /* the supervisor's decision of the last tick */
+    int32_t p_prev_q22[2]; /* power commanded (and delivered) last tick */
+    uint16_t dac_prev[2];
+} ctl_board_t;
+
+/* boot_flags: SUP_BOOT_* (watchdog or hard-fault reset), from the HAL. */
+void ctl_board_init(ctl_board_t *b, uint8_t boot_flags);
+
+void isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
+                  const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm);
+
+#endif
