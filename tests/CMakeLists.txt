@@ -29,6 +29,27 @@ sma_add_tests(core unit)
 sma_add_tests(host_sim unit)
 sma_add_tests(reference reference)
 sma_add_tests(closed_loop closed_loop)
+sma_add_tests(proto unit)
+
+# Configuration store and calibration (firmware/config) against the flash
+# fake (tests/fakes/fake_flash.c).
+add_library(sma_config_host STATIC
+  ${CMAKE_SOURCE_DIR}/firmware/config/cfg_store.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/fakes/fake_flash.c)
+target_include_directories(sma_config_host PUBLIC
+  ${CMAKE_SOURCE_DIR}/firmware/config ${CMAKE_SOURCE_DIR}/hal/include
+  ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
+target_link_libraries(sma_config_host PUBLIC sma_core)
+target_compile_options(sma_config_host PRIVATE ${SMA_WARNINGS})
+file(GLOB SMA_CONFIG_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/config/test_*.c)
+foreach(src ${SMA_CONFIG_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(config_${name} ${src})
+  target_link_libraries(config_${name} PRIVATE sma_config_host PkgConfig::CMOCKA)
+  target_compile_options(config_${name} PRIVATE ${SMA_HOST_WARNINGS})
+  add_test(NAME config/${name} COMMAND config_${name})
+  set_tests_properties(config/${name} PROPERTIES LABELS unit)
+endforeach()
 
 # The command-line contract (exit codes, messages) and the Python tools.
 add_test(NAME host_sim/cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/cli_test.sh
