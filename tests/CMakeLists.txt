@@ -35,6 +35,7 @@ sma_add_tests(proto unit)
 # fake (tests/fakes/fake_flash.c).
 add_library(sma_config_host STATIC
   ${CMAKE_SOURCE_DIR}/firmware/config/cfg_store.c
+  ${CMAKE_SOURCE_DIR}/firmware/config/cal_proc.c
   ${CMAKE_CURRENT_SOURCE_DIR}/fakes/fake_flash.c)
 target_include_directories(sma_config_host PUBLIC
   ${CMAKE_SOURCE_DIR}/firmware/config ${CMAKE_SOURCE_DIR}/hal/include
