@@ -218,15 +218,11 @@ cfg_status_t cfg_load(const cfg_store_t *st, ctl_params_t *p, cfg_info_t *info)
     for (int s = 0; s < 2; ++s) {
         ok[s] = s_read_slot(st, s, &s_rec[s], info->reason[s], sizeof info->reason[s]) == 0;
     }
-    /* Newest first (sequence numbers compared with wrap-around). */
-    int order[2] = {0, 1};
-    if (ok[0] && ok[1] && (int32_t)(s_rec[1].seq - s_rec[0].seq) > 0) {
-        order[0] = 1;
-        order[1] = 0;
-    } else if (!ok[0]) {
-        order[0] = 1;
-        order[1] = 0;
-    }
+    /* Newest first (sequence numbers compared with wrap-around); a slot
+     * that failed its checks goes last. */
+    const int second_first =
+        !ok[0] || (ok[1] && (int32_t)(s_rec[1].seq - s_rec[0].seq) > 0);
+    const int order[2] = {second_first ? 1 : 0, second_first ? 0 : 1};
     for (int i = 0; i < 2; ++i) {
         const int s = order[i];
         if (ok[s] && s_decode(&s_rec[s], p, info, info->reason[s], sizeof info->reason[s]) == 0) {

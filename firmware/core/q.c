@@ -23,15 +23,21 @@ uint32_t q_isqrt32(uint32_t x)
     return res;
 }
 
+/* |x| as uint64: exact for every int64, INT64_MIN included (2^63). */
+static uint64_t s_mag(int64_t x)
+{
+    return (x < 0) ? (uint64_t)(-(x + 1)) + 1U : (uint64_t)x;
+}
+
 int32_t q_div_round(int64_t a, int64_t b)
 {
-    if (b == 0) {
+    /* Magnitudes, round half away from zero on the remainder, then sign
+     * and saturate. b == 0 (ub == 0) gives the saturated sign of a. */
+    const uint64_t ua = s_mag(a);
+    const uint64_t ub = s_mag(b);
+    if (ub == 0U) {
         return a >= 0 ? INT32_MAX : INT32_MIN;
     }
-    /* Magnitudes as uint64 (|INT64_MIN| = 2^63 fits), round half away
-     * from zero on the remainder, then sign and saturate. */
-    const uint64_t ua = (a < 0) ? (uint64_t)(-(a + 1)) + 1U : (uint64_t)a;
-    const uint64_t ub = (b < 0) ? (uint64_t)(-(b + 1)) + 1U : (uint64_t)b;
     uint64_t q = ua / ub;
     const uint64_t r = ua % ub;
     if (r >= ub - r) {
