@@ -36,7 +36,17 @@ target_include_directories(sma_core PUBLIC ${CMAKE_SOURCE_DIR}/firmware/core)
 target_compile_options(sma_core PRIVATE $<$<COMPILE_LANGUAGE:C>:${SMA_WARNINGS}>)
 target_link_libraries(sma_core PUBLIC m)
 
+if(SMA_FIRMWARE)
+  # Target preset (cmake/arm-none-eabi.cmake): firmware, its reports and the
+  # QEMU cost harness; docs/firmware.md.
+  enable_testing()
+  add_subdirectory(firmware/app)
+  return()
+endif()
+
 add_subdirectory(host_sim)
+# Host side of the QEMU ISR-cost harness: records host_sim inputs/outputs.
+add_subdirectory(tools/qemu/host)
 
 if(SMA_TESTS)
   enable_testing()

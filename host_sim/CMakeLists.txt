@@ -3,6 +3,7 @@
 add_library(sma_plant STATIC
   plant/plant_params.c
   plant/plant_thesis.c
+  plant/plant_thermal.c
   plant/sensors.c
   ${CMAKE_SOURCE_DIR}/hal/sim/hal_sim.c)
 target_include_directories(sma_plant PUBLIC
@@ -11,7 +12,7 @@ target_include_directories(sma_plant PUBLIC
 target_link_libraries(sma_plant PUBLIC sma_core m)
 target_compile_options(sma_plant PRIVATE ${SMA_HOST_WARNINGS})
 
-add_library(sma_simlib STATIC scenario.c sim.c csv.c metrics.c summary.c)
+add_library(sma_simlib STATIC scenario.c sim.c csv.c metrics.c summary.c fault.c)
 target_include_directories(sma_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(sma_simlib PRIVATE
   SMA_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
@@ -23,3 +24,13 @@ add_executable(sma_sim main.c)
 target_compile_definitions(sma_sim PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(sma_sim PRIVATE sma_simlib)
 target_compile_options(sma_sim PRIVATE ${SMA_HOST_WARNINGS})
+
+# CAN: the protocol (firmware/proto, generated from tools/can/protocol.yaml)
+# and host_sim's virtual-board outputs (candump log, SocketCAN).
+file(GLOB SMA_PROTO_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/firmware/proto/*.c)
+add_library(sma_proto STATIC ${SMA_PROTO_SRC})
+target_include_directories(sma_proto PUBLIC ${CMAKE_SOURCE_DIR}/firmware/proto)
+target_link_libraries(sma_proto PUBLIC sma_core)
+target_compile_options(sma_proto PRIVATE ${SMA_WARNINGS})
+target_sources(sma_simlib PRIVATE can_dump.c can_sock.c can_cli.c)
+target_link_libraries(sma_simlib PUBLIC sma_proto)

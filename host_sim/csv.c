@@ -7,7 +7,7 @@ static const char s_header[] =
     "t_s,mode,f_ref_n,theta_ref_deg,f_l_n,f_r_n,fm_l_n,fm_r_n,f_diff_n,"
     "p_l_w,p_r_w,i_l_a,i_r_a,r_l_ohm,r_r_ohm,theta_deg,fault,"
     "fraw_l_n,fraw_r_n,pmax_l_w,pmax_r_w,p_diff_w,p_as_w,p_ao_w,limits,"
-    "slide_mm,rtrue_l_ohm,rtrue_r_ohm,dac_l,dac_r\n";
+    "slide_mm,rtrue_l_ohm,rtrue_r_ohm,dac_l,dac_r,temp_l_c,temp_r_c,xi_l,xi_r\n";
 
 int csv_open(csv_writer_t *w, const char *path, long every)
 {
@@ -47,7 +47,8 @@ void csv_sink(void *ctx, const sim_tick_t *tk)
     const int n = fprintf(
         w->f,
         "%.4f,%u,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
-        "%.6g,%u,%.7g,%.7g,%.5g,%.5g,%.6g,%.6g,%.6g,%u,%.6g,%.6g,%.6g,%u,%u\n",
+        "%.6g,%u,%.7g,%.7g,%.5g,%.5g,%.6g,%.6g,%.6g,%u,%.6g,%.6g,%.6g,%u,%u,"
+        "%.6g,%.6g,%.5g,%.5g\n",
         tk->t_s, (unsigned)m->mode, s_q22(m->f_ref_q22), s_q22(m->theta_ref_q22),
         p->f_n[0], p->f_n[1], s_q22(m->fm_q22[0]), s_q22(m->fm_q22[1]),
         p->f_n[0] - p->f_n[1], s_q22(m->p_q22[0]), s_q22(m->p_q22[1]),
@@ -57,7 +58,8 @@ void csv_sink(void *ctx, const sim_tick_t *tk)
         s_q22(m->pmax_q22[0]), s_q22(m->pmax_q22[1]), s_q22(m->p_diff_q22),
         s_q22(m->p_as_q22), s_q22(m->p_ao_q22), (unsigned)m->limits,
         tk->slide_m * 1e3, p->r_ohm[0], p->r_ohm[1],
-        (unsigned)tk->out->dac_code[0], (unsigned)tk->out->dac_code[1]);
+        (unsigned)tk->out->dac_code[0], (unsigned)tk->out->dac_code[1],
+        p->temp_c[0], p->temp_c[1], p->xi[0], p->xi[1]);
     if (n < 0) {
         w->error = 1;
     }

@@ -12,6 +12,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "can_cli.h"
 #include "csv.h"
 #include "sim.h"
 #include "summary.h"
@@ -22,8 +23,10 @@ static void s_usage(FILE *f)
 {
     fputs("usage: sma_sim run --scenario NAME [--plant thesis|thermal] "
           "[--set key=value]... [--duration S] [--seed N] [--csv FILE] "
-          "[--every N] [--quiet]\n"
+          "[--every N] [--fault NAME@S[:ARG]]... [--quiet]\n"
+          "               [--candump FILE] [--can IFACE] [--node N] [--can-mode fd|classic]\n"
           "       sma_sim list\n"
+          "       sma_sim faults\n"
           "       sma_sim params\n"
           "       sma_sim bench [--scenario NAME] [--duration S]\n",
           f);
@@ -68,10 +71,13 @@ typedef struct {
     const char *csv;
     const char *sets[128];
     int nsets;
+    const char *faults[FLT_MAX_EVENTS];
+    int nfaults;
     double duration;
     long seed;
     long every;
     int quiet;
+    can_cli_t can; /* --candump, --can, --node, --can-mode */
 } s_opts_t;
 
 static int s_parse_opts(int argc, char **argv, s_opts_t *o)
@@ -92,12 +98,25 @@ static int s_parse_opts(int argc, char **argv, s_opts_t *o)
             return -1;
         }
         ++i;
+        const int can_rc = can_cli_opt(&o->can, a, v);
+        if (can_rc != 0) {
+            if (can_rc < 0) {
+                return -1;
+            }
+            continue;
+        }
         if (strcmp(a, "--scenario") == 0) {
             o->scenario = v;
         } else if (strcmp(a, "--plant") == 0) {
             o->plant = v;
         } else if (strcmp(a, "--csv") == 0) {
             o->csv = v;
+        } else if (strcmp(a, "--fault") == 0) {
+            if (o->nfaults >= FLT_MAX_EVENTS) {
+                fprintf(stderr, "error: more than %d --fault options\n", FLT_MAX_EVENTS);
+                return -1;
+            }
+            o->faults[o->nfaults++] = v;
         } else if (strcmp(a, "--set") == 0) {
             if (o->nsets >= 128) {
                 fprintf(stderr, "error: too many --set options\n");
@@ -164,12 +183,15 @@ static int s_setup(const s_opts_t *o, sim_setup_t *su)
         su->duration = o->duration;
     }
     su->seed = (uint64_t)o->seed;
+    flt_init(&su->faults);
+    for (int i = 0; i < o->nfaults; ++i) {
+        if (flt_parse(&su->faults, o->faults[i], err, sizeof err) != 0) {
+            fprintf(stderr, "error: %s\n", err);
+            return -1;
+        }
+    }
     if (sim_setup_validate(su, err, sizeof err) != 0) {
         fprintf(stderr, "error: %s\n", err);
-        return -1;
-    }
-    if (su->plant_kind == SIM_PLANT_THERMAL) {
-        fprintf(stderr, "error: --plant thermal is not available in this build\n");
         return -1;
     }
     return 0;
@@ -178,6 +200,7 @@ static int s_setup(const s_opts_t *o, sim_setup_t *su)
 typedef struct {
     csv_writer_t *csv;
     summary_t *sum;
+    can_cli_t *can;
 } s_fanout_t;
 
 static void s_fanout(void *ctx, const sim_tick_t *tk)
@@ -188,6 +211,9 @@ static void s_fanout(void *ctx, const sim_tick_t *tk)
     }
     if (f->sum != NULL) {
         summary_sink(f->sum, tk);
+    }
+    if (f->can != NULL) {
+        can_cli_sink(f->can, tk);
     }
 }
 
@@ -202,7 +228,13 @@ static int s_cmd_run(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     csv_writer_t csv;
-    s_fanout_t fan = {NULL, NULL};
+    s_fanout_t fan = {NULL, NULL, NULL};
+    if (can_cli_open(&o.can, &su) != 0) {
+        return EXIT_BAD_INPUT;
+    }
+    if (can_cli_active(&o.can)) {
+        fan.can = &o.can;
+    }
     if (o.csv != NULL) {
         /* Fail before the run, not after a long simulation. */
         if (csv_open(&csv, o.csv, o.every) != 0) {
@@ -233,6 +265,9 @@ static int s_cmd_run(int argc, char **argv)
     }
     if (fan.csv != NULL && csv_close(&csv) != 0) {
         fprintf(stderr, "error: writing %s failed\n", o.csv);
+        rc = 1;
+    }
+    if (fan.can != NULL && can_cli_close(&o.can) != 0) {
         rc = 1;
     }
     if (want_summary) {
@@ -326,6 +361,14 @@ int main(int argc, char **argv)
     }
     if (strcmp(cmd, "list") == 0) {
         return scn_list() == 0 ? 0 : 1;
+    }
+    if (strcmp(cmd, "faults") == 0) {
+        printf("# --fault NAME@SECONDS[:ARG] (ARG: duration in s, 0 = to the end;\n"
+               "# encoder_glitch: counts, overforce: newtons); operator requests too\n");
+        for (int k = 0; k < (int)FLT_KIND_COUNT; ++k) {
+            printf("%s\n", flt_name((flt_kind_t)k));
+        }
+        return 0;
     }
     if (strcmp(cmd, "params") == 0) {
         printf("# controller (firmware parameter table; also settable over CAN)\n");

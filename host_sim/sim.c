@@ -9,7 +9,9 @@
 
 #include "ctl_cfgbuf.h"
 #include "ctl_config.h"
+#include "ctl_tick.h"
 #include "hal_sim.h"
+#include "plant_thermal.h"
 #include "sensors.h"
 
 static void s_range_msg(const prm_def_t *d, prm_err_t e, const char *value,
@@ -91,6 +93,12 @@ int sim_setup_validate(const sim_setup_t *su, char *err, size_t errlen)
         char v[32];
         snprintf(v, sizeof v, "%g", (double)su->plant.v[bad]);
         s_range_msg(&plant_param_defs[bad], e, v, err, errlen);
+        if (e == PRM_E_INCONSISTENT) {
+            /* Name the relation that failed (the row's help says it). */
+            const size_t used = strlen(err);
+            snprintf(err + used, errlen > used ? errlen - used : 0, " (%s)",
+                     plant_param_defs[bad].help);
+        }
         return -1;
     }
     return 0;
@@ -123,8 +131,8 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
     if (sim_setup_validate(su, err, errlen) != 0) {
         return -1;
     }
-    if (su->plant_kind != SIM_PLANT_THESIS) {
-        snprintf(err, errlen, "plant: only 'thesis' is available in this build");
+    if (su->plant_kind != SIM_PLANT_THESIS && su->plant_kind != SIM_PLANT_THERMAL) {
+        snprintf(err, errlen, "plant: expected thesis or thermal");
         return -1;
     }
     /* The board's path for parameters: validated and compiled by the main
@@ -139,28 +147,52 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
     const double rate = (double)isr_ctl_cfgbuf_current(cfgbuf)->rate_hz;
 
     /* The plant and controller state are large; keep them off the stack. */
-    plant_thesis_t *pl = malloc(sizeof *pl);
-    ctl_state_t *cs = malloc(sizeof *cs);
+    const int thermal = su->plant_kind == SIM_PLANT_THERMAL;
+    plant_thesis_t *pl = thermal ? NULL : malloc(sizeof *pl);
+    plant_thermal_t *pt = thermal ? malloc(sizeof *pt) : NULL;
+    ctl_board_t *cs = malloc(sizeof *cs);
     sensors_t *sens = malloc(sizeof *sens);
-    if (pl == NULL || cs == NULL || sens == NULL) {
+    if ((pl == NULL && pt == NULL) || cs == NULL || sens == NULL) {
         free(pl);
+        free(pt);
         free(cs);
         free(sens);
         free(cfgbuf);
         snprintf(err, errlen, "out of memory");
         return -1;
     }
-    plant_thesis_init(pl, &su->plant, rate);
+    const plant_out_t *po;
+    if (thermal) {
+        plant_thermal_init(pt, &su->plant, rate);
+        po = &pt->out;
+    } else {
+        plant_thesis_init(pl, &su->plant, rate);
+        po = &pl->out;
+    }
     sensors_init(sens, &su->plant, rate, su->seed);
-    ctl_init(cs);
+    flt_plan_t *faults = malloc(sizeof *faults);
+    if (faults == NULL) {
+        free(pl);
+        free(pt);
+        free(cs);
+        free(sens);
+        free(cfgbuf);
+        snprintf(err, errlen, "out of memory");
+        return -1;
+    }
+    *faults = su->faults;
+    ctl_board_init(cs, flt_boot_flags(faults));
+    const double v_range = (double)su->plant.v[PL_P_V_RANGE];
 
     const long n_settle = lround(su->scn.settle * rate);
     const long n_run = lround(su->duration * rate);
-    double i_a[2] = {0.0, 0.0};
+    double i_a[2] = {0.0, 0.0};   /* current flowing in each wire */
+    double i_cmd[2] = {0.0, 0.0}; /* current the amplifiers were told to drive */
     ctl_raw_t raw;
     ctl_cmd_t cmd;
     ctl_out_t out;
     tlm_snapshot_t tlm;
+    memset(&cmd, 0, sizeof cmd);
     cmd.mode = su->scn.mode;
     long logged = 0;
     int next_change = 0;
@@ -173,7 +205,9 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         const double rq = ref * 4194304.0;
         cmd.ref_q22 = (int32_t)(rq >= 0.0 ? rq + 0.5 : rq - 0.5);
 
-        hal_sim_sample(sens, &pl->out, i_a, &raw);
+        hal_sim_sample(sens, po, i_a, &raw);
+        flt_raw(faults, t, rate, i_cmd, v_range, &raw);
+        flt_cmd(faults, t, rate, &cmd);
         /* Mid-run parameter changes (scenario 'change' lines) take the
          * board's path: main loop compiles, the next tick sees it whole. */
         while (next_change < su->scn.nchange && su->scn.change[next_change].t <= t) {
@@ -189,24 +223,39 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         if (logged < 0) {
             break;
         }
-        ctl_step(cs, isr_ctl_cfgbuf_current(cfgbuf), &cmd, &raw, &out, &tlm);
+        /* The virtual operator arms the board once, right after power-up
+         * (the supervisor takes it when its boot ticks are over). */
+        if (k == -n_settle + 1) {
+            cmd.req = SUP_REQ_ARM;
+            cmd.req_seq++;
+        }
+        isr_ctl_tick(cs, isr_ctl_cfgbuf_current(cfgbuf), &cmd, &raw, &out, &tlm);
         hal_sim_drive(sens, &out, i_a);
+        i_cmd[0] = i_a[0];
+        i_cmd[1] = i_a[1];
+        flt_currents(faults, t, i_a);
 
         plant_in_t in = {{i_a[0], i_a[1]}, slide_m};
         if (k >= 0 && sink != NULL) {
             /* Log what the bed and the board hold at this tick, before the
              * plant moves on. */
-            sim_tick_t tk = {t, ref, slide_m, &pl->out, &tlm, &out};
+            sim_tick_t tk = {t, ref, slide_m, po, &tlm, &out};
             sink(ctx, &tk);
         }
-        plant_thesis_step(pl, &in);
+        if (thermal) {
+            plant_thermal_step(pt, &in);
+        } else {
+            plant_thesis_step(pl, &in);
+        }
         if (k >= 0) {
             ++logged;
         }
     }
     free(pl);
+    free(pt);
     free(cs);
     free(sens);
     free(cfgbuf);
+    free(faults);
     return logged;
 }

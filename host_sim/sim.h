@@ -8,6 +8,7 @@
 
 #include "ctl_params.h"
 #include "ctl_step.h"
+#include "fault.h"
 #include "plant.h"
 #include "plant_params.h"
 #include "scenario.h"
@@ -21,6 +22,7 @@ typedef struct {
     sim_plant_kind_t plant_kind;
     double duration;   /* s; defaults to the scenario's */
     uint64_t seed;
+    flt_plan_t faults; /* --fault NAME@SECONDS[:ARG] (fault.h) */
 } sim_setup_t;
 
 /* What one tick exposes to a sink (CSV writer, tests, metrics). */

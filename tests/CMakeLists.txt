@@ -29,7 +29,22 @@ sma_add_tests(core unit)
 sma_add_tests(host_sim unit)
 sma_add_tests(reference reference)
 sma_add_tests(closed_loop closed_loop)
+
+# The closed-loop tests again with the core at 20 kHz (SMA_RATE_HZ overrides
+# ctl.rate_hz in tests/support/cl_run.h); same thresholds.
+file(GLOB sma_cl_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop/test_*.c)
+foreach(src ${sma_cl_srcs})
+  get_filename_component(name ${src} NAME_WE)
+  add_test(NAME closed_loop_20k/${name} COMMAND closed_loop_${name})
+  set_tests_properties(closed_loop_20k/${name} PROPERTIES LABELS "closed_loop;rate20k"
+    ENVIRONMENT "SMA_SCENARIO_DIR=${CMAKE_SOURCE_DIR}/host_sim/scenarios;SMA_RATE_HZ=20000")
+endforeach()
+
+# Drivers for the reference board against register fakes (tests/fakes).
+add_subdirectory(hal)
+sma_add_tests(plant plant)
 sma_add_tests(proto unit)
+sma_add_tests(fault fault)
 
 # Configuration store and calibration (firmware/config) against the flash
 # fake (tests/fakes/fake_flash.c).
@@ -52,6 +67,10 @@ foreach(src ${SMA_CONFIG_TESTS})
   set_tests_properties(config/${name} PROPERTIES LABELS unit)
 endforeach()
 
+# Static analysis of the core and the configuration store (zero findings).
+add_test(NAME lint/core COMMAND ${CMAKE_SOURCE_DIR}/tools/lint.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(lint/core PROPERTIES LABELS unit)
+
 # The command-line contract (exit codes, messages) and the Python tools.
 add_test(NAME host_sim/cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/cli_test.sh
          $<TARGET_FILE:sma_sim>)
@@ -60,4 +79,13 @@ set_tests_properties(host_sim/cli PROPERTIES LABELS unit
 add_test(NAME tools/python
          COMMAND /usr/bin/python3 -m unittest discover -s tests/tools -p test_*.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(tools/python PROPERTIES LABELS unit)
+set_tests_properties(tools/python PROPERTIES LABELS unit
+  ENVIRONMENT "SMA_SIM=$<TARGET_FILE:sma_sim>")
+
+# System identification (tools/sysid, docs/sysid.md): simulated sweeps of
+# fig4.12 / fig7.1 through the built simulator, then the model fits.
+add_test(NAME tools/sysid
+         COMMAND /usr/bin/python3 -m unittest discover -s tests/sysid -p test_sysid.py
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(tools/sysid PROPERTIES LABELS unit
+  ENVIRONMENT "SMA_SIM=$<TARGET_FILE:sma_sim>;SMA_SCENARIO_DIR=${CMAKE_SOURCE_DIR}/host_sim/scenarios")

@@ -4,7 +4,9 @@
 set -euo pipefail
 
 pkgs=(build-essential cmake pkg-config libcmocka-dev libeigen3-dev
-      python3 python3-numpy python3-matplotlib)
+      python3 python3-numpy python3-matplotlib python3-yaml python3-can python3-canmatrix
+      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+      cppcheck clang-tidy)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -12,3 +12,10 @@ for preset in host sanitize; do
   echo "== test: $preset"
   ctest --preset "$preset" -j"$jobs"
 done
+# Firmware for the reference board: build (size and stack reports), float
+# check, QEMU ISR cost and bit-identity (docs/firmware.md).
+echo "== build: target"
+cmake --preset target >/dev/null
+cmake --build --preset target -j"$jobs"
+echo "== test: target"
+ctest --preset target

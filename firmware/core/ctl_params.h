@@ -109,12 +109,12 @@
       "over-temperature: power held while R < rapid.rt (0.18 A, table 6.1)")    \
     X(SUP_HOT_S, "sup.hot_s", "s", 0.5f, 0.001f, 60.0f, 0,                      \
       "over-temperature: how long R < rapid.rt at >= sup.p_hot")                \
-    X(SUP_P_RESP, "sup.p_resp", "W", 1.0f, 0.01f, 57.6f, 0,                     \
-      "no-response check: heating power that must produce force")              \
+    X(SUP_P_RESP, "sup.p_resp", "W", 2.92f, 0.01f, 57.6f, 0,                    \
+      "no-response check: heating power that must produce force (0.18 A)")     \
     X(SUP_F_RESP, "sup.f_resp", "N", 0.05f, 0.0f, 5.0f, 0,                      \
       "no-response check: force below which a heated wire is broken")          \
-    X(SUP_RESP_S, "sup.resp_s", "s", 1.0f, 0.01f, 60.0f, 0,                     \
-      "no-response check: heating time at >= sup.p_resp")                       \
+    X(SUP_RESP_S, "sup.resp_s", "s", 2.0f, 0.01f, 60.0f, 0,                     \
+      "no-response check: heating time at >= sup.p_resp (2 x table 6.1's 1 s)") \
     X(SUP_KEEPALIVE_S, "sup.keepalive_s", "s", 0.0f, 0.0f, 600.0f, 0,           \
       "keepalive timeout, latched until cleared (0 disables)")                  \
     X(SUP_VSUP_MIN, "sup.vsup_min", "V", 0.0f, 0.0f, 100.0f, 0,                 \

@@ -86,12 +86,14 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
     }
     /* Final ceilings. In mode 2 the anti-overload also lowers them, so a
      * severe overload can cut a wire to zero (the soft saturation alone
-     * would still give S(0) = a to both); the anti-slack power is always
-     * allowed, so a slack passive wire is still taken up. */
+     * would still give S(0) = a to both); the anti-slack power stays
+     * allowed so a slack passive wire is still taken up, but never beyond
+     * the rapid-heating ceiling (a slipped wire reads no force, and its
+     * anti-slack demand of up to Ks Fmin = 4 W must not override eq. 6.3). */
     int32_t ceil_l = pmax_l, ceil_r = pmax_r;
     if (cfg->ao_mode == 2U) {
-        ceil_l = q_max(q_add(pmax_l, p_ao), p_as);
-        ceil_r = q_max(q_add(pmax_r, p_ao), p_as);
+        ceil_l = q_min(pmax_l, q_max(q_add(pmax_l, p_ao), p_as));
+        ceil_r = q_min(pmax_r, q_max(q_add(pmax_r, p_ao), p_as));
     }
     s_power_pair_t out = {q_clamp(p_l, 0, ceil_l), q_clamp(p_r, 0, ceil_r)};
 

@@ -104,10 +104,12 @@ static void s_detect(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
                      c->hot_ticks)) {
             s_cause(s, SUP_F_OVERTEMP);
         }
-        /* No response, bound sup.resp_s: heated at >= sup.p_resp for that
-         * long, a wire must pull (G(s): 1.7 N/W, T = 0.76 s gives > 1 N
-         * after 1 s at 1 W); a force still below sup.f_resp means the wire
-         * is broken or has slipped. */
+        /* No response, bound sup.resp_s: at the datasheet current (0.18 A,
+         * 2.92 W for this wire) Flexinol contracts from room temperature in
+         * about 1 s (thesis table 6.1); held at >= sup.p_resp for twice
+         * that, a wire whose force is still below sup.f_resp is broken or
+         * has slipped. (A lower power need not pull at all: a cold wire at
+         * 1 W stays below As.) */
         if (s_held32(&s->resp_n[ch],
                      in->p_prev_q22[ch] >= c->p_resp_q22 &&
                          in->f_filt_q22[ch] < c->f_resp_q22,
@@ -120,8 +122,9 @@ static void s_detect(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
         s_cause(s, SUP_F_ADC_STALE);
     }
     /* ADC stuck, bound sup.stuck_ticks: every converted code identical to
-     * the last while the DAC output changed (a live 16-bit channel always
-     * moves by some LSB when the current does). */
+     * the last for that many ticks while the DAC output changed at least
+     * once in the meantime (a live channel moves when the current does: a
+     * one-code DAC step changes the wire voltage by ~11 ADC codes). */
     const uint16_t codes[6] = {in->lc_code[0], in->lc_code[1], in->v_code[0],
                                in->v_code[1], in->dac_prev[0], in->dac_prev[1]};
     if (s->primed != 0U && c->stuck_ticks != 0U) {
@@ -129,10 +132,14 @@ static void s_detect(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
         const int moving = codes[4] != s->prev_codes[4] || codes[5] != s->prev_codes[5];
         if (!frozen) {
             s->stuck_n = 0U;
-        } else if (moving && s->stuck_n < UINT16_MAX) {
-            s->stuck_n++;
+            s->stuck_moved = 0U;
+        } else {
+            if (s->stuck_n < UINT16_MAX) {
+                s->stuck_n++;
+            }
+            s->stuck_moved |= moving ? 1U : 0U;
         }
-        if (s->stuck_n >= c->stuck_ticks) {
+        if (s->stuck_n >= c->stuck_ticks && s->stuck_moved != 0U) {
             s_cause(s, SUP_F_ADC_STUCK);
         }
     }

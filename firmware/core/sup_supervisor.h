@@ -135,7 +135,8 @@ typedef struct {
     uint8_t req_synced;       /* 0 until the first tick has adopted req_seq */
     uint8_t req_pending;      /* a request that arrived during BOOT */
     uint16_t stale_n;
-    uint16_t stuck_n;
+    uint16_t stuck_n;         /* consecutive ticks of frozen codes */
+    uint8_t stuck_moved;      /* the DAC changed during those ticks */
     uint16_t prev_codes[6];
     uint8_t primed;
     uint16_t wire_open_n[2], wire_short_n[2];

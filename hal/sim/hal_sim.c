@@ -9,11 +9,12 @@ void hal_sim_sample(sensors_t *sens, const plant_out_t *po,
         raw->v_code[ch] = sensors_voltage(sens, i_a[ch] * po->r_ohm[ch]);
     }
     raw->enc_count = sensors_encoder(sens, po->theta_rad);
-    /* A healthy bed: fresh conversions, no input asserted, supply not
-     * measured (fault injection, host_sim/fault.c, changes these). */
+    /* A healthy bed: fresh conversions, no input asserted, a 24 V supply at
+     * the default 1 mV per code (fault injection, host_sim/fault.c,
+     * changes these). */
     raw->status = 0U;
     raw->din = 0U;
-    raw->vsup_code = 0U;
+    raw->vsup_code = 24000U;
 }
 
 void hal_sim_drive(const sensors_t *sens, const ctl_out_t *out, double i_a[2])

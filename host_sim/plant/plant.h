@@ -22,6 +22,8 @@ typedef struct {
     double p_w[2];      /* power driving G(s): I^2 Rnom (thesis 4.2.2) */
     double theta_rad;   /* joint angle, anticlockwise positive */
     double omega_rad_s;
+    double temp_c[2];   /* wire temperature, degC (NaN: plant has none) */
+    double xi[2];       /* martensite fraction 0..1 (NaN: plant has none) */
 } plant_out_t;
 
 typedef struct {

@@ -1,6 +1,8 @@
 /* Plant parameter table; see plant_params.h. */
 #include "plant_params.h"
 
+#include <stddef.h>
+
 #define PLANT_PARAM_ROW(id, key, unit, def, lo, hi, integer, help) \
     {key, unit, def, lo, hi, integer, help},
 const prm_def_t plant_param_defs[PL_P_COUNT] = {
@@ -26,6 +28,19 @@ prm_err_t plant_params_validate(const plant_params_t *p, int *bad_key)
     if (!(p->v[PL_P_RHOT] < p->v[PL_P_RCOLD])) {
         *bad_key = (int)PL_P_RHOT;
         return PRM_E_INCONSISTENT;
+    }
+    /* Thermal plant: the transformation temperatures must be ordered so
+     * every hysteresis branch is well defined (plant_thermal.c). */
+    const struct {
+        plant_param_id_t lo, hi;
+    } order[] = {{PL_P_TH_MF, PL_P_TH_MS}, {PL_P_TH_AS, PL_P_TH_AF},
+                 {PL_P_TH_MS, PL_P_TH_AF}, {PL_P_TH_MF, PL_P_TH_AS},
+                 {PL_P_TH_RF, PL_P_TH_RS}};
+    for (size_t k = 0; k < sizeof order / sizeof order[0]; ++k) {
+        if (!(p->v[order[k].lo] < p->v[order[k].hi])) {
+            *bad_key = (int)order[k].lo;
+            return PRM_E_INCONSISTENT;
+        }
     }
     return PRM_OK;
 }

@@ -61,7 +61,65 @@
     X(IMAX, "sensor.imax", "A", 0.8f, 0.01f, 2.0f, 0,                          \
       "amplifier current at DAC full scale and its limit")                    \
     X(AMBIENT, "plant.ambient", "C", 20.0f, -40.0f, 80.0f, 0,                  \
-      "ambient temperature (used by the thermal plant)")
+      "ambient temperature (used by the thermal plant)")                       \
+    PLANT_THERMAL_PARAM_TABLE(X)
+
+/* The thermal plant's rows (--plant thermal; docs/plant.md, "thermal
+ * plant", gives every value's source). Temperatures are unloaded; the
+ * stress shifts them by sigma / thermal.cs. */
+#define PLANT_THERMAL_PARAM_TABLE(X)                                           \
+    X(TH_D, "thermal.d", "m", 100e-6f, 10e-6f, 1e-3f, 0,                       \
+      "wire diameter (Flexinol 0.004 in)")                                     \
+    X(TH_LEN, "thermal.len", "m", 0.8f, 0.01f, 10.0f, 0,                       \
+      "total wire length, doubled up: each strand is len/2")                  \
+    X(TH_DENS, "thermal.density", "kg/m^3", 6450.0f, 1000.0f, 20000.0f, 0,     \
+      "NiTi density")                                                          \
+    X(TH_CP, "thermal.cp", "J/(kg K)", 837.0f, 100.0f, 5000.0f, 0,             \
+      "specific heat")                                                         \
+    X(TH_LATENT, "thermal.latent", "J/kg", 24200.0f, 0.0f, 1e5f, 0,            \
+      "latent heat of the martensite <-> austenite transformation")           \
+    X(TH_H, "thermal.h", "W/(m^2 K)", 150.0f, 1.0f, 1e5f, 0,                   \
+      "free-convection coefficient, still air")                                \
+    X(TH_HFORCED, "thermal.h_forced", "W/(m^2 K)", 400.0f, 1.0f, 1e5f, 0,      \
+      "forced-air coefficient (thesis 8.2.2), used when thermal.forced = 1")   \
+    X(TH_FORCED, "thermal.forced", "-", 0.0f, 0.0f, 1.0f, 1,                   \
+      "cooling: 0 = free convection, 1 = forced air")                          \
+    X(TH_EMIS, "thermal.emis", "-", 0.3f, 0.0f, 1.0f, 0,                       \
+      "emissivity for radiation to the room")                                 \
+    X(TH_AS, "thermal.as", "C", 68.0f, -100.0f, 300.0f, 0,                     \
+      "austenite start, unloaded (> thermal.mf)")                              \
+    X(TH_AF, "thermal.af", "C", 78.0f, -100.0f, 300.0f, 0,                     \
+      "austenite finish, unloaded (> thermal.as, > thermal.ms)")               \
+    X(TH_MS, "thermal.ms", "C", 52.0f, -100.0f, 300.0f, 0,                     \
+      "martensite start, unloaded (> thermal.mf)")                             \
+    X(TH_MF, "thermal.mf", "C", 42.0f, -100.0f, 300.0f, 0,                     \
+      "martensite finish, unloaded (< thermal.ms)")                            \
+    X(TH_FN, "thermal.fn", "-", 0.4f, 0.0f, 1.0f, 0,                          \
+      "narrow-hysteresis (reversible) fraction of the transformation, Mf..Af") \
+    X(TH_CS, "thermal.cs", "MPa/K", 7.0f, 0.5f, 50.0f, 0,                      \
+      "stress shift of the transformation temperatures (Clausius-Clapeyron)")  \
+    X(TH_EA, "thermal.ea", "GPa", 75.0f, 1.0f, 500.0f, 0,                      \
+      "Young's modulus, austenite")                                            \
+    X(TH_EM, "thermal.em", "GPa", 28.0f, 1.0f, 500.0f, 0,                      \
+      "Young's modulus, martensite")                                           \
+    X(TH_EPSL, "thermal.epsl", "-", 0.04f, 0.0f, 0.1f, 0,                      \
+      "transformation strain (Flexinol 4 %)")                                  \
+    X(TH_EPS0, "thermal.eps0", "-", 0.037f, 0.0f, 0.1f, 0,                      \
+      "strand strain at the locked / centred position, from austenite length") \
+    X(TH_RHOA, "thermal.rho_a", "uOhm cm", 79.9f, 1.0f, 1000.0f, 0,            \
+      "resistivity, austenite at 20 C (fit: 81.4 ohm hot)")                   \
+    X(TH_RHOM, "thermal.rho_m", "uOhm cm", 84.95f, 1.0f, 1000.0f, 0,            \
+      "resistivity, martensite (fit: 94 ohm cold, 4 % longer)")               \
+    X(TH_TCR, "thermal.tcr", "1/K", 0.0f, -0.01f, 0.01f, 0,                    \
+      "temperature coefficient of the austenite resistivity")                 \
+    X(TH_RHOR, "thermal.rho_r", "uOhm cm", 4.0f, 0.0f, 1000.0f, 0,            \
+      "extra resistivity of the R-phase at its peak (fig. 6.12 overshoot)")    \
+    X(TH_RS, "thermal.rs", "C", 34.0f, -100.0f, 300.0f, 0,                     \
+      "R-phase: on cooling it forms below this (unloaded) ...")               \
+    X(TH_RF, "thermal.rf", "C", 4.0f, -100.0f, 300.0f, 0,                     \
+      "... and has gone again below this (< thermal.rs)")                      \
+    X(TH_RTAU, "thermal.rtau", "s", 0.02f, 0.001f, 10.0f, 0,                   \
+      "R-phase fraction time constant (keeps R continuous)")
 
 #define PLANT_PARAM_ENUM(id, key, unit, def, lo, hi, integer, help) PL_P_##id,
 typedef enum { PLANT_PARAM_TABLE(PLANT_PARAM_ENUM) PL_P_COUNT } plant_param_id_t;

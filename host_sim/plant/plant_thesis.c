@@ -42,6 +42,9 @@ void plant_thesis_init(plant_thesis_t *pl, const plant_params_t *p,
     for (int ch = 0; ch < 2; ++ch) {
         pl->out.r_ohm[ch] = p->v[PL_P_RCOLD];
         pl->slack[ch] = p->v[PL_P_TWOWAY];
+        /* G(s) has no temperature or phase: NaN in the CSV. */
+        pl->out.temp_c[ch] = NAN;
+        pl->out.xi[ch] = NAN;
     }
 }
 
@@ -77,8 +80,14 @@ void plant_thesis_step(plant_thesis_t *pl, const plant_in_t *in)
         pl->xhist[ch][pl->xpos] = x[ch];
         const double xd = pl->xhist[ch][rd];
         /* Lead-lag (T1 s + 1)/(T2 s + 1) = T1/T2 + (1 - T1/T2)/(T2 s + 1). */
+        /* The lag's output is the mean of its state before and after the
+         * zero-order-hold update: either one alone shifts the lag by half a
+         * sample and moves the zero to T1 (1 -+ dt / 2 T2), 0.6 % at
+         * 5 kHz; the mean is exact to second order. */
+        const double w_old = pl->w[ch];
         pl->w[ch] = pl->alpha_h * pl->w[ch] + (1.0 - pl->alpha_h) * xd;
-        const double h = pl->hk * (pl->h_ratio * xd + (1.0 - pl->h_ratio) * pl->w[ch]);
+        const double h = pl->hk * (pl->h_ratio * xd +
+                                   (1.0 - pl->h_ratio) * 0.5 * (w_old + pl->w[ch]));
 
         const double pw = in->i_a[ch] * in->i_a[ch] * p->v[PL_P_RNOM];
         pl->out.p_w[ch] = pw;

@@ -125,7 +125,7 @@ static void h_wire(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(90.0); r->in.r_fresh
 static void c_wire_short(s_rig_t *r) { r->in.r_fresh_q16[1] = Q16(5.0); }
 static void c_overtemp(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(82.0); r->in.p_prev_q22[0] = Q22(3.5); }
 static void h_overtemp(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(90.0); r->in.p_prev_q22[0] = Q22(0.5); }
-static void c_noresp(s_rig_t *r) { r->in.p_prev_q22[1] = Q22(2.0); r->in.f_filt_q22[1] = Q22(0.0); }
+static void c_noresp(s_rig_t *r) { r->in.p_prev_q22[1] = Q22(3.5); r->in.f_filt_q22[1] = Q22(0.0); }
 static void h_noresp(s_rig_t *r) { r->in.p_prev_q22[1] = Q22(0.5); r->in.f_filt_q22[1] = Q22(1.0); }
 static void c_limit(s_rig_t *r) { r->in.din |= SUP_DIN_LIMIT_HI; }
 static void h_limit(s_rig_t *r) { r->in.din = 0U; }

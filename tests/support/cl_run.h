@@ -16,6 +16,8 @@ typedef struct {
     double rate;
     double *t, *ref, *fm_l, *fm_r, *fm_diff, *f_l, *f_r, *theta, *f_ref;
     double *p_l, *p_r, *i_l, *i_r, *p_ao;
+    double *temp_l, *temp_r; /* wire temperatures, degC (NaN: thesis plant) */
+    double *fraw_l, *fraw_r; /* calibrated, unfiltered load-cell forces */
     unsigned char *fault, *limits;
 } cl_trace_t;
 
@@ -42,6 +44,10 @@ static inline void cl_sink(void *ctx, const sim_tick_t *tk)
     c->i_l[i] = m->i_q24[0] / 16777216.0;
     c->i_r[i] = m->i_q24[1] / 16777216.0;
     c->p_ao[i] = m->p_ao_q22 * q22;
+    c->fraw_l[i] = m->fraw_q22[0] * q22;
+    c->fraw_r[i] = m->fraw_q22[1] * q22;
+    c->temp_l[i] = tk->plant->temp_c[0];
+    c->temp_r[i] = tk->plant->temp_c[1];
     c->fault[i] = m->fault;
     c->limits[i] = m->limits;
 }
@@ -50,7 +56,7 @@ static inline void cl_free(cl_trace_t *c)
 {
     double **d[] = {&c->t, &c->ref, &c->fm_l, &c->fm_r, &c->fm_diff, &c->f_l,
                     &c->f_r, &c->theta, &c->f_ref, &c->p_l, &c->p_r, &c->i_l,
-                    &c->i_r, &c->p_ao};
+                    &c->i_r, &c->p_ao, &c->temp_l, &c->temp_r, &c->fraw_l, &c->fraw_r};
     for (size_t k = 0; k < sizeof d / sizeof d[0]; ++k) {
         free(*d[k]);
         *d[k] = NULL;
@@ -61,7 +67,8 @@ static inline void cl_free(cl_trace_t *c)
 }
 
 /* Run scenario with extra "key=value" overrides (NULL-terminated list;
- * "seed=N" sets the noise seed).
+ * "seed=N" sets the noise seed, "plant=thesis|thermal" the plant model,
+ * "fault=NAME@S[:ARG]" injects a fault, host_sim/fault.h).
  * Returns 0 or -1 (message printed). */
 static inline int cl_run(cl_trace_t *c, const char *scenario,
                          const char *const *sets)
@@ -71,6 +78,14 @@ static inline int cl_run(cl_trace_t *c, const char *scenario,
     memset(c, 0, sizeof *c);
     if (sim_setup_init(&su, scenario, err, sizeof err) != 0) {
         fprintf(stderr, "cl_run: %s\n", err);
+        return -1;
+    }
+    /* SMA_RATE_HZ overrides ctl.rate_hz (the 20 kHz runs of the closed-loop
+     * tests, tests/CMakeLists.txt); a test's own sets still win. */
+    const char *rate = getenv("SMA_RATE_HZ");
+    if (rate != NULL && rate[0] != '\0' &&
+        sim_setup_set(&su, "ctl.rate_hz", rate, err, sizeof err) != 0) {
+        fprintf(stderr, "cl_run: SMA_RATE_HZ: %s\n", err);
         return -1;
     }
     for (int i = 0; sets != NULL && sets[i] != NULL; ++i) {
@@ -85,6 +100,24 @@ static inline int cl_run(cl_trace_t *c, const char *scenario,
             su.seed = (uint64_t)strtoull(eq + 1, NULL, 10);
             continue;
         }
+        if (strcmp(kv, "fault") == 0) {
+            if (flt_parse(&su.faults, eq + 1, err, sizeof err) != 0) {
+                fprintf(stderr, "cl_run: %s\n", err);
+                return -1;
+            }
+            continue;
+        }
+        if (strcmp(kv, "plant") == 0) {
+            if (strcmp(eq + 1, "thermal") == 0) {
+                su.plant_kind = SIM_PLANT_THERMAL;
+            } else if (strcmp(eq + 1, "thesis") == 0) {
+                su.plant_kind = SIM_PLANT_THESIS;
+            } else {
+                fprintf(stderr, "cl_run: plant=%s: expected thesis or thermal\n", eq + 1);
+                return -1;
+            }
+            continue;
+        }
         if (sim_setup_set(&su, kv, eq + 1, err, sizeof err) != 0) {
             fprintf(stderr, "cl_run: %s\n", err);
             return -1;
@@ -94,7 +127,7 @@ static inline int cl_run(cl_trace_t *c, const char *scenario,
     c->cap = (size_t)llround(su.duration * c->rate) + 1;
     double **d[] = {&c->t, &c->ref, &c->fm_l, &c->fm_r, &c->fm_diff, &c->f_l,
                     &c->f_r, &c->theta, &c->f_ref, &c->p_l, &c->p_r, &c->i_l,
-                    &c->i_r, &c->p_ao};
+                    &c->i_r, &c->p_ao, &c->temp_l, &c->temp_r, &c->fraw_l, &c->fraw_r};
     for (size_t k = 0; k < sizeof d / sizeof d[0]; ++k) {
         *d[k] = calloc(c->cap, sizeof(double));
         if (*d[k] == NULL) {

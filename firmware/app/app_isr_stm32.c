@@ -1,0 +1,36 @@
+/* The control interrupt on the STM32G474: ADC1/2 injected end of sequence,
+ * at the control rate. Reads the samples and discrete inputs, runs the
+ * tick, writes the DAC and the amplifier enable in the same tick, measures
+ * itself with the DWT cycle counter (last and maximum, in telemetry). */
+#include "app_tick.h"
+#include "hal_adc.h"
+#include "hal_clock.h"
+#include "hal_dac.h"
+#include "hal_enc.h"
+#include "hal_gpio.h"
+
+void ADC1_2_IRQHandler(void);
+
+void ADC1_2_IRQHandler(void)
+{
+    const uint32_t t0 = isr_hal_cycles();
+    ctl_raw_t raw;
+    isr_hal_adc_read(raw.lc_code, raw.v_code);
+    raw.enc_count = isr_hal_enc_read();
+    const uint8_t in = isr_hal_inputs();
+    raw.din = (uint8_t)(((in & HAL_IN_ESTOP) != 0U ? SUP_DIN_ESTOP : 0U) |
+                        ((in & HAL_IN_LIMIT_LO) != 0U ? SUP_DIN_LIMIT_LO : 0U) |
+                        ((in & HAL_IN_LIMIT_HI) != 0U ? SUP_DIN_LIMIT_HI : 0U));
+    /* Overrun: the previous tick used more than its period. */
+    raw.status = (g_app.cycles_last > g_app.isr_period_cycles) ? SUP_ST_ISR_OVERRUN : 0U;
+    raw.vsup_code = 0U; /* supply sense not fitted on the reference shield */
+    ctl_out_t out;
+    isr_app_tick(&raw, &out);
+    isr_hal_dac_write(out.dac_code[0], out.dac_code[1]);
+    isr_hal_amp_enable(out.amp_enable);
+    const uint32_t dt = isr_hal_cycles() - t0;
+    g_app.cycles_last = dt;
+    if (dt > g_app.cycles_max) {
+        g_app.cycles_max = dt;
+    }
+}

@@ -1,0 +1,52 @@
+/* Board-independent ISR body; see app_tick.h. */
+#include "app_tick.h"
+
+#include <string.h>
+
+/* The ISR's data sits in CCM SRAM on the board (linker .ccm_bss). */
+#if defined(SMA_BOARD_STM32G4)
+#define S_CCM __attribute__((section(".ccm_bss")))
+#else
+#define S_CCM
+#endif
+
+S_CCM app_t g_app;
+
+prm_err_t app_init(const ctl_params_t *p, uint8_t boot_flags, int *bad_key)
+{
+    memset(&g_app, 0, sizeof g_app);
+    ctl_board_init(&g_app.board, boot_flags);
+    tlm_ring_init(&g_app.ring);
+    atomic_init(&g_app.cmd_active, 0U);
+    g_app.cmd_slot[0].mode = CTL_MODE_OFF;
+    return ctl_cfgbuf_init(&g_app.cfg, p, bad_key);
+}
+
+void app_set_cmd(const ctl_cmd_t *cmd)
+{
+    /* Same publication scheme as ctl_cfgbuf: fill the idle slot, then
+     * publish its index with a release store. Only the main loop writes;
+     * the ISR reads the published slot. Two publications within one tick
+     * are the only race, and then the ISR still reads a complete command
+     * (the older one). */
+    const unsigned cur = atomic_load_explicit(&g_app.cmd_active, memory_order_relaxed);
+    g_app.cmd_slot[cur ^ 1U] = *cmd;
+    atomic_store_explicit(&g_app.cmd_active, cur ^ 1U, memory_order_release);
+}
+
+void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
+{
+    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current(&g_app.cfg);
+    const unsigned ci = atomic_load_explicit(&g_app.cmd_active, memory_order_acquire);
+    /* The core writes its snapshot straight into the ring slot (no copy in
+     * the 5 kHz path); slots are zeroed at init, so padding stays zero. */
+    app_tlm_t *slot = isr_tlm_ring_claim(&g_app.ring);
+    app_tlm_t *rec = (slot != NULL) ? slot : &g_app.scratch;
+    isr_ctl_tick(&g_app.board, cfg, &g_app.cmd_slot[ci], raw, out, &rec->tlm);
+    rec->isr_cycles_last = g_app.cycles_last;
+    rec->isr_cycles_max = g_app.cycles_max;
+    rec->cfg_generation = g_app.cfg.generation;
+    if (slot != NULL) {
+        isr_tlm_ring_commit(&g_app.ring);
+    }
+}

@@ -1,0 +1,39 @@
+/* The board-independent body of the control interrupt: configuration and
+ * command pick-up, the core's tick (isr_ctl_tick: control law under the
+ * supervisor), the telemetry post. The STM32 interrupt handler
+ * (app_isr_stm32.c) wraps it with the ADC, encoder, DAC, GPIO and
+ * cycle-counter accesses; the QEMU cost harness (tools/qemu) runs this very
+ * function. */
+#ifndef APP_TICK_H
+#define APP_TICK_H
+
+#include <stdatomic.h>
+#include <stdint.h>
+
+#include "ctl_cfgbuf.h"
+#include "ctl_tick.h"
+#include "tlm_ring.h"
+
+typedef struct {
+    ctl_board_t board;
+    ctl_cfgbuf_t cfg;
+    ctl_cmd_t cmd_slot[2];     /* published by the main loop, read by the ISR */
+    atomic_uint cmd_active;
+    tlm_ring_t ring;
+    app_tlm_t scratch;         /* the tick's record when the ring is full */
+    uint32_t cycles_last, cycles_max;
+    uint32_t isr_period_cycles; /* core clock cycles per tick (board) */
+} app_t;
+
+extern app_t g_app;
+
+/* Main loop. boot_flags: SUP_BOOT_* from the reset cause. Returns the
+ * parameter set's validation result. */
+prm_err_t app_init(const ctl_params_t *p, uint8_t boot_flags, int *bad_key);
+/* Publish a whole command (mode, reference, request, link, keepalive). */
+void app_set_cmd(const ctl_cmd_t *cmd);
+
+/* ISR: one tick. */
+void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out);
+
+#endif

@@ -1,0 +1,54 @@
+/* Telemetry ring; see tlm_ring.h. */
+#include "tlm_ring.h"
+
+void tlm_ring_init(tlm_ring_t *r)
+{
+    atomic_init(&r->head, 0U);
+    atomic_init(&r->tail, 0U);
+    r->dropped = 0U;
+}
+
+int isr_tlm_ring_post(tlm_ring_t *r, const app_tlm_t *rec)
+{
+    const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
+    const unsigned t = atomic_load_explicit(&r->tail, memory_order_acquire);
+    if (h - t >= TLM_RING_LEN) {
+        r->dropped++;
+        return 0;
+    }
+    r->rec[h % TLM_RING_LEN] = *rec;
+    r->rec[h % TLM_RING_LEN].dropped = r->dropped;
+    atomic_store_explicit(&r->head, h + 1U, memory_order_release);
+    return 1;
+}
+
+int tlm_ring_take(tlm_ring_t *r, app_tlm_t *rec)
+{
+    const unsigned t = atomic_load_explicit(&r->tail, memory_order_relaxed);
+    const unsigned h = atomic_load_explicit(&r->head, memory_order_acquire);
+    if (h == t) {
+        return 0;
+    }
+    *rec = r->rec[t % TLM_RING_LEN];
+    atomic_store_explicit(&r->tail, t + 1U, memory_order_release);
+    return 1;
+}
+
+app_tlm_t *isr_tlm_ring_claim(tlm_ring_t *r)
+{
+    const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
+    const unsigned t = atomic_load_explicit(&r->tail, memory_order_acquire);
+    if (h - t >= TLM_RING_LEN) {
+        r->dropped++;
+        return NULL;
+    }
+    app_tlm_t *slot = &r->rec[h % TLM_RING_LEN];
+    slot->dropped = r->dropped;
+    return slot;
+}
+
+void isr_tlm_ring_commit(tlm_ring_t *r)
+{
+    const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
+    atomic_store_explicit(&r->head, h + 1U, memory_order_release);
+}

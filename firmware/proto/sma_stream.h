@@ -1,0 +1,98 @@
+/* Telemetry streaming and command decoding on top of the generated frame
+ * layouts (sma_proto.h): what a board (the firmware, or host_sim acting as
+ * one) sends each control tick, and the checks every received frame goes
+ * through before it may change anything. Pure C11, no heap, no I/O.
+ */
+#ifndef SMA_STREAM_H
+#define SMA_STREAM_H
+
+#include <stdint.h>
+
+#include "ctl_cfgbuf.h"
+#include "ctl_params.h"
+#include "ctl_step.h"
+#include "sma_proto.h"
+
+/* One CAN frame (classic or FD), independent of any driver. */
+typedef struct {
+    uint32_t id;     /* 11-bit standard identifier */
+    uint8_t len;     /* bytes */
+    uint8_t fd;      /* FD format (BRS when the bus runs a fast data phase) */
+    uint8_t data[64];
+} sma_frame_t;
+
+/* Board-level status the heartbeat carries (not in the tick snapshot). */
+typedef struct {
+    uint8_t state;        /* sma_state_t */
+    uint8_t fault;        /* latched sma_fault_t (0 = none) */
+    uint32_t uptime_cs;   /* centiseconds since boot */
+    uint8_t isr_load_hp;  /* control ISR load in half percent */
+} sma_board_status_t;
+
+#define SMA_STREAM_MAX_FRAMES 6
+
+typedef struct {
+    uint8_t node;
+    uint8_t fd;                      /* bus allows CAN FD frames */
+    uint16_t div[SMA_STREAM__COUNT]; /* ticks between frames, 0 = off */
+    uint16_t cnt[SMA_STREAM__COUNT]; /* ticks since the last frame */
+    uint16_t seq[SMA_STREAM__COUNT]; /* next sequence number */
+    sma_tlm_fd_msg_t batch;          /* FD frame being filled */
+    uint8_t nbatch;                  /* ticks in batch */
+} sma_streamer_t;
+
+/* Defaults for a control rate: heartbeat at 10 Hz; on FD every tick in
+ * tlm_fd; on classic CAN the three 8-byte streams at up to 1 kHz. */
+void sma_streamer_init(sma_streamer_t *st, uint8_t node, uint8_t fd, uint32_t rate_hz);
+
+/* Set one stream's divider (0 = off). Returns OK, or ENUM for a stream the
+ * bus cannot carry (tlm_fd on classic CAN) and then changes nothing. */
+sma_proto_err_t sma_streamer_set_div(sma_streamer_t *st, uint8_t stream, uint16_t div);
+
+/* One control tick: the frames to send now (at most SMA_STREAM_MAX_FRAMES).
+ * bs may be NULL (heartbeat then reports the snapshot's fault only). */
+int sma_stream_tick(sma_streamer_t *st, const tlm_snapshot_t *t,
+                    const sma_board_status_t *bs, sma_frame_t *out);
+
+/* Snapshot -> one tlm_fd sample, with rounding and saturation. */
+void sma_tlm_fd_sample(const tlm_snapshot_t *t, sma_tlm_fd_sample_t *s);
+
+/* A received frame, checked: every command the board obeys. */
+typedef struct {
+    sma_msg_t msg;
+    union {
+        sma_bcast_msg_t bcast;
+        sma_command_msg_t command;
+        sma_set_mode_msg_t set_mode;
+        sma_setpoint_msg_t setpoint;
+        sma_waveform_msg_t waveform;
+        sma_param_req_msg_t param_req;
+        sma_stream_rate_msg_t stream_rate;
+    } u;
+} sma_rx_t;
+
+typedef enum {
+    SMA_RX_IGNORE = 0,   /* not for this node, or a board -> laptop frame */
+    SMA_RX_OK = 1,       /* *rx holds a valid command */
+    SMA_RX_REFUSED = 2   /* malformed: *ack says why; nothing may change */
+} sma_rx_result_t;
+
+/* Classify and check a received frame for this node. On SMA_RX_REFUSED
+ * *ack is filled (the board sends it); on SMA_RX_OK *ack is an OK answer. */
+sma_rx_result_t sma_rx_decode(uint8_t node, const sma_frame_t *f, sma_rx_t *rx,
+                              sma_ack_msg_t *ack);
+
+/* Frame builders. */
+void sma_frame_ack(uint8_t node, const sma_ack_msg_t *a, sma_frame_t *f);
+
+/* A parameter request, validated exactly like host_sim's --set: the value
+ * by the table row (ctl_params_set), then the whole set with it compiled
+ * (ctl_cfgbuf_apply). On any error live and the published configuration
+ * are unchanged and rsp->err is the prm_err_t code. SAVE and LOAD_DEFAULTS
+ * are answered by the application (they need storage); here LOAD_DEFAULTS
+ * applies the defaults and SAVE answers OK without storing. */
+void sma_param_handle(const sma_param_req_msg_t *req, ctl_params_t *live,
+                      ctl_cfgbuf_t *cb, sma_param_rsp_msg_t *rsp);
+void sma_frame_param_rsp(uint8_t node, const sma_param_rsp_msg_t *r, sma_frame_t *f);
+
+#endif

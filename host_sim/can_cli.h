@@ -1,0 +1,44 @@
+/* sma_sim run's CAN options, kept out of main.c:
+ *   --candump FILE   write every frame the virtual board would send, in
+ *                    candump's log format ("-" = stdout), simulated time
+ *   --can IFACE      stream on a SocketCAN interface, paced to real time,
+ *                    and answer command frames
+ *   --node N         node id 0..31 (default 1)
+ *   --can-mode fd|classic   CAN FD (default: full-rate tlm_fd) or classic
+ *                    (decimated 8-byte streams, up to 1 kHz)
+ */
+#ifndef CAN_CLI_H
+#define CAN_CLI_H
+
+#include "can_dump.h"
+#include "can_sock.h"
+#include "sim.h"
+
+typedef struct {
+    const char *candump;
+    const char *iface;
+    long node;
+    int classic;
+    int node_set;
+    can_dump_t dump;
+    can_sock_t sock;
+    int dump_open, sock_open;
+} can_cli_t;
+
+/* One option a with value v: 1 consumed, 0 not a CAN option, -1 bad value
+ * (one line on stderr). The struct must start zeroed. */
+int can_cli_opt(can_cli_t *c, const char *a, const char *v);
+
+/* Before the run: open the outputs asked for. 0, or -1 (one line on stderr). */
+int can_cli_open(can_cli_t *c, const sim_setup_t *su);
+
+/* Whether any CAN output is open. */
+int can_cli_active(const can_cli_t *c);
+
+/* sim_sink_fn. */
+void can_cli_sink(void *ctx, const sim_tick_t *tk);
+
+/* After the run: 0, or -1 if writing failed (one line on stderr). */
+int can_cli_close(can_cli_t *c);
+
+#endif

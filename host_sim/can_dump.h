@@ -1,0 +1,39 @@
+/* host_sim as a virtual CAN board: the frames a board would send for each
+ * control tick (firmware/proto's streamer), written to a candump log
+ * (can_dump_*) and/or a SocketCAN interface (can_sock_*, can_sock.c). */
+#ifndef CAN_DUMP_H
+#define CAN_DUMP_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "sim.h"
+#include "sma_stream.h"
+
+/* One frame as a candump log line without the newline:
+ * "(seconds) iface ID#DATA" (classic) or "(seconds) iface ID##FDATA" (FD,
+ * F = flags nibble, 1 = bit-rate switch). Returns the length, or -1. */
+int can_dump_format(char *buf, size_t n, double t_s, const char *iface,
+                    const sma_frame_t *f);
+
+typedef struct {
+    FILE *f;
+    const char *iface;     /* interface name written in the log */
+    sma_streamer_t st;
+    long frames;           /* frames written */
+    int error;
+} can_dump_t;
+
+/* Open path for writing ("-" = stdout); node 0..31; fd: 1 CAN FD, 0 classic.
+ * Returns 0, or -1 (errno set) with nothing to close but d->f if non-NULL. */
+int can_dump_open(can_dump_t *d, const char *path, const char *iface,
+                  unsigned node, int fd, double rate_hz);
+
+/* sim_sink_fn: stream this tick's frames to the log (time = simulated). */
+void can_dump_sink(void *ctx, const sim_tick_t *tk);
+
+/* Flush and close; 0, or -1 if any write failed. */
+int can_dump_close(can_dump_t *d);
+
+#endif

@@ -1,0 +1,173 @@
+/* SocketCAN link; see can_sock.h. */
+#define _DEFAULT_SOURCE 1
+#include "can_sock.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <sys/socket.h>
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+int can_sock_open(can_sock_t *c, const char *iface, unsigned node, int fd,
+                  double rate_hz, char *err, size_t errlen)
+{
+    memset(c, 0, sizeof *c);
+    c->fd = -1;
+    c->rate_hz = rate_hz;
+    if (node > SMA_NODE_MAX) {
+        snprintf(err, errlen, "--node %u: expected 0..%u", node, (unsigned)SMA_NODE_MAX);
+        return -1;
+    }
+    const unsigned idx = if_nametoindex(iface);
+    const int s = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK, CAN_RAW);
+    if (s < 0) {
+        snprintf(err, errlen, "--can %s: socket(AF_CAN): %s%s", iface, strerror(errno),
+                 errno == EAFNOSUPPORT ? " (this kernel has no CAN support; "
+                                         "modprobe can can-raw vcan)" : "");
+        return -1;
+    }
+    if (idx == 0U) {
+        snprintf(err, errlen, "--can %s: no such interface", iface);
+        close(s);
+        return -1;
+    }
+    if (fd) {
+        const int on = 1;
+        if (setsockopt(s, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) != 0) {
+            snprintf(err, errlen, "--can %s: CAN FD frames not supported: %s", iface,
+                     strerror(errno));
+            close(s);
+            return -1;
+        }
+    }
+    struct sockaddr_can addr;
+    memset(&addr, 0, sizeof addr);
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = (int)idx;
+    if (bind(s, (const struct sockaddr *)&addr, sizeof addr) != 0) {
+        snprintf(err, errlen, "--can %s: bind: %s", iface, strerror(errno));
+        close(s);
+        return -1;
+    }
+    c->fd = s;
+    c->canfd = fd ? 1 : 0;
+    sma_streamer_init(&c->st, (uint8_t)node, (uint8_t)c->canfd, (uint32_t)lround(rate_hz));
+    return 0;
+}
+
+int can_sock_send(can_sock_t *c, const sma_frame_t *f)
+{
+    struct canfd_frame fr;
+    memset(&fr, 0, sizeof fr);
+    fr.can_id = f->id & CAN_SFF_MASK;
+    fr.len = f->len;
+    memcpy(fr.data, f->data, f->len);
+    size_t n = CAN_MTU;
+    if (f->fd) {
+        if (!c->canfd) {
+            return -1;
+        }
+        fr.flags = CANFD_BRS;
+        n = CANFD_MTU;
+    }
+    const ssize_t w = write(c->fd, &fr, n);
+    if (w != (ssize_t)n) {
+        c->dropped++;
+        return -1;
+    }
+    c->sent++;
+    return 0;
+}
+
+int can_sock_recv(can_sock_t *c, sma_frame_t *f)
+{
+    struct canfd_frame fr;
+    const ssize_t r = read(c->fd, &fr, sizeof fr);
+    if (r < 0) {
+        return (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : -1;
+    }
+    if (r != (ssize_t)CAN_MTU && r != (ssize_t)CANFD_MTU) {
+        return -1;
+    }
+    if (fr.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) {
+        return 0;   /* not ours: extended, remote or error frames */
+    }
+    f->id = fr.can_id & CAN_SFF_MASK;
+    f->len = fr.len > 64U ? 64U : fr.len;
+    f->fd = r == (ssize_t)CANFD_MTU ? 1U : 0U;
+    memcpy(f->data, fr.data, f->len);
+    return 1;
+}
+
+void can_sock_sink(void *ctx, const sim_tick_t *tk)
+{
+    can_sock_t *c = ctx;
+    if (!c->started) {
+        c->t0_wall = s_now() - tk->t_s;
+        c->started = 1;
+    }
+    /* Pace: sleep only when ahead by more than a millisecond. */
+    const double ahead = c->t0_wall + tk->t_s - s_now();
+    if (ahead > 1e-3) {
+        struct timespec ts;
+        ts.tv_sec = (time_t)ahead;
+        ts.tv_nsec = (long)((ahead - (double)ts.tv_sec) * 1e9);
+        nanosleep(&ts, NULL);
+    }
+    sma_frame_t fr[SMA_STREAM_MAX_FRAMES];
+    const int n = sma_stream_tick(&c->st, tk->tlm, NULL, fr);
+    for (int i = 0; i < n; ++i) {
+        (void)can_sock_send(c, &fr[i]);
+    }
+    sma_frame_t in;
+    while (can_sock_recv(c, &in) == 1) {
+        sma_frame_t out;
+        const int r = can_sock_answer(&c->st, &in, &out);
+        if (r == 0) {
+            continue;
+        }
+        if (r < 0) {
+            c->rx_refused++;
+        } else {
+            c->rx_ok++;
+        }
+        (void)can_sock_send(c, &out);
+    }
+}
+
+int can_sock_answer(sma_streamer_t *st, const sma_frame_t *in, sma_frame_t *out)
+{
+    sma_rx_t rx;
+    sma_ack_msg_t ack;
+    const sma_rx_result_t r = sma_rx_decode(st->node, in, &rx, &ack);
+    if (r == SMA_RX_IGNORE) {
+        return 0;
+    }
+    if (r == SMA_RX_OK && rx.msg == SMA_MSG_STREAM_RATE) {
+        ack.err = (uint8_t)sma_streamer_set_div(st, rx.u.stream_rate.stream,
+                                                rx.u.stream_rate.div);
+    }
+    sma_frame_ack(st->node, &ack, out);
+    return ack.err == (uint8_t)SMA_PROTO_ERR_OK ? 1 : -1;
+}
+
+void can_sock_close(can_sock_t *c)
+{
+    if (c->fd >= 0) {
+        close(c->fd);
+    }
+    c->fd = -1;
+}

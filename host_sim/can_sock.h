@@ -1,0 +1,47 @@
+/* host_sim's SocketCAN link (sma_sim run --can IFACE): raw CAN socket,
+ * classic or FD frames, telemetry paced to real time, commands polled
+ * without blocking. Linux only; on a kernel without CAN support
+ * can_sock_open fails with a message saying so. */
+#ifndef CAN_SOCK_H
+#define CAN_SOCK_H
+
+#include <stddef.h>
+
+#include "sim.h"
+#include "sma_stream.h"
+
+typedef struct {
+    int fd;                /* socket, -1 = closed */
+    int canfd;             /* FD frames enabled */
+    sma_streamer_t st;
+    double t0_wall;        /* CLOCK_MONOTONIC at the first tick */
+    double rate_hz;
+    long sent, dropped;    /* frames sent / refused by the socket (buffer full) */
+    long rx_ok, rx_refused;
+    int started;
+} can_sock_t;
+
+/* Open and bind a raw socket on iface; fd: request CAN FD frames.
+ * Returns 0, or -1 with one line in err. */
+int can_sock_open(can_sock_t *c, const char *iface, unsigned node, int fd,
+                  double rate_hz, char *err, size_t errlen);
+
+/* Send one frame (non-blocking); 0, or -1 if the socket refused it. */
+int can_sock_send(can_sock_t *c, const sma_frame_t *f);
+
+/* Receive one frame if any is waiting: 1 got one, 0 none, -1 error. */
+int can_sock_recv(can_sock_t *c, sma_frame_t *f);
+
+/* sim_sink_fn: wait until this tick's real time, stream its frames, then
+ * answer every waiting command frame: malformed ones are refused with an
+ * ack naming the error; well-formed ones are acknowledged. */
+void can_sock_sink(void *ctx, const sim_tick_t *tk);
+
+/* The virtual board's answer to one received frame: 0 none (not for this
+ * node), 1 an OK ack in *out (stream dividers applied), -1 an ack naming
+ * the error (nothing changed). */
+int can_sock_answer(sma_streamer_t *st, const sma_frame_t *in, sma_frame_t *out);
+
+void can_sock_close(can_sock_t *c);
+
+#endif

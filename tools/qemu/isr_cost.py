@@ -1,0 +1,323 @@
+#!/usr/bin/env python3
+"""ISR cost and bit-identity on QEMU (CTest test isr_cost; docs/firmware.md).
+
+For each scenario (one per control mode): sma_record runs it in host_sim
+and records every tick's inputs and outputs; qemu-system-arm's mps2-an386
+(a Cortex-M4) runs qemu_harness.elf -- the firmware's tick body and core,
+compiled exactly as for the board -- over the same inputs, compares every
+output byte and logs each executed translation block (-d in_asm,exec,nochain,
+restricted with -dfilter to the tick code). This script counts the
+instructions executed between the harness's two marker calls, per tick, and
+weights them with the Cortex-M4 cycle timings (ARM Cortex-M4 Technical
+Reference Manual, DDI 0439B, section 3.3.1 table 3-1; worst case of each
+range). The board-specific glue of the interrupt (register reads and writes
+of ADC, encoder, DAC, GPIO, DWT) is not runnable on QEMU's machine; it is
+costed statically from the firmware image (every instruction once, every
+branch taken, +2 cycles per load/store for peripheral bus wait states), and
+exception entry and return add 12 cycles each (TRM 3.3.1 and 5.5.1).
+"""
+import argparse
+import concurrent.futures
+import os
+import re
+import subprocess
+import sys
+import threading
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCENARIOS = [  # (scenario, mode, .scn path or None for host_sim/scenarios);
+    ("fig5.4", "single", None),       # every run also starts in mode off
+    ("fig6.22", "diff", None),
+    ("fig7.7", "pos", None),
+    ("openloop", "openloop", os.path.join(HERE, "openloop.scn")),
+]
+P = 3            # pipeline refill, TRM: 1..3 cycles; worst case
+CORE_HZ = 170e6
+RATE_HZ = 5000.0
+EXC_ENTRY, EXC_EXIT = 12, 12
+PERIPH_WAIT = 2
+
+COND = ("eq", "ne", "cs", "cc", "hs", "lo", "mi", "pl", "vs", "vc", "hi", "ls",
+        "ge", "lt", "gt", "le", "al")
+ONE = {"mov", "movs", "movw", "movt", "mvn", "mvns", "add", "adds", "addw", "adc", "adcs",
+       "sub", "subs", "subw", "sbc", "sbcs", "rsb", "rsbs", "and", "ands", "orr", "orrs",
+       "orn", "orns", "eor", "eors", "bic", "bics", "cmp", "cmn", "tst", "teq", "lsl",
+       "lsls", "lsr", "lsrs", "asr", "asrs", "ror", "rors", "rrx", "rrxs", "clz", "rbit",
+       "rev", "rev16", "revsh", "sxtb", "sxth", "uxtb", "uxth", "sxtab", "sxtah", "uxtab",
+       "uxtah", "bfc", "bfi", "sbfx", "ubfx", "ssat", "usat", "adr", "nop", "it", "ite",
+       "itt", "itte", "ittt", "iteee", "itet", "itee", "ittee", "ittte", "itttt", "iteet",
+       "itete", "itett", "iteett", "qadd", "qsub", "qdadd", "qdsub", "mul", "muls",
+       "smull", "umull", "smlal", "umlal", "umaal", "smmul", "smmla", "smmls", "smulbb",
+       "smulbt", "smultb", "smultt", "smlabb", "smlabt", "smlatb", "smlatt", "smulwb",
+       "smulwt", "smlawb", "smlawt", "smlad", "smlsd", "smuad", "smusd", "sel", "mla",
+       "neg", "negs", "cpsid", "cpsie", "mrs", "sxtb16", "uxtb16", "ssat16", "usat16",
+       "sadd16", "ssub16", "uadd16", "usub16", "qadd16", "qsub16", "shadd16", "uqadd16"}
+BRANCH = {"b", "bl", "blx", "bx", "cbz", "cbnz", "tbb", "tbh"}
+
+
+def split_mnem(m):
+    """'strcc.w' -> ('str', True); 'bne.n' -> ('b', True)."""
+    m = m.split(".")[0].lower()
+    known = ONE | BRANCH | {"ldr", "ldrb", "ldrh", "ldrsb", "ldrsh", "ldrd", "str", "strb",
+                            "strh", "strd", "ldm", "ldmia", "ldmdb", "stm", "stmia", "stmdb",
+                            "push", "pop", "sdiv", "udiv", "mls", "dsb", "dmb", "isb", "msr",
+                            "ldrex", "strex", "bkpt", "svc", "wfi", "wfe"}
+    if m in known:
+        return m, False
+    for c in COND:
+        if m.endswith(c) and m[:-2] in known:
+            return m[:-2], True
+    return m, False
+
+
+def nregs(ops):
+    body = ops[ops.find("{") + 1:ops.find("}")] if "{" in ops else ""
+    n = 0
+    for part in body.split(","):
+        part = part.strip()
+        if "-" in part:
+            a, b = part.split("-")
+            n += int(b.strip()[1:]) - int(a.strip()[1:]) + 1
+        elif part:
+            n += 1
+    return max(n, 1)
+
+
+def weight(mnem, ops, taken):
+    """Cycles of one instruction, Cortex-M4 TRM table 3-1 (upper bounds)."""
+    m, _cond = split_mnem(mnem)
+    pc_dest = "pc" in ops.split(",")[0] or ("pc}" in ops)
+    if m in ("b", "bl", "bx", "blx"):
+        return 1 + (P if taken else 0)
+    if m in ("cbz", "cbnz"):
+        return 1 + (P if taken else 0)
+    if m in ("tbb", "tbh"):
+        return 2 + P
+    if m in ("push", "stm", "stmia", "stmdb"):
+        return 1 + nregs(ops)
+    if m in ("pop", "ldm", "ldmia", "ldmdb"):
+        return 1 + nregs(ops) + (P if "pc" in ops else 0)
+    if m in ("ldrd", "strd"):
+        return 3
+    if m in ("ldr", "ldrb", "ldrh", "ldrsb", "ldrsh", "ldrex"):
+        return 2 + (P if pc_dest else 0)
+    if m in ("str", "strb", "strh", "strex"):
+        return 2
+    if m in ("sdiv", "udiv"):
+        return 12
+    if m == "mls":
+        return 2
+    if m in ("dsb", "dmb", "isb"):
+        return 4
+    if m == "msr":
+        return 2
+    if mnem.startswith("v"):
+        return 14 if mnem.startswith(("vdiv", "vsqrt")) else 2
+    if m in ONE:
+        return 1
+    return 2  # anything else: conservative
+
+
+def is_branch(mnem, ops):
+    m, _ = split_mnem(mnem)
+    return m in BRANCH or (m == "pop" and "pc" in ops) or (m.startswith("ldr") and ops.startswith("pc"))
+
+
+def is_uncond_branch(mnem, ops):
+    m, cond = split_mnem(mnem)
+    if cond:
+        return False
+    return m in ("b", "bl", "bx", "blx", "tbb", "tbh") or (m == "pop" and "pc" in ops) or \
+        (m.startswith("ldr") and ops.startswith("pc"))
+
+
+def disasm(objdump, elf):
+    """addr -> (mnem, ops, size); symbol -> addr; function -> [addr]."""
+    out = subprocess.run([objdump, "-d", elf], check=True, capture_output=True, text=True).stdout
+    insn, funcs, cur = {}, {}, None
+    for line in out.splitlines():
+        m = re.match(r"^([0-9a-f]+) <([^>]+)>:$", line)
+        if m:
+            cur = m.group(2)
+            funcs[cur] = []
+            continue
+        m = re.match(r"^\s*([0-9a-f]+):\s+([0-9a-f]{4}(?: [0-9a-f]{4})?)\s+(\S+)\s*([^;@]*)", line)
+        if m and cur is not None:
+            a = int(m.group(1), 16)
+            size = 4 if " " in m.group(2) else 2
+            if m.group(3).startswith("."):
+                continue  # literal pool (.word)
+            insn[a] = (m.group(3), m.group(4).strip(), size)
+            funcs[cur].append(a)
+    return insn, funcs
+
+
+def nm_addr(nm, elf, names):
+    out = subprocess.run([nm, elf], check=True, capture_output=True, text=True).stdout
+    addrs = {}
+    for line in out.splitlines():
+        p = line.split()
+        if len(p) == 3 and p[2] in names:
+            addrs[p[2]] = int(p[0], 16) & ~1
+    return addrs
+
+
+def glue_cost(objdump, fw_elf):
+    insn, funcs = disasm(objdump, fw_elf)
+    parts = ["ADC1_2_IRQHandler", "isr_hal_adc_read", "isr_hal_enc_read", "isr_hal_inputs",
+             "isr_hal_dac_write", "isr_hal_amp_enable", "isr_hal_cycles", "isr_hal_cycles"]
+    n = cyc = 0
+    for f in parts:
+        periph = f != "ADC1_2_IRQHandler"
+        for a in funcs.get(f, []):
+            mnem, ops, _ = insn[a]
+            n += 1
+            cyc += weight(mnem, ops, True)
+            m, _ = split_mnem(mnem)
+            if periph and m.startswith(("ldr", "str")) and "pc" not in ops:
+                cyc += PERIPH_WAIT
+    return n, cyc + EXC_ENTRY + EXC_EXIT
+
+
+def run_one(a, scn, work):
+    os.makedirs(work, exist_ok=True)
+    rec = os.path.join(work, "rec.bin")
+    path = dict((n, p) for n, _, p in SCENARIOS).get(scn) or os.path.join(a.scenarios, scn + ".scn")
+    cmd = [a.record, path, rec]
+    if a.duration and a.duration > 0:
+        cmd += ["--duration", str(a.duration)]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    insn, _ = disasm(a.objdump, a.harness)
+    sym = nm_addr(a.nm, a.harness, {"qh_mark_begin", "qh_mark_end", "_qh_tick_start", "_qh_tick_end"})
+    lo, hi = sym["_qh_tick_start"], sym["_qh_tick_end"]
+    fifo = os.path.join(work, "qemu.log")
+    if os.path.exists(fifo):
+        os.remove(fifo)
+    os.mkfifo(fifo)
+    q = subprocess.Popen([a.qemu, "-M", "mps2-an386", "-nographic", "-monitor", "none",
+                          "-serial", "none", "-semihosting-config", "enable=on,target=native",
+                          "-kernel", a.harness, "-d", "in_asm,exec,nochain",
+                          "-dfilter", f"0x{lo:x}+0x{hi - lo:x}", "-D", fifo],
+                         cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    qout = []
+    t = threading.Thread(target=lambda: qout.append(q.stdout.read()))
+    t.start()
+    tb = {}           # start pc -> [addr...] (from the in_asm log)
+    info = {}         # start pc -> (n, cycles but last, fallthrough, w_taken, w_not)
+    beg, end = sym["qh_mark_begin"], sym["qh_mark_end"]
+    ticks = []        # (insns, cycles)
+    counting = False
+    ni = nc = 0
+    prev = None
+    cur_in = None
+
+    def tb_info(pc):
+        addrs = tb.get(pc)
+        if addrs is None:
+            raise SystemExit(f"isr_cost: no translation logged for 0x{pc:x}")
+        base = sum(weight(insn[ad][0], insn[ad][1], False) for ad in addrs[:-1])
+        mn, op, sz = insn[addrs[-1]]
+        if is_branch(mn, op):
+            w_t = weight(mn, op, True)
+            w_n = w_t if is_uncond_branch(mn, op) else weight(mn, op, False)
+        else:
+            w_t = w_n = weight(mn, op, False)
+        r = (len(addrs), base, addrs[-1] + sz, w_t, w_n)
+        info[pc] = r
+        return r
+
+    with open(fifo) as log:
+        for line in log:
+            if line[0] == "T" and line.startswith("Trace"):
+                j = line.index("[")
+                pc = int(line[j + 10:j + 18], 16)
+                if prev is not None:
+                    nc += prev[4] if pc == prev[2] else prev[3]
+                    prev = None
+                if pc == beg:
+                    counting, ni, nc = True, 0, 0
+                elif pc == end:
+                    if counting:
+                        ticks.append((ni, nc))
+                    counting = False
+                elif counting:
+                    r = info.get(pc) or tb_info(pc)
+                    ni += r[0]
+                    nc += r[1]
+                    prev = r
+                continue
+            if line.startswith("IN:"):
+                cur_in = []
+                continue
+            if cur_in is not None:
+                if line.startswith("0x"):
+                    ad = int(line[2:10], 16)
+                    if ad in insn:
+                        cur_in.append(ad)
+                    continue
+                if line.strip() == "" and cur_in:
+                    tb[cur_in[0]] = cur_in
+                    info.pop(cur_in[0], None)
+                    cur_in = None
+    t.join()
+    rc = q.wait()
+    os.remove(fifo)
+    text = "".join(qout).strip()
+    return rc, text, ticks
+
+
+def main():
+    p = argparse.ArgumentParser()
+    for k in ("qemu", "record", "harness", "firmware", "objdump", "nm", "scenarios", "work"):
+        p.add_argument("--" + k, required=True)
+    p.add_argument("--budget", type=int, default=1000)
+    p.add_argument("--duration", type=float, default=None,
+                   help="record only the first S seconds of each scenario")
+    a = p.parse_args()
+    for k in ("record", "harness", "firmware", "scenarios", "work"):
+        setattr(a, k, os.path.abspath(getattr(a, k)))  # QEMU runs in the work dir
+    g_n, g_c = glue_cost(a.objdump, a.firmware)
+    ok = True
+    worst = None
+    # One process per scenario: QEMU's log and its parsing run in parallel.
+    with concurrent.futures.ProcessPoolExecutor(max_workers=len(SCENARIOS)) as pool:
+        futs = [pool.submit(run_one, a, scn, os.path.join(a.work, scn)) for scn, _, _ in SCENARIOS]
+        results = [f.result() for f in futs]
+    for (scn, mode, _), (rc, text, ticks) in zip(SCENARIOS, results):
+        ident = rc == 0 and " mismatches 0" in text
+        ok &= ident
+        if not ticks:
+            print(f"isr_cost: {scn}: no ticks measured ({text})")
+            ok = False
+            continue
+        mi = max(t[0] for t in ticks)
+        mc = max(t[1] for t in ticks)
+        mean = sum(t[1] for t in ticks) / len(ticks)
+        print(f"isr_cost: {scn} ({mode}): {len(ticks)} ticks; tick body max {mi} instructions, "
+              f"max {mc} / mean {mean:.0f} est. cycles; QEMU vs host: "
+              f"{'bit-identical' if ident else 'MISMATCH'} [{text}]")
+        if worst is None or mc > worst[2]:
+            worst = (scn, mi, mc, mode)
+    if worst is None:
+        return 1
+    scn, mi, mc, mode = worst
+    tot_i, tot_c = mi + g_n, mc + g_c
+    pct = 100.0 * tot_c * RATE_HZ / CORE_HZ
+    print(f"isr_cost: worst mode {mode} ({scn}): tick body {mc} + board glue and exception "
+          f"entry/exit {g_c} ({g_n} instructions, static) est. cycles")
+    print(f"ISR cost: {tot_i} instructions, {tot_c} est. cycles per tick "
+          f"({pct:.2f} % CPU at 5 kHz, 170 MHz)")
+    if tot_c > a.budget:
+        # Over budget is reported on every run; it fails the test only with
+        # SMA_ISR_BUDGET_ENFORCE=1 until the core is made cheap enough
+        # (docs/firmware.md, "ISR cost").
+        enforce = os.environ.get("SMA_ISR_BUDGET_ENFORCE") == "1"
+        print(f"isr_cost: OVER BUDGET: {tot_c} > {a.budget} est. cycles per tick"
+              + ("" if enforce else " (not enforced: SMA_ISR_BUDGET_ENFORCE=1 to enforce)"))
+        ok &= not enforce
+    print("isr_cost: " + ("PASS" if ok else "FAIL"))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,568 @@
+#!/usr/bin/python3
+"""smactl: the laptop tool for smadrive boards on a CAN bus.
+
+    smactl.py monitor [SOURCE] [--node N] [--duration S]
+    smactl.py log     [SOURCE] [--node N] -o RUN.csv [--duration S] [--rate HZ]
+    smactl.py plot    (RUN.csv | --candump LOG | live SOURCE) -o RUN.png [--duration S]
+    smactl.py cmd     BUS [--node N] (mode NAME | setpoint VALUE | arm | disarm | clear |
+                      estop | tare | keepalive | waveform SHAPE AMP OFFSET PERIOD [--seg K]
+                      | rate STREAM DIV)
+    smactl.py param   BUS [--node N] (list | get KEY | set KEY VALUE | save FILE | load FILE)
+
+SOURCE is a candump log (--candump FILE, e.g. written by
+`sma_sim run ... --candump FILE`) or a live bus (BUS options); BUS is
+--interface socketcan|virtual|... --channel can0 [--fd]. Frame layouts come
+from tools/can/protocol.yaml (the one protocol definition); parameter keys
+from firmware/core/ctl_params.h (a key's index is its number on the bus).
+
+`log` writes one CSV row per control tick (CAN FD tlm_fd stream) or per
+decimated sample (classic streams), with the units in the column names like
+sma_sim's CSV (plant-only columns f_l_n, f_r_n, f_diff_n are nan: the board
+does not know them), and reports on stderr the frames received and every
+sequence gap (lost frames). Exit status: 0 ok, 1 a board refused a request
+or frames were lost, 2 bad input.
+
+Runs on Debian's /usr/bin/python3 with python3-yaml, python3-can (live
+buses only), python3-numpy and python3-matplotlib (plot only).
+"""
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
+for _p in (os.path.join(REPO, "tools", "can"), os.path.join(REPO, "tools", "plot")):
+    if _p not in sys.path:
+        sys.path.insert(0, _p)
+
+import protocol  # noqa: E402
+
+PROG = "smactl"
+
+CSV_COLUMNS = [
+    "t_s", "mode", "f_ref_n", "theta_ref_deg", "f_l_n", "f_r_n", "fm_l_n", "fm_r_n",
+    "f_diff_n", "p_l_w", "p_r_w", "i_l_a", "i_r_a", "r_l_ohm", "r_r_ohm", "theta_deg",
+    "fault", "fraw_l_n", "fraw_r_n", "pmax_l_w", "pmax_r_w", "p_diff_w", "p_as_w",
+    "p_ao_w", "limits", "seq",
+]
+# tlm_fd sample signal -> CSV column
+FD_MAP = {
+    "f_ref": "f_ref_n", "theta_ref": "theta_ref_deg", "fm_l": "fm_l_n", "fm_r": "fm_r_n",
+    "p_l": "p_l_w", "p_r": "p_r_w", "i_l": "i_l_a", "i_r": "i_r_a", "r_l": "r_l_ohm",
+    "r_r": "r_r_ohm", "theta": "theta_deg", "fraw_l": "fraw_l_n", "fraw_r": "fraw_r_n",
+    "pmax_l": "pmax_l_w", "pmax_r": "pmax_r_w", "p_diff": "p_diff_w", "p_as": "p_as_w",
+    "p_ao": "p_ao_w", "limits": "limits",
+}
+CLASSIC_MAP = {
+    "tlm_force": {"f_ref": "f_ref_n", "fm_l": "fm_l_n", "fm_r": "fm_r_n", "limits": "limits"},
+    "tlm_power": {"p_l": "p_l_w", "p_r": "p_r_w", "p_diff": "p_diff_w", "mode": "mode",
+                  "fault": "fault"},
+    "tlm_pos": {"theta": "theta_deg", "theta_ref": "theta_ref_deg", "r_l": "r_l_ohm",
+                "r_r": "r_r_ohm"},
+}
+
+
+class UserError(Exception):
+    """Reported as one line, exit status 2."""
+
+
+# ------------------------------------------------------------------ frame sources
+
+def read_candump(path):
+    """Yield (timestamp, can_id, data bytes, is_fd) from a candump -l log."""
+    if not os.path.exists(path):
+        raise UserError("%s: no such file" % path)
+    with open(path) as f:
+        for lineno, line in enumerate(f, 1):
+            line = line.strip()
+            if not line:
+                continue
+            try:
+                ts, _iface, frame = line.split()
+                ts = float(ts.strip("()"))
+                cid, sep, rest = frame.partition("#")
+                fd = rest.startswith("#")
+                if fd:
+                    rest = rest[2:]          # '#' and the flags nibble
+                yield ts, int(cid, 16), bytes.fromhex(rest), fd
+            except ValueError:
+                raise UserError("%s:%d: not a candump log line: %r" % (path, lineno, line))
+
+
+def open_bus(a):
+    try:
+        import can
+    except ImportError:
+        raise UserError("python-can is missing (apt-get install python3-can)")
+    kw = {"interface": a.interface, "channel": a.channel}
+    if a.fd:
+        kw["fd"] = True
+    if a.interface == "virtual":
+        kw["receive_own_messages"] = False
+    try:
+        return can.Bus(**kw)
+    except Exception as exc:  # python-can raises many types
+        raise UserError("cannot open CAN %s/%s: %s" % (a.interface, a.channel, exc))
+
+
+def bus_frames(bus, duration):
+    end = None if duration is None else time.monotonic() + duration
+    while end is None or time.monotonic() < end:
+        msg = bus.recv(timeout=0.05)
+        if msg is None:
+            continue
+        if msg.is_extended_id or msg.is_error_frame or msg.is_remote_frame:
+            continue
+        yield msg.timestamp, msg.arbitration_id, bytes(msg.data), bool(msg.is_fd)
+
+
+def source_frames(a):
+    if getattr(a, "candump", None):
+        return read_candump(a.candump), None
+    if getattr(a, "channel", None) is None:
+        raise UserError("give --candump FILE or a bus (--interface ... --channel ...)")
+    bus = open_bus(a)
+    return bus_frames(bus, a.duration), bus
+
+
+# ------------------------------------------------------------------ decoding
+
+class SeqTracker:
+    """Counts sequence gaps of one stream (seq wraps at 2^bits)."""
+
+    def __init__(self, bits):
+        self.mod = 1 << bits
+        self.last = None
+        self.frames = 0
+        self.lost = 0
+        self.gaps = []            # (after_seq, n_lost)
+        self.unwrapped = 0
+
+    def feed(self, seq):
+        self.frames += 1
+        if self.last is None:
+            self.unwrapped = 0
+        else:
+            d = (seq - self.last) % self.mod
+            if d == 0:
+                d = self.mod          # a full wrap lost, or a duplicate
+            if d > 1:
+                self.lost += d - 1
+                self.gaps.append((self.last, d - 1))
+            self.unwrapped += d
+        self.last = seq
+        return self.unwrapped
+
+
+class Decoder:
+    """Turns frames of one node into rows (dicts keyed by CSV column)."""
+
+    def __init__(self, proto, node, rate_hz):
+        self.p = proto
+        self.node = node
+        self.rate = float(rate_hz)
+        self.seq = {}
+        self.t0 = None
+        self.status = {}
+        self.last = {}
+        self.unknown = 0
+        self.other_nodes = 0
+
+    def tracker(self, name):
+        if name not in self.seq:
+            bits = [s for s in self.p.by_name[name].header if s.name == "seq"][0].bits
+            self.seq[name] = SeqTracker(bits)
+        return self.seq[name]
+
+    def feed(self, ts, cid, data):
+        """Rows completed by this frame (list)."""
+        m = self.p.message_of(cid)
+        if m is None:
+            self.unknown += 1
+            return []
+        if not m.broadcast and self.p.node_of(cid) != self.node:
+            self.other_nodes += 1
+            return []
+        try:
+            _, v = self.p.decode(cid, data)
+        except protocol.DecodeError:
+            self.unknown += 1
+            return []
+        if m.name == "heartbeat":
+            self.status = v
+            return []
+        if m.name == "tlm_fd":
+            tr = self.tracker("tlm_fd")
+            u = tr.feed(int(v["seq"]))
+            n = len(m.samples)
+            if self.t0 is None:
+                # the frame goes out on the tick of its last sample
+                self.t0 = ts - (n - 1) / self.rate
+            rows = []
+            for k in range(n):
+                r = {c: v["%s_%d" % (s, k)] for s, c in FD_MAP.items()}
+                r["t_s"] = self.t0 + (n * u + k) / self.rate
+                r["mode"] = v["mode"]
+                r["fault"] = v["fault"]
+                r["seq"] = int(v["seq"])
+                rows.append(r)
+            self.last.update(rows[-1])
+            return rows
+        if m.name in CLASSIC_MAP:
+            self.tracker(m.name).feed(int(v["seq"]))
+            for s, c in CLASSIC_MAP[m.name].items():
+                self.last[c] = v[s]
+            if m.name == "tlm_force":
+                r = dict(self.last)
+                r["t_s"] = ts
+                r["seq"] = int(v["seq"])
+                return [r]
+            return []
+        self.last.setdefault("_other", []).append((m.name, v))
+        return []
+
+    def lost_total(self):
+        return sum(t.lost for t in self.seq.values())
+
+    def report(self):
+        lines = []
+        for name, t in sorted(self.seq.items()):
+            lines.append("%s: %d frames, %d lost in %d gaps" % (name, t.frames, t.lost, len(t.gaps)))
+            for after, n in t.gaps[:10]:
+                lines.append("  gap after seq %d: %d frames" % (after, n))
+            if len(t.gaps) > 10:
+                lines.append("  ... %d more gaps" % (len(t.gaps) - 10))
+        if not self.seq:
+            lines.append("no telemetry frames from node %d" % self.node)
+        return lines
+
+
+def fmt(v):
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        return "%.9g" % v
+    return str(v)
+
+
+# ------------------------------------------------------------------ commands
+
+def cmd_log(a, proto):
+    frames, bus = source_frames(a)
+    dec = Decoder(proto, a.node, a.rate)
+    out = sys.stdout if a.output == "-" else open(a.output, "w", newline="")
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    rows = 0
+    try:
+        for ts, cid, data, _fd in frames:
+            for r in dec.feed(ts, cid, data):
+                w.writerow([fmt(r.get(c, float("nan"))) for c in CSV_COLUMNS])
+                rows += 1
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if bus is not None:
+            bus.shutdown()
+        if out is not sys.stdout:
+            out.close()
+    sys.stderr.write("%s: %d rows\n" % (PROG, rows))
+    for line in dec.report():
+        sys.stderr.write("%s: %s\n" % (PROG, line))
+    return 1 if dec.lost_total() else 0
+
+
+def status_line(proto, st):
+    if not st:
+        return "no heartbeat yet"
+    lim = int(st.get("limits", 0))
+    names = ["PID_SAT", "RAPID_L", "RAPID_R", "ANTIOVERLOAD", "ANTISLACK", "POS_SAT"]
+    flags = ",".join(n for i, n in enumerate(names) if lim & (1 << i)) or "-"
+    return "state %-8s mode %-8s fault %-10s limits %-20s uptime %8.2f s  isr %5.1f %%" % (
+        proto.enum_name("state", st["state"]), proto.enum_name("mode", st["mode"]),
+        proto.enum_name("fault", st["fault"]), flags, st["uptime"], st["isr_load"])
+
+
+def cmd_monitor(a, proto):
+    frames, bus = source_frames(a)
+    dec = Decoder(proto, a.node, a.rate)
+    shown = ["fm_l_n", "fm_r_n", "f_ref_n", "p_l_w", "p_r_w", "i_l_a", "i_r_a",
+             "r_l_ohm", "r_r_ohm", "theta_deg"]
+    last_print = None
+    live = bus is not None and sys.stdout.isatty()
+    try:
+        for ts, cid, data, _fd in frames:
+            dec.feed(ts, cid, data)
+            if last_print is None or ts - last_print >= a.every:
+                last_print = ts
+                vals = "  ".join("%s %8.4g" % (c, dec.last.get(c, float("nan"))) for c in shown)
+                text = "%10.3f  %s\n            %s  lost %d" % (
+                    ts, status_line(proto, dec.status), vals, dec.lost_total())
+                sys.stdout.write(("\x1b[2J\x1b[H" if live else "") + text + "\n")
+                sys.stdout.flush()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if bus is not None:
+            bus.shutdown()
+    return 0
+
+
+def cmd_plot(a, proto):
+    import tempfile
+    import sma_plot
+    tmp = None
+    path = a.csv
+    try:
+        if path is None:
+            fd, tmp = tempfile.mkstemp(suffix=".csv", prefix="smactl_")
+            os.close(fd)
+            la = argparse.Namespace(**vars(a))
+            la.output = tmp
+            rc = cmd_log(la, proto)
+            if rc not in (0, 1):
+                return rc
+            path = tmp
+        columns = sma_plot.read_run(path)
+        layout = sma_plot.dominant_mode(columns["mode"])
+        d = sma_plot.derive(columns, a.postfilter)
+        d = sma_plot.crop(d, a.tmin, a.tmax)
+        src = a.csv or a.candump or ("%s/%s" % (a.interface, a.channel))
+        title = a.title or "%s (%s mode)" % (os.path.basename(src),
+                                             sma_plot.MODE_NAMES.get(layout, "?"))
+        fig = sma_plot.make_figure(d, layout, title, a.postfilter)
+        sma_plot.write_png(fig, a.plot_output)
+    except sma_plot.PlotError as exc:
+        raise UserError(str(exc))
+    finally:
+        if tmp is not None:
+            os.unlink(tmp)
+    return 0
+
+
+def send(bus, proto, name, values, node):
+    import can
+    cid, data = proto.encode(name, values, node)
+    m = proto.by_name[name]
+    bus.send(can.Message(arbitration_id=cid, data=data, is_extended_id=False,
+                         is_fd=m.fd, bitrate_switch=m.fd))
+    return cid
+
+
+def wait_for(bus, proto, name, node, timeout, req_func=None):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        msg = bus.recv(timeout=max(0.0, end - time.monotonic()))
+        if msg is None:
+            break
+        m = proto.message_of(msg.arbitration_id)
+        if m is None or proto.node_of(msg.arbitration_id) != node:
+            continue
+        if m.name == "ack" and name != "ack":
+            _, v = proto.decode(msg.arbitration_id, bytes(msg.data))
+            if v["err"] != 0 and (req_func is None or v["req_func"] == req_func):
+                return m.name, v
+            continue
+        if m.name == name:
+            _, v = proto.decode(msg.arbitration_id, bytes(msg.data))
+            if req_func is None or name != "ack" or v["req_func"] == req_func:
+                return m.name, v
+    raise UserError("no %s from node %d within %g s" % (name, node, timeout))
+
+
+def _ack_result(proto, v):
+    err = proto.enum_name("proto_err", v["err"])
+    if v["err"] != 0:
+        sys.stderr.write("%s: refused: %s (detail %d)\n" % (PROG, err, v["detail"]))
+        return 1
+    print("ok")
+    return 0
+
+
+def cmd_cmd(a, proto):
+    bus = open_bus(a)
+    try:
+        what = a.what
+        node = a.node
+        if what in ("arm", "disarm", "clear", "estop", "tare", "keepalive"):
+            c = {"clear": "CLEAR_FAULTS"}.get(what, what.upper())
+            if a.broadcast:
+                send(bus, proto, "bcast", {"cmd": c}, node)
+                return 0
+            name, values = "command", {"cmd": c}
+        elif what == "mode":
+            name, values = "set_mode", {"mode": a.args[0].upper()}
+        elif what == "setpoint":
+            name, values = "setpoint", {"ref": float(a.args[0])}
+        elif what == "waveform":
+            shape, amp, off, period = a.args[:4]
+            name, values = "waveform", {"shape": shape.upper(), "seg": a.seg,
+                                        "amplitude": float(amp), "offset": float(off),
+                                        "period": float(period), "repeat": a.repeat}
+        elif what == "rate":
+            name, values = "stream_rate", {"stream": a.args[0].upper(), "div": int(a.args[1])}
+        else:
+            raise UserError("unknown command %r" % what)
+        try:
+            cid = send(bus, proto, name, values, node)
+        except (KeyError, ValueError, IndexError) as exc:
+            raise UserError("%s: %s" % (what, exc))
+        if a.no_wait:
+            return 0
+        _, v = wait_for(bus, proto, "ack", node, a.timeout, req_func=cid >> proto.node_bits)
+        return _ack_result(proto, v)
+    finally:
+        bus.shutdown()
+
+
+def param_index(proto, key):
+    for i, r in enumerate(proto.params):
+        if r["key"] == key:
+            return i
+    raise UserError("%s: unknown parameter key (see 'smactl param list')" % key)
+
+
+def param_request(bus, proto, node, key, op, value, timeout):
+    idx = param_index(proto, key) if isinstance(key, str) else key
+    send(bus, proto, "param_req", {"key": idx, "op": op, "value": value}, node)
+    name, v = wait_for(bus, proto, "param_rsp", node, timeout)
+    if name == "ack":
+        raise UserError("request refused: %s" % proto.enum_name("proto_err", v["err"]))
+    return v
+
+
+def cmd_param(a, proto):
+    if a.what == "list" and a.channel is None:
+        for r in proto.params:
+            print("%3d %-20s %12g  %-10s [%g, %g]%s" % (
+                proto.params.index(r), r["key"], r["def"], r["unit"], r["min"], r["max"],
+                " int" if r["integer"] else ""))
+        return 0
+    bus = open_bus(a)
+    try:
+        if a.what in ("list", "save"):
+            lines = []
+            for i, r in enumerate(proto.params):
+                v = param_request(bus, proto, a.node, i, "GET", 0.0, a.timeout)
+                lines.append("%s = %.9g" % (r["key"], v["value"]))
+            if a.what == "list":
+                print("\n".join(lines))
+            else:
+                with open(a.args[0], "w") as f:
+                    f.write("# smadrive parameter profile (smactl param save)\n")
+                    f.write("\n".join(lines) + "\n")
+            return 0
+        if a.what == "get":
+            v = param_request(bus, proto, a.node, a.args[0], "GET", 0.0, a.timeout)
+            print("%s = %.9g" % (a.args[0], v["value"]))
+            return 0
+        if a.what in ("set", "load"):
+            if a.what == "set":
+                pairs = [(a.args[0], a.args[1])]
+            else:
+                pairs = read_profile(a.args[0])
+            for key, text in pairs:
+                try:
+                    val = float(text)
+                except ValueError:
+                    raise UserError("%s = %r: not a number" % (key, text))
+                v = param_request(bus, proto, a.node, key, "SET", val, a.timeout)
+                if v["err"] != 0:
+                    r = proto.params[param_index(proto, key)]
+                    sys.stderr.write("%s: %s = %s refused: %s (%d); valid range [%g, %g] %s\n" % (
+                        PROG, key, text, proto.enum_name("prm_err", v["err"]), v["err"],
+                        r["min"], r["max"], r["unit"]))
+                    return 1
+                print("%s = %.9g" % (key, v["value"]))
+            return 0
+        raise UserError("unknown param command %r" % a.what)
+    finally:
+        bus.shutdown()
+
+
+def read_profile(path):
+    pairs = []
+    with open(path) as f:
+        for lineno, line in enumerate(f, 1):
+            line = line.split("#", 1)[0].strip()
+            if not line:
+                continue
+            k, sep, v = line.partition("=")
+            if not sep:
+                raise UserError("%s:%d: expected key = value" % (path, lineno))
+            pairs.append((k.strip(), v.strip()))
+    return pairs
+
+
+# ------------------------------------------------------------------ CLI
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog=PROG, description="smadrive CAN tool")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def bus_opts(p):
+        p.add_argument("--interface", default="socketcan", help="python-can interface")
+        p.add_argument("--channel", help="e.g. can0, vcan0")
+        p.add_argument("--fd", action="store_true", help="CAN FD bus")
+        p.add_argument("--node", type=int, default=1, help="board node id 0..31")
+        p.add_argument("--protocol", default=protocol.DEFAULT_PATH)
+
+    def src_opts(p):
+        bus_opts(p)
+        p.add_argument("--candump", help="read frames from a candump log instead of a bus")
+        p.add_argument("--duration", type=float, help="stop a live capture after S seconds")
+        p.add_argument("--rate", type=float, default=5000.0, help="control rate, Hz")
+
+    p = sub.add_parser("monitor")
+    src_opts(p)
+    p.add_argument("--every", type=float, default=0.5, help="seconds between table updates")
+    p = sub.add_parser("log")
+    src_opts(p)
+    p.add_argument("-o", "--output", required=True)
+    p = sub.add_parser("plot")
+    src_opts(p)
+    p.add_argument("csv", nargs="?", help="a CSV written by smactl log or sma_sim")
+    p.add_argument("-o", "--output", dest="plot_output", required=True)
+    p.add_argument("--title")
+    p.add_argument("--postfilter", action="store_true")
+    p.add_argument("--tmin", type=float)
+    p.add_argument("--tmax", type=float)
+    p = sub.add_parser("cmd")
+    bus_opts(p)
+    p.add_argument("what")
+    p.add_argument("args", nargs="*")
+    p.add_argument("--seg", type=int, default=0)
+    p.add_argument("--repeat", type=int, default=0)
+    p.add_argument("--broadcast", action="store_true", help="id 0x000: every board")
+    p.add_argument("--no-wait", action="store_true")
+    p.add_argument("--timeout", type=float, default=1.0)
+    p = sub.add_parser("param")
+    bus_opts(p)
+    p.add_argument("what", choices=["list", "get", "set", "save", "load"])
+    p.add_argument("args", nargs="*")
+    p.add_argument("--timeout", type=float, default=1.0)
+    a = ap.parse_args(argv)
+    if not 0 <= a.node <= 31:
+        ap.error("--node %d: expected 0..31" % a.node)
+    return a
+
+
+def main(argv=None):
+    try:
+        a = parse_args(argv)
+        proto = protocol.Protocol(a.protocol)
+        return {"log": cmd_log, "monitor": cmd_monitor, "plot": cmd_plot, "cmd": cmd_cmd,
+                "param": cmd_param}[a.command](a, proto)
+    except UserError as exc:
+        sys.stderr.write("%s: error: %s\n" % (PROG, exc))
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
