@@ -50,6 +50,8 @@
       "pulley radius r (table 7.1)")                                           \
     X(NOISE, "sensor.noise", "N", 0.0f, 0.0f, 1.0f, 0,                         \
       "load-cell noise std dev; 0 turns all sensor noise off (thesis +-5 mN)") \
+    X(NOISE_HF, "sensor.noise_hf", "-", 0.0f, 0.0f, 1.0f, 1,                   \
+      "noise spectrum: 0 white, 1 high-frequency (first difference of white)") \
     X(RESONANCE, "sensor.resonance", "-", 0.0f, 0.0f, 1.0f, 1,                 \
       "load-cell 280 Hz resonance, zeta 0.04 (eq. B.1) on (1) or off (0)")     \
     X(ANTIALIAS, "sensor.antialias", "-", 0.0f, 0.0f, 1.0f, 1,                 \

@@ -41,6 +41,7 @@ void sensors_init(sensors_t *s, const plant_params_t *p, double rate_hz,
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
     s->rng = (z ^ (z >> 31)) | 1U;
     s->noise_n = p->v[PL_P_NOISE];
+    s->noise_hf = p->v[PL_P_NOISE_HF] > 0.5f;
     s->lc_range_n = p->v[PL_P_LC_RANGE];
     s->v_range_v = p->v[PL_P_V_RANGE];
     s->imax_a = p->v[PL_P_IMAX];
@@ -94,7 +95,17 @@ uint16_t sensors_loadcell(sensors_t *s, unsigned ch, double f_n)
         f = s_biquad(&s->aa[ch], f);
     }
     if (s->noise_n > 0.0) {
-        f += s->noise_n * sensors_gauss(s);
+        const double g = sensors_gauss(s);
+        if (s->noise_hf) {
+            /* (g[k] - g[k-1]) / sqrt(2): the same std, its power rising as
+             * sin^2(w T / 2), so it sits mostly far above the control band
+             * (the bed's noise, thesis 5.1.3 and fig. 5.3: electrical spikes
+             * the filters remove; docs/results.md). */
+            f += s->noise_n * (g - s->noise_prev[ch]) * 0.70710678118654752;
+            s->noise_prev[ch] = g;
+        } else {
+            f += s->noise_n * g;
+        }
     }
     switch (s->lc_fail[ch]) {
     case SENS_STUCK:

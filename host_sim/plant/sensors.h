@@ -30,6 +30,8 @@ typedef struct {
     sens_biquad_t aa[2];    /* anti-alias filter per channel */
     uint64_t rng;
     double noise_n;
+    int noise_hf;            /* 1: first-difference (high-pass) spectrum */
+    double noise_prev[2];    /* previous white deviate per channel */
     double lc_range_n;
     double v_range_v;
     double imax_a;

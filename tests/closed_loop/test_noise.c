@@ -117,12 +117,46 @@ static void test_fig5_7_noisy(void **state)
     }
 }
 
+/* The thesis's sine claims with the noise its bed had. Its post-filtered
+ * 2 Hz error on the bed (1.0-1.2 mN, 5.2.3) is no larger than its model's
+ * noise-free 1.2 mN, so the bed's 0.01 N peak-to-peak noise left almost
+ * nothing inside the post-filter's 32 Hz band; white noise of that size
+ * would leave 0.19 mN std there (test above). sensor.noise_hf = 1 models
+ * such noise: the same 1.7 mN std, with its power at high frequency. */
+static const char *const s_noise_hf[N_SEEDS][4] = {
+    {"sensor.noise=0.0017", "sensor.noise_hf=1", "seed=1", NULL},
+    {"sensor.noise=0.0017", "sensor.noise_hf=1", "seed=2", NULL},
+    {"sensor.noise=0.0017", "sensor.noise_hf=1", "seed=3", NULL},
+    {"sensor.noise=0.0017", "sensor.noise_hf=1", "seed=4", NULL}};
+
+static void test_fig5_7_claims_hf_noise(void **state)
+{
+    (void)state;
+    /* fig. 5.7: < 0.001 N at 1 Hz; at 2 Hz the model's ~0.0012 N, the
+     * issue's bound 1.5 mN. */
+    static const char *const sines[] = {"fig5.7", "fig5.7b", "fig5.7c", "fig5.7d"};
+    static const double bound[] = {1.0e-3, 1.0e-3, 1.5e-3, 1.5e-3};
+    for (int s = 0; s < 4; ++s) {
+        for (int k = 0; k < N_SEEDS; ++k) {
+            cl_trace_t c;
+            assert_int_equal(cl_run(&c, sines[s], s_noise_hf[k]), 0);
+            assert_int_equal(met_zero_phase(c.fm_l, c.n, 200.0, c.rate), 0);
+            const double e = met_max_abs_diff(c.ref, c.fm_l, cl_idx(&c, 2.0), c.n);
+            printf("%s hf noise seed %d: post-filtered error %.3f mN (claim %.1f mN)\n",
+                   sines[s], k + 1, 1e3 * e, 1e3 * bound[s]);
+            assert_true(e < bound[s]);
+            cl_free(&c);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fig5_4_noisy),
         cmocka_unit_test(test_fig5_7_noisy),
         cmocka_unit_test(test_fig6_16_noisy),
+        cmocka_unit_test(test_fig5_7_claims_hf_noise),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
