@@ -152,12 +152,14 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
     plant_thermal_t *pt = thermal ? malloc(sizeof *pt) : NULL;
     ctl_board_t *cs = malloc(sizeof *cs);
     sensors_t *sens = malloc(sizeof *sens);
-    if ((pl == NULL && pt == NULL) || cs == NULL || sens == NULL) {
+    flt_plan_t *faults = malloc(sizeof *faults);
+    if ((pl == NULL && pt == NULL) || cs == NULL || sens == NULL || faults == NULL) {
         free(pl);
         free(pt);
         free(cs);
         free(sens);
         free(cfgbuf);
+        free(faults);
         snprintf(err, errlen, "out of memory");
         return -1;
     }
@@ -170,16 +172,6 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         po = &pl->out;
     }
     sensors_init(sens, &su->plant, rate, su->seed);
-    flt_plan_t *faults = malloc(sizeof *faults);
-    if (faults == NULL) {
-        free(pl);
-        free(pt);
-        free(cs);
-        free(sens);
-        free(cfgbuf);
-        snprintf(err, errlen, "out of memory");
-        return -1;
-    }
     *faults = su->faults;
     ctl_board_init(cs, flt_boot_flags(faults));
     const double v_range = (double)su->plant.v[PL_P_V_RANGE];
