@@ -14,7 +14,7 @@ Layouts (panels share the time axis), chosen from the CSV's `mode` column:
   pos:                        angle theta_deg with theta_ref_deg, angle error,
       then (a)-(d) as for diff.
 
-If temp_l_c / temp_r_c columns exist a temperature panel is added at the
+If temp_l_c / temp_r_c columns hold values a temperature panel is added at the
 bottom.  Rows with a non-zero `fault` are shaded in every panel.
 
 --postfilter applies the thesis's post-conditioning (section 5.1.3) to the
@@ -245,8 +245,12 @@ def _panel_specs(layout, d, postfilter):
     else:
         panels = force_diff
 
+    # The thesis plant writes the temperature columns as NaN: no panel then.
+    import numpy as np
+
     temps = [(k, lab, st) for k, lab, st in
-             (("temp_l_c", "left", left), ("temp_r_c", "right", right)) if k in d]
+             (("temp_l_c", "left", left), ("temp_r_c", "right", right))
+             if k in d and np.isfinite(d[k]).any()]
     if temps:
         panels.append(("Wire temperature (\N{DEGREE SIGN}C)", temps))
     return panels
