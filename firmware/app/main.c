@@ -3,7 +3,9 @@
  * buffer, watchdog feed. Heaters stay safe (DAC 0, enable low) from reset
  * until the laptop arms the board.
  *
- * CAN commands (standard IDs; a placeholder until firmware/proto exists).
+ * CAN commands: an interim set on fixed standard IDs, complete for what it
+ * covers but NOT the protocol of docs/protocol.md (firmware/proto); moving
+ * this handler onto the generated pack/unpack is open work (issue 5).
  * Every accepted command frame also counts as a keepalive:
  *   0x100 [mode u8][ref_q22 i32 LE]      set mode and reference
  *   0x101 [req u8]                       supervisor request (sup_req_t:
