@@ -96,3 +96,39 @@ def stream_frames(proto, canfd, rate_hz=5000.0, classic_div=5):
             m = proto.by_name[name]
             out.append((rate_hz / classic_div, m.dlc, False))
     return out
+
+
+def fd_sample_capacity_bits(limit, tick_hz, nominal_bps, data_bps, header_bits,
+                            other_load=0.0, n_bytes=64):
+    """The most bits per tick's sample a stream of n-byte CAN FD frames can
+    carry within `limit` of the bus, next to `other_load` already taken,
+    when each frame holds a header and a whole number k of ticks:
+    k >= tick_hz * frame time / (limit - other_load), sample <= (8 n -
+    header) / k. Returns (k, bits per sample)."""
+    room = limit - other_load
+    if room <= 0.0:
+        raise ValueError("no bus time left: limit %r, other load %r" % (limit, other_load))
+    per_tick = tick_hz * fd_frame_time_s(n_bytes, nominal_bps, data_bps)
+    k = int(per_tick / room)
+    if k * room < per_tick:
+        k += 1
+    return k, (8 * n_bytes - header_bits) // k
+
+
+# FDCAN data bit timing (RM0440 44.4.3, FDCAN_DBTP): prescaler DBRP 1..32,
+# bit = 1 sync + DTSEG1 1..32 + DTSEG2 1..16 time quanta, i.e. 3..49 tq.
+FDCAN_DBRP_MAX = 32
+FDCAN_DATA_TQ_MIN = 3
+FDCAN_DATA_TQ_MAX = 49
+
+
+def fdcan_data_settings(kernel_hz, data_bps):
+    """Every (prescaler, tq per bit) that gives exactly data_bps from an FDCAN
+    kernel clock of kernel_hz (integer Hz): the bit rate must be kernel /
+    (prescaler x tq) with no remainder."""
+    out = []
+    for brp in range(1, FDCAN_DBRP_MAX + 1):
+        for tq in range(FDCAN_DATA_TQ_MIN, FDCAN_DATA_TQ_MAX + 1):
+            if brp * tq * data_bps == kernel_hz:
+                out.append((brp, tq))
+    return out

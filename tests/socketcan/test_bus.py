@@ -250,7 +250,8 @@ class Stream:
                                      self.load_note))
         # The limit holds for the streams' rates (test_busload.py); what the
         # bus carried matches those rates within the rate tolerance.
-        self.assertLessEqual(nominal, self.load_limit)
+        if self.load_limit is not None:
+            self.assertLessEqual(nominal, self.load_limit)
         if not TIMING:
             self.skipTest("SMA_SOCKETCAN_TIMING=0: measured rates printed, not checked")
         self.assertLessEqual(abs(load / nominal - 1.0), RATE_TOL)
@@ -264,14 +265,18 @@ class FdStream(Stream, unittest.TestCase):
     ticks_per_frame = len(PROTO.by_name["tlm_fd"].samples)     # 2
     rows_per_frame = ticks_per_frame
     csv_stride = 1
-    load_limit = test_busload.LIMIT_FD
-    load_note = "1/%g Mbit/s, worst-case stuffing" % (test_busload.FD_DATA_BPS_FULL_RATE / 1e6)
+    # At the board's 1/5 Mbit/s the full-rate stream takes 42.5 %, over the
+    # issue's 30 % (test_busload.py, docs/protocol.md "Bus load"): no limit
+    # is claimed; what is checked is that the bus carried the computed load.
+    load_limit = None
+    load_note = "1/%g Mbit/s, worst-case stuffing; the issue's 30 %% is not met" % (
+        test_busload.FD_DATA_BPS_SPEC / 1e6)
 
     @staticmethod
     def frame_time(m):
         if m.fd:
             return busload.fd_frame_time_s(m.dlc, test_busload.FD_NOMINAL_BPS,
-                                           test_busload.FD_DATA_BPS_FULL_RATE)
+                                           test_busload.FD_DATA_BPS_SPEC)
         return busload.classic_frame_time_s(m.dlc, test_busload.FD_NOMINAL_BPS)
 
     def compare_columns(self):

@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Bus load of the smadrive telemetry, computed with worst-case bit stuffing
-(busload.py): the classic 1 kHz streams <= 60 % of a 1 Mbit/s bus, the full
-5 kHz CAN FD stream <= 30 % (issue 5). test_bus.py multiplies the same
-frame times by the frame rates measured on a real SocketCAN bus.
+(busload.py): the classic 1 kHz streams <= 60 % of a 1 Mbit/s bus (issue 5);
+the full 5 kHz CAN FD stream at the board's 1/5 Mbit/s, which is over the
+issue's 30 %, with the capacity a 30 % stream would have and the data rates
+the board's FDCAN can run (docs/protocol.md, "Bus load"). test_bus.py
+multiplies the same frame times by the frame rates measured on a real
+SocketCAN bus.
 
     /usr/bin/python3 tests/socketcan/test_busload.py
 """
@@ -10,6 +13,7 @@ frame times by the frame rates measured on a real SocketCAN bus.
 import os
 import sys
 import unittest
+from fractions import Fraction
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
@@ -20,13 +24,19 @@ import busload  # noqa: E402
 import protocol  # noqa: E402
 
 # Bit rates. SPEC.md section 5: classic CAN 1 Mbit/s; CAN FD 1 Mbit/s
-# nominal with a 5 Mbit/s data phase "where the bus allows". The STM32G4's
-# FDCAN runs its data phase up to 8 Mbit/s (RM0440, FDCAN: "data rate up to
-# 8 Mbit/s"), which the full-rate stream needs to stay within 30 % (below).
+# nominal with a 5 Mbit/s data phase "where the bus allows"
+# (hal/stm32g4/hal_can.c: 170 MHz / 34 tq).
 CLASSIC_BPS = 1_000_000
 FD_NOMINAL_BPS = 1_000_000
 FD_DATA_BPS_SPEC = 5_000_000
-FD_DATA_BPS_FULL_RATE = 8_000_000
+TICK_HZ = 5000.0
+# The FDCAN kernel clocks the board has at its 170 MHz system clock
+# (RM0440, RCC_CCIPR FDCANSEL: HSE, PLLQ or PCLK1; hal_clock.c: HSE 24 MHz,
+# PLL VCO 24 / 6 x 85 = 340 MHz, PLLR / 2 = 170 MHz; PLLQ divides the same
+# VCO by 2, 4, 6 or 8. The other way to 170 MHz, a 680 MHz VCO and PLLR / 4,
+# is above the G4's 344 MHz VCO maximum, DS12288 PLL characteristics).
+FDCAN_KERNEL_HZ = {"PCLK1": Fraction(170_000_000), "HSE": Fraction(24_000_000)}
+FDCAN_KERNEL_HZ.update({"PLLQ/%d" % q: Fraction(340_000_000, q) for q in (2, 4, 6, 8)})
 LIMIT_CLASSIC = 0.60          # issue 5: 1 kHz classic stream <= 60 % at 1 Mbit/s
 LIMIT_FD = 0.30               # issue 5: full-rate CAN FD stream <= 30 %
 
@@ -41,7 +51,6 @@ def figures(proto):
         "fd_5k_at_5M": busload.load(fd, FD_NOMINAL_BPS, FD_DATA_BPS_SPEC),
         "fd_5k_at_5M_nostuff": busload.load(fd, FD_NOMINAL_BPS, FD_DATA_BPS_SPEC,
                                             worst_stuff=False),
-        "fd_5k_at_8M": busload.load(fd, FD_NOMINAL_BPS, FD_DATA_BPS_FULL_RATE),
         "fd_2k5_at_5M": busload.load(busload.stream_frames(proto, canfd=True, rate_hz=2500.0),
                                      FD_NOMINAL_BPS, FD_DATA_BPS_SPEC),
     }
@@ -93,10 +102,10 @@ class StreamLoad(unittest.TestCase):
         cls.f = figures(cls.p)
         sys.stderr.write("\nbus load, worst-case stuffing: classic 1 kHz at 1 Mbit/s %.1f %% "
                          "(%.1f %% unstuffed); CAN FD 5 kHz at 1/5 Mbit/s %.1f %% (%.1f %% "
-                         "unstuffed), at 1/8 Mbit/s %.1f %%; 2.5 kHz at 1/5 Mbit/s %.1f %%\n"
+                         "unstuffed), over the issue's 30 %%; 2.5 kHz at 1/5 Mbit/s %.1f %%\n"
                          % tuple(100 * cls.f[k] for k in (
                              "classic_1k", "classic_1k_nostuff", "fd_5k_at_5M",
-                             "fd_5k_at_5M_nostuff", "fd_5k_at_8M", "fd_2k5_at_5M")))
+                             "fd_5k_at_5M_nostuff", "fd_2k5_at_5M")))
 
     def test_streams_as_in_the_protocol(self):
         cl = busload.stream_frames(self.p, canfd=False)
@@ -110,12 +119,60 @@ class StreamLoad(unittest.TestCase):
         self.assertAlmostEqual(self.f["classic_1k"], 0.40635, places=9)
         self.assertLessEqual(self.f["classic_1k"], LIMIT_CLASSIC)
 
-    def test_fd_full_rate_within_30_percent(self):
-        # 2500 x (34 us + 678 bits / 8 Mbit/s) + 10 x 135 us = 29.82 %
-        self.assertLessEqual(self.f["fd_5k_at_8M"], LIMIT_FD)
-        # and what it costs at the SPEC's 5 Mbit/s data phase (docs/socketcan.md):
-        # 2500 x 169.6 us + 1.35 ms = 42.54 %, over the 30 % target
+    def test_fd_full_rate_at_the_board_rate(self):
+        # 2500 x 169.6 us + 10 x 135 us = 42.54 % at 1/5 Mbit/s: over the
+        # issue's 30 % (docs/protocol.md "Bus load": not met)
         self.assertAlmostEqual(self.f["fd_5k_at_5M"], 0.42535, places=9)
+        self.assertGreater(self.f["fd_5k_at_5M"], LIMIT_FD)
+        # half rate (stream_rate div 2) is the board's full-signal option within it
+        self.assertAlmostEqual(self.f["fd_2k5_at_5M"], 0.21335, places=9)
+
+    def test_capacity_of_a_30_percent_stream(self):
+        # What a 30 % stream at 1/5 Mbit/s can carry: heartbeat + status take
+        # 11 x 135 us/s; (0.30 - 0.001485) / (5000 x 169.6 us) = 0.352 frames
+        # per tick, so >= 3 ticks per 64-byte frame and, with the 16-bit
+        # sequence and the 8 bits of mode and fault, (512 - 24) / 3 = 162
+        # bits per tick, against the 240 of tlm_fd's sample.
+        other = busload.load([(11.0, 8, False)], FD_NOMINAL_BPS)
+        self.assertAlmostEqual(other, 0.001485, places=9)
+        k, bits = busload.fd_sample_capacity_bits(LIMIT_FD, TICK_HZ, FD_NOMINAL_BPS,
+                                                  FD_DATA_BPS_SPEC, 24, other)
+        self.assertEqual((k, bits), (3, 162))
+        m = self.p.by_name["tlm_fd"]
+        sample_bits = sum(sig.bits for sig in m.samples[0])
+        self.assertEqual(sample_bits, 240)
+        sys.stderr.write("30 %% at 1/5 Mbit/s carries %d ticks per 64-byte frame, %d bits "
+                         "per tick; tlm_fd's sample has %d\n" % (k, bits, sample_bits))
+        # the smallest frame does not help: 48 bytes still need 3 ticks
+        self.assertEqual(busload.fd_sample_capacity_bits(LIMIT_FD, TICK_HZ, FD_NOMINAL_BPS,
+                                                         FD_DATA_BPS_SPEC, 24, other, 48),
+                         (3, 120))
+
+
+class FdcanDataRates(unittest.TestCase):
+    """Which data-phase rates the board's FDCAN can run at its 170 MHz clock
+    tree (docs/protocol.md "Bus load": 8 Mbit/s, with which the stream would
+    take 29.8 %, is not one of them)."""
+
+    def settings(self, bps):
+        return {name: busload.fdcan_data_settings(hz, bps)
+                for name, hz in FDCAN_KERNEL_HZ.items()}
+
+    def test_5_mbits_from_pclk1(self):
+        # hal_can.c: prescaler 1, 34 tq (1 + 25 + 8)
+        self.assertIn((1, 34), self.settings(5_000_000)["PCLK1"])
+
+    def test_8_mbits_only_at_3_tq(self):
+        # 170 / 8 = 21.25, 85 / 8 = 10.6, 56.7 / 8, 42.5 / 8: no whole
+        # number of quanta; only the 24 MHz HSE divides, into 3 tq, the
+        # shortest bit DBTP allows (sample point fixed at 2/3 of the bit,
+        # resynchronisation in steps of a third of a bit)
+        got = {k: v for k, v in self.settings(8_000_000).items() if v}
+        self.assertEqual(got, {"HSE": [(1, 3)]})
+
+    def test_settings_are_exact(self):
+        for brp, tq in busload.fdcan_data_settings(Fraction(170_000_000), 5_000_000):
+            self.assertEqual(Fraction(170_000_000) / (brp * tq), 5_000_000)
 
 
 if __name__ == "__main__":
