@@ -86,11 +86,11 @@
       "total wire length, doubled up: each strand is len/2")                  \
     X(TH_DENS, "thermal.density", "kg/m^3", 6450.0f, 1000.0f, 20000.0f, 0,     \
       "NiTi density")                                                          \
-    X(TH_CP, "thermal.cp", "J/(kg K)", 837.0f, 100.0f, 5000.0f, 0,             \
+    X(TH_CP, "thermal.cp", "J/(kg K)", 620.0f, 100.0f, 5000.0f, 0,             \
       "specific heat")                                                         \
-    X(TH_LATENT, "thermal.latent", "J/kg", 24200.0f, 0.0f, 1e5f, 0,            \
+    X(TH_LATENT, "thermal.latent", "J/kg", 12100.0f, 0.0f, 1e5f, 0,            \
       "latent heat of the martensite <-> austenite transformation")           \
-    X(TH_H, "thermal.h", "W/(m^2 K)", 150.0f, 1.0f, 1e5f, 0,                   \
+    X(TH_H, "thermal.h", "W/(m^2 K)", 115.0f, 1.0f, 1e5f, 0,                   \
       "free-convection coefficient, still air")                                \
     X(TH_HFORCED, "thermal.h_forced", "W/(m^2 K)", 400.0f, 1.0f, 1e5f, 0,      \
       "forced-air coefficient (thesis 8.2.2), used when thermal.forced = 1")   \
@@ -106,7 +106,7 @@
       "martensite start, unloaded (> thermal.mf)")                             \
     X(TH_MF, "thermal.mf", "C", 42.0f, -100.0f, 300.0f, 0,                     \
       "martensite finish, unloaded (< thermal.ms)")                            \
-    X(TH_FN, "thermal.fn", "-", 0.4f, 0.0f, 1.0f, 0,                          \
+    X(TH_FN, "thermal.fn", "-", 0.3f, 0.0f, 1.0f, 0,                          \
       "narrow-hysteresis (reversible) fraction of the transformation, Mf..Af") \
     X(TH_CS, "thermal.cs", "MPa/K", 7.0f, 0.5f, 50.0f, 0,                      \
       "stress shift of the transformation temperatures (Clausius-Clapeyron)")  \
@@ -116,7 +116,7 @@
       "Young's modulus, martensite")                                           \
     X(TH_EPSL, "thermal.epsl", "-", 0.04f, 0.0f, 0.1f, 0,                      \
       "transformation strain (Flexinol 4 %)")                                  \
-    X(TH_EPS0, "thermal.eps0", "-", 0.037f, 0.0f, 0.1f, 0,                      \
+    X(TH_EPS0, "thermal.eps0", "-", 0.038f, 0.0f, 0.1f, 0,                      \
       "strand strain at the locked / centred position, from austenite length") \
     X(TH_RHOA, "thermal.rho_a", "uOhm cm", 79.9f, 1.0f, 1000.0f, 0,            \
       "resistivity, austenite at 20 C (fit: 81.4 ohm hot)")                   \
@@ -126,13 +126,13 @@
       "temperature coefficient of the austenite resistivity")                 \
     X(TH_RHOR, "thermal.rho_r", "uOhm cm", 4.0f, 0.0f, 1000.0f, 0,            \
       "extra resistivity of the R-phase at its peak (fig. 6.12 overshoot)")    \
-    X(TH_RS, "thermal.rs", "C", 34.0f, -100.0f, 300.0f, 0,                     \
+    X(TH_RS, "thermal.rs", "C", 39.0f, -100.0f, 300.0f, 0,                     \
       "R-phase: on cooling it forms below this (unloaded) ...")               \
     X(TH_RF, "thermal.rf", "C", 4.0f, -100.0f, 300.0f, 0,                     \
       "... and has gone again below this (< thermal.rs)")                      \
     X(TH_RTAU, "thermal.rtau", "s", 0.02f, 0.001f, 10.0f, 0,                   \
       "R-phase fraction time constant (keeps R continuous)")                   \
-    X(TH_HSLOPE, "thermal.h_slope", "1/K", 0.0f, 0.0f, 0.01f, 0,               \
+    X(TH_HSLOPE, "thermal.h_slope", "1/K", 0.004f, 0.0f, 0.01f, 0,               \
       "free convection: relative rise of h per K of wire-to-room difference")  \
     X(TH_HDTREF, "thermal.h_dtref", "K", 70.0f, 1.0f, 300.0f, 0,               \
       "wire-to-room difference at which h = thermal.h")

@@ -141,6 +141,39 @@ static void test_fig6_22(void **state)
     cl_free(&c);
 }
 
+/* fig. 6.18, 2 Hz 5 N p-p sine with rapid heating (6.3.2): the bed
+ * tracked it (error amplitude 0.02 N) with mean wire forces of ~4.5 N,
+ * "only with wire forces over 3 N", and did not trip the 9 N overload.
+ * Asserted: no fault over the run, and in the second half (10 periods
+ * after the 3 s settle, half of them) mean wire forces over 3 N; the
+ * error amplitude is printed against the bed's 0.02 N (docs/results.md). */
+static void test_fig6_18(void **state)
+{
+    (void)state;
+    cl_trace_t c;
+    assert_int_equal(cl_run(&c, "fig6.18", s_thermal), 0);
+    const size_t h = c.n / 2;
+    unsigned fault = 0;
+    double err = 0.0, mean_l = 0.0, mean_r = 0.0;
+    for (size_t i = 0; i < c.n; ++i) {
+        fault = c.fault[i] > fault ? c.fault[i] : fault;
+    }
+    for (size_t i = h; i < c.n; ++i) {
+        err = fmax(err, fabs(c.ref[i] - c.fm_diff[i]));
+        mean_l += c.f_l[i];
+        mean_r += c.f_r[i];
+    }
+    mean_l /= (double)(c.n - h);
+    mean_r /= (double)(c.n - h);
+    const double peak = fmax(met_max(c.f_l, 0, c.n), met_max(c.f_r, 0, c.n));
+    printf("fig6.18 thermal: error amplitude (2nd half) %.1f mN (exp. 20 mN), mean wire "
+           "%.2f / %.2f N (exp. ~4.5 N), peak %.2f N, fault %u\n",
+           1e3 * err, mean_l, mean_r, peak, fault);
+    assert_int_equal(fault, 0);
+    assert_true(mean_l > 3.0 && mean_r > 3.0);
+    cl_free(&c);
+}
+
 /* fig. 7.4 position steps: steady error <= 1 encoder count (7.3.1). */
 static void test_fig7_4(void **state)
 {
@@ -197,6 +230,7 @@ int main(void)
         cmocka_unit_test(test_fig5_4),
         cmocka_unit_test(test_fig6_16),
         cmocka_unit_test(test_fig6_22),
+        cmocka_unit_test(test_fig6_18),
         cmocka_unit_test(test_fig7_4),
         cmocka_unit_test(test_all_scenarios_run),
     };

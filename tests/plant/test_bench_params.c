@@ -22,9 +22,9 @@ static double s_cpu(sim_plant_kind_t kind)
     char err[256];
     assert_int_equal(sim_setup_init(&su, "fig6.22", err, sizeof err), 0);
     su.plant_kind = kind;
-    su.duration = 32.0;
+    su.duration = 128.0; /* ~0.1 s of CPU a run: well above clock()'s grain */
     double best = 1e9;
-    for (int rep = 0; rep < 3; ++rep) { /* best of three: timing noise */
+    for (int rep = 0; rep < 5; ++rep) { /* best of five: timing noise */
         const clock_t c0 = clock();
         assert_true(sim_run(&su, NULL, NULL, err, sizeof err) > 0);
         best = fmin(best, (double)(clock() - c0) / CLOCKS_PER_SEC);
@@ -36,7 +36,7 @@ static void test_cost(void **state)
 {
     (void)state;
     const double th = s_cpu(SIM_PLANT_THESIS), tm = s_cpu(SIM_PLANT_THERMAL);
-    printf("fig6.22, 35 s simulated: thesis plant %.3f s CPU, thermal %.3f s (ratio %.2f)\n",
+    printf("fig6.22, 131 s simulated: thesis plant %.3f s CPU, thermal %.3f s (ratio %.2f)\n",
            th, tm, tm / th);
     assert_true(tm <= 2.0 * th);
 }
@@ -66,7 +66,7 @@ static void test_bad_params(void **state)
     s_bad("thermal.as", "90", "thermal.as");   /* As > Af = 78 */
     s_bad("thermal.cp", "nan", "thermal.cp");
     s_bad("thermal.h", "-5", "thermal.h");
-    s_bad("thermal.rf", "40", "thermal.rf");   /* Rf > Rs = 34 */
+    s_bad("thermal.rf", "40", "thermal.rf");   /* Rf > Rs = 39 */
     s_bad("thermal.density", "inf", "thermal.density");
 }
 

@@ -81,6 +81,7 @@ static void test_free_and_forced(void **state)
      * wire runs hotter. */
     plant_params_t p0, p1;
     plant_params_defaults(&p0);
+    p0.v[s_key("thermal.h_slope")] = 0.0f; /* the default has a slope of its own */
     p1 = p0;
     p1.v[s_key("thermal.h_slope")] = 0.0024f;
     double t0, t1;
