@@ -16,9 +16,9 @@
 
 /* The supervisor's no-response check (sup.p_resp = 1 W for 1 s) is
  * derived from G(s), which pulls at any power. A real wire heated at 1 W
- * in still air settles near 46 C, below As: a good cold wire does not
- * pull, and the check trips the single-wire runs (fault 10) during their
- * settle. At Plo = 2.92 W the steady state is ~95 C, past Af + sigma/Cs
+ * in still air settles near 60 C, below As: a good cold wire barely
+ * pulls, and the check trips the single-wire runs (fault 10) during their
+ * settle. At Plo = 2.92 W the steady state is ~112 C, past Af + sigma/Cs
  * at the bed's forces, so a wire that does not pull there is broken: the
  * thermal runs use that level (a finding for the supervisor, see
  * docs/results.md). */
@@ -220,6 +220,7 @@ static void test_all_scenarios_run(void **state)
                names[k], fmax(met_max(c.f_l, 0, c.n), met_max(c.f_r, 0, c.n)), mean_l, mean_r,
                fmax(met_max(c.temp_l, 0, c.n), met_max(c.temp_r, 0, c.n)), fault);
         assert_true(c.n > 0);
+        assert_int_equal(fault, 0); /* docs/results.md: every scenario runs fault-free */
         cl_free(&c);
     }
 }

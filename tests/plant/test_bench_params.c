@@ -16,13 +16,15 @@
 
 #include "sim.h"
 
+#define S_SIM_S 128.0 /* simulated s a run: ~0.1 s of CPU, well above clock()'s grain */
+
 static double s_cpu(sim_plant_kind_t kind)
 {
     static sim_setup_t su;
     char err[256];
     assert_int_equal(sim_setup_init(&su, "fig6.22", err, sizeof err), 0);
     su.plant_kind = kind;
-    su.duration = 128.0; /* ~0.1 s of CPU a run: well above clock()'s grain */
+    su.duration = S_SIM_S;
     double best = 1e9;
     for (int rep = 0; rep < 5; ++rep) { /* best of five: timing noise */
         const clock_t c0 = clock();
@@ -36,8 +38,8 @@ static void test_cost(void **state)
 {
     (void)state;
     const double th = s_cpu(SIM_PLANT_THESIS), tm = s_cpu(SIM_PLANT_THERMAL);
-    printf("fig6.22, 131 s simulated: thesis plant %.3f s CPU, thermal %.3f s (ratio %.2f)\n",
-           th, tm, tm / th);
+    printf("fig6.22, %.0f s simulated after the settle: thesis plant %.3f s CPU, thermal "
+           "%.3f s (ratio %.2f)\n", S_SIM_S, th, tm, tm / th);
     assert_true(tm <= 2.0 * th);
 }
 

@@ -1,7 +1,7 @@
 /* The heat balance's loss term (plant_thermal.c, step 2), checked at steady
  * state against the closed form written out here from the parameters:
  * P = h A (1 + s (dT - dT_ref)) dT + e sb A (T^4 - Ta^4), with s =
- * thermal.h_slope (0 by default; docs/plant.md) and, with thermal.forced,
+ * thermal.h_slope (0.004 /K by default; docs/plant.md) and, with thermal.forced,
  * the forced-air h and no slope (forced convection does not depend on the
  * wire-to-room difference the way free convection does).
  *
@@ -62,9 +62,10 @@ static double s_residual(const plant_params_t *p, double i_a, double *temp_c)
 static void test_free_and_forced(void **state)
 {
     (void)state;
-    const double slopes[] = {0.0, 0.0024};
+    /* none, the lone-wire correlation's, the default's */
+    const double slopes[] = {0.0, 0.0024, 0.004};
     for (int forced = 0; forced < 2; ++forced) {
-        for (size_t k = 0; k < 2; ++k) {
+        for (size_t k = 0; k < sizeof slopes / sizeof slopes[0]; ++k) {
             plant_params_t p;
             plant_params_defaults(&p);
             p.v[s_key("thermal.h_slope")] = (float)slopes[k];
@@ -76,9 +77,8 @@ static void test_free_and_forced(void **state)
             assert_true(fabs(res) < 1e-4);
         }
     }
-    /* The slope acts: at 180 mA (dT ~ 69 K, just below dT_ref = 70 K) h
-     * is almost unchanged, at 60 mA (dT ~ 10 K) it is ~14 % lower, so the
-     * wire runs hotter. */
+    /* The slope acts: at 60 mA (dT ~ 10-15 K, far below dT_ref = 70 K) h
+     * is ~14 % lower with 0.0024 /K, so the wire runs hotter. */
     plant_params_t p0, p1;
     plant_params_defaults(&p0);
     p0.v[s_key("thermal.h_slope")] = 0.0f; /* the default has a slope of its own */

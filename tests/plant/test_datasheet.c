@@ -12,8 +12,7 @@
  * out, so 90 % is the usual reading. Load: the bed's 1 N pretension
  * (64 MPa per strand) and Dynalloy's 172 MPa pull rating (2.7 N doubled).
  *
- * Finding (docs/results.md, "why the datasheet times do not reproduce",
- * and the refit of 2026-12-13): Dynalloy's 1 s is the *adiabatic* time of
+ * Finding (docs/results.md, "Refit of the thermal parameters"): Dynalloy's 1 s is the *adiabatic* time of
  * its own heat capacity (837 J/(kg K)) and latent heat (24.2 kJ/kg), so
  * with those constants no still-air convection gives it (3.7 s at h =
  * 150). The plant's defaults take the specific heat between Dulong-Petit
@@ -21,7 +20,7 @@
  * that rises with the wire's temperature; then both times hold. Asserted
  * here: what physics guarantees (energy conservation of the heat balance
  * at every scanned point, no contraction faster than adiabatic heating,
- * 180 mA completes the transformation under load, both motions inside
+ * 180 mA completes the transformation at both loads, both motions inside
  * 5 tau) and both datasheet bounds at the bed's load. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -114,25 +113,18 @@ static void test_contract_relax(void **state)
         /* No contraction faster than adiabatic heating; both motions end. */
         assert_true(r.t_on_s > t_ad && r.t_on_s < 5.0 * tau + 1.0);
         assert_true(r.t_off_s > 0.0 && r.t_off_s < 5.0 * tau);
-        if (load == 1) {
-            /* At Dynalloy's rated 172 MPa, 180 mA does *not* finish the
-             * transformation here (steady state below Af + sigma/Cs: half
-             * the stroke): Dynalloy quotes its transformation temperatures
-             * at 172 MPa, while ours are zero-stress values (docs/plant.md).
-             * Printed; docs/results.md discusses it. */
-            printf("at 172 MPa: steady %.1f C vs stress-shifted Af %.1f C\n", r.t_hot_c,
-                   c.af + sigma * c.inv_cs);
-        } else {
-            /* At the bed's load 180 mA completes the transformation
-             * (steady state above the stress-shifted Af). */
-            assert_true(r.t_hot_c > c.af + sigma * c.inv_cs);
+        /* 180 mA "can be left on" and completes the transformation (steady
+         * state above the stress-shifted Af) at the bed's load and at
+         * Dynalloy's rated 172 MPa. */
+        printf("steady %.1f C vs stress-shifted Af %.1f C\n", r.t_hot_c,
+               c.af + sigma * c.inv_cs);
+        assert_true(r.t_hot_c > c.af + sigma * c.inv_cs);
+        if (load == 0) {
             /* The datasheet's contraction (+-50 % of 1 s) and relaxation
              * (+-50 % of 0.8 s), at the bed's load. */
             assert_true(r.t_on_s >= 0.5 && r.t_on_s <= 1.5);
             assert_true(r.t_off_s >= 0.4 && r.t_off_s <= 1.2);
-            printf("datasheet bounds at 1 N: contraction %s, relaxation %s\n",
-                   r.t_on_s >= 0.5 && r.t_on_s <= 1.5 ? "met" : "NOT REPRODUCED",
-                   r.t_off_s >= 0.4 && r.t_off_s <= 1.2 ? "met" : "NOT REPRODUCED");
+            printf("datasheet bounds at 1 N: contraction and relaxation met\n");
         }
     }
 }

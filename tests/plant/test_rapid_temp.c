@@ -8,8 +8,8 @@
  *    its length and force, xi = (eps0 - sigma/E)/epsl >= 0.7, and R =
  *    81.4 + 12.6 xi stays above Rramp: eq. 6.3 always allows Phi. Its
  *    temperature is tied to its force by the stress shift (T ~ Af +
- *    sigma/Cs on the heating branch), so the force loop bounds it: ~108 C
- *    at the ~4.4 N peaks either way. Asserted: R never below Rramp, equal
+ *    sigma/Cs on the heating branch), so the force loop bounds it: ~111 C
+ *    at the ~4.7 N peaks either way. Asserted: R never below Rramp, equal
  *    peaks, both below the damage threshold.
  * 2. tests/plant/fig6.16slack.scn (the same steps, the left anchor
  *    slipped in by the whole 16 mm stroke at 0.3 s): the case eq. 6.3

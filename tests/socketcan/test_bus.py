@@ -248,8 +248,9 @@ class Stream:
         sys.stderr.write("\n%s: measured %s; bus load %.2f %% measured, %.2f %% computed "
                          "(%s)\n" % (self.name, "; ".join(lines), 100 * load, 100 * nominal,
                                      self.load_note))
-        # The limit holds for the streams' rates (test_busload.py); what the
-        # bus carried matches those rates within the rate tolerance.
+        # Where the issue's limit holds (classic) it holds for the streams'
+        # rates (test_busload.py); what the bus carried matches those rates
+        # within the rate tolerance.
         if self.load_limit is not None:
             self.assertLessEqual(nominal, self.load_limit)
         if not TIMING:

@@ -170,9 +170,11 @@ class FdcanDataRates(unittest.TestCase):
         got = {k: v for k, v in self.settings(8_000_000).items() if v}
         self.assertEqual(got, {"HSE": [(1, 3)]})
 
-    def test_settings_are_exact(self):
-        for brp, tq in busload.fdcan_data_settings(Fraction(170_000_000), 5_000_000):
-            self.assertEqual(Fraction(170_000_000) / (brp * tq), 5_000_000)
+    def test_every_5_mbits_setting_from_pclk1(self):
+        # 170 / 5 = 34 = prescaler x tq: 1 x 34 and 2 x 17; 17 x 2 and 34 x 1
+        # are below the 3 tq minimum
+        self.assertEqual(busload.fdcan_data_settings(Fraction(170_000_000), 5_000_000),
+                         [(1, 34), (2, 17)])
 
 
 if __name__ == "__main__":
