@@ -1,6 +1,8 @@
 /* Scenario file parser; see scenario.h. */
 #include "scenario.h"
 
+#include "ctl_wave.h"
+
 #include <ctype.h>
 #include <dirent.h>
 #include <errno.h>
@@ -122,7 +124,10 @@ static int s_parse_board_wave(scenario_t *s, char *val)
     static const struct {
         const char *name;
         uint8_t shape;
-    } shapes[] = {{"step", 1U}, {"ramp", 2U}, {"sine", 3U}, {"trapezoid", 4U}};
+    } shapes[] = {{"step", (uint8_t)CTL_WAVE_STEP},
+                  {"ramp", (uint8_t)CTL_WAVE_RAMP},
+                  {"sine", (uint8_t)CTL_WAVE_SINE},
+                  {"trapezoid", (uint8_t)CTL_WAVE_TRAPEZOID}};
     char *tok[5] = {0};
     int nt = 0;
     for (char *t = strtok(val, " \t"); t != NULL && nt < 5; t = strtok(NULL, " \t")) {

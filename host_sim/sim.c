@@ -233,9 +233,8 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
      * it: one segment, played forever from the first tick. */
     long logged = 0;
     if (bw.shape != 0U &&
-        (ctl_wave_segment(&bd->wave, 0U, bw.shape, bw.amp_q22, bw.off_q22, bw.len_ticks, 0U) !=
-             CTL_WAVE_OK ||
-         ctl_wave_segment(&bd->wave, 1U, (uint8_t)CTL_WAVE_OFF, 0, 0, 0U, 0U) != CTL_WAVE_OK)) {
+        ctl_wave_load_one(&bd->wave, bw.shape, bw.amp_q22, bw.off_q22, bw.len_ticks) !=
+            CTL_WAVE_OK) {
         snprintf(err, errlen, "board_wave: refused by the generator");
         logged = -1;
     }

@@ -121,6 +121,16 @@ ctl_wave_err_t ctl_wave_segment(ctl_wave_t *w, uint8_t seg, uint8_t shape, int32
     return CTL_WAVE_OK;
 }
 
+ctl_wave_err_t ctl_wave_load_one(ctl_wave_t *w, uint8_t shape, int32_t amp_q22, int32_t off_q22,
+                                 uint32_t dur_ticks)
+{
+    ctl_wave_err_t e = ctl_wave_segment(w, 0U, shape, amp_q22, off_q22, dur_ticks, 0U);
+    if (e == CTL_WAVE_OK) {
+        e = ctl_wave_segment(w, 1U, (uint8_t)CTL_WAVE_OFF, 0, 0, 0U, 0U);
+    }
+    return e;
+}
+
 void ctl_wave_stop(ctl_wave_t *w)
 {
     const unsigned next = ctl_pub_idle_slot(&w->published);

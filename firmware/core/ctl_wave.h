@@ -98,6 +98,12 @@ ctl_wave_err_t ctl_wave_segment(ctl_wave_t *w, uint8_t seg, uint8_t shape, int32
 /* Main loop: stop the generator; the reference is the setpoint again. */
 void ctl_wave_stop(ctl_wave_t *w);
 
+/* Main loop: a one-segment program played until stopped (segment 0, then
+ * the OFF end with repeat 0 = forever), the whole of what host_sim's
+ * board_wave and the QEMU harness load. */
+ctl_wave_err_t ctl_wave_load_one(ctl_wave_t *w, uint8_t shape, int32_t amp_q22, int32_t off_q22,
+                                 uint32_t dur_ticks);
+
 /* Tick, out of line: isr_ctl_wave_step's work once it has loaded the
  * published index pub and found something to do. */
 uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22);

@@ -219,7 +219,6 @@ uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
     return ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
 }
 
-
 void sma_board_answer_save(sma_board_t *b, uint8_t err, sma_frame_t *out)
 {
     sma_param_rsp_msg_t rsp;

@@ -131,9 +131,8 @@ int qh_main(void)
     static sma_board_t bus;
     sma_board_init(&bus, 1U, 1U, cfg.rate_hz, &p, &g_app.cfg);
     if (h.wave_shape != 0U &&
-        (ctl_wave_segment(&bus.wave, 0U, (uint8_t)h.wave_shape, h.wave_amp_q22, h.wave_off_q22,
-                          h.wave_ticks, 0U) != CTL_WAVE_OK ||
-         ctl_wave_segment(&bus.wave, 1U, (uint8_t)CTL_WAVE_OFF, 0, 0, 0U, 0U) != CTL_WAVE_OK)) {
+        ctl_wave_load_one(&bus.wave, (uint8_t)h.wave_shape, h.wave_amp_q22, h.wave_off_q22,
+                          h.wave_ticks) != CTL_WAVE_OK) {
         s_puts("qemu_harness: board_wave refused\n");
         s_exit(0);
     }
