@@ -37,7 +37,8 @@ typedef struct {
  * Q16 ohm, Q24 A. */
 typedef struct {
     uint32_t tick;
-    uint8_t mode;
+    uint8_t mode;           /* the mode the supervisor admits after this
+                             * tick (ctl_tick.c): OFF unless RUNNING */
     uint8_t fault;          /* first latched fault (sup_fault_t), 0 = none */
     uint8_t limits;
     uint8_t sup_state;      /* sup_state_t (set by ctl_tick) */

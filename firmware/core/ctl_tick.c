@@ -38,6 +38,12 @@ void isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     if ((cmd->link & SUP_LINK_UNCAL) != 0U) {
         tlm->limits |= (uint8_t)CTL_LIM_UNCAL;
     }
+    /* The snapshot's mode is the one the supervisor admits from here on,
+     * so that a heartbeat saying RUNNING names the mode it runs: on the
+     * arming tick the law still ran with its output held off (the power
+     * and current fields are zero), and on a trip or disarm tick the
+     * output was cut, so the mode is OFF. */
+    tlm->mode = (b->allowed != 0U) ? cmd->mode : (uint8_t)CTL_MODE_OFF;
     tlm->sup_state = b->sup.state;
     tlm->faults = b->sup.latched;
     tlm->fault = b->sup.first_fault;
