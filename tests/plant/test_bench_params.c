@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -25,22 +26,38 @@ static double s_cpu(sim_plant_kind_t kind)
     assert_int_equal(sim_setup_init(&su, "fig6.22", err, sizeof err), 0);
     su.plant_kind = kind;
     su.duration = S_SIM_S;
-    double best = 1e9;
-    for (int rep = 0; rep < 5; ++rep) { /* best of five: timing noise */
-        const clock_t c0 = clock();
-        assert_true(sim_run(&su, NULL, NULL, err, sizeof err) > 0);
-        best = fmin(best, (double)(clock() - c0) / CLOCKS_PER_SEC);
-    }
-    return best;
+    const clock_t c0 = clock();
+    assert_true(sim_run(&su, NULL, NULL, err, sizeof err) > 0);
+    return (double)(clock() - c0) / CLOCKS_PER_SEC;
 }
+
+static int s_cmp(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The two plants run in alternation and the ratio is taken pair by pair,
+ * so that a load that comes and goes on the machine (a compiler on the
+ * other core) slows both runs of a pair alike; the median of five pairs
+ * drops a pair that a burst hit on one side only. A CI run once measured
+ * 2.24 with the thesis plant's best run and the thermal plant's best run
+ * minutes apart, both under different load. */
+#define S_PAIRS 5
 
 static void test_cost(void **state)
 {
     (void)state;
-    const double th = s_cpu(SIM_PLANT_THESIS), tm = s_cpu(SIM_PLANT_THERMAL);
-    printf("fig6.22, %.0f s simulated after the settle: thesis plant %.3f s CPU, thermal "
-           "%.3f s (ratio %.2f)\n", S_SIM_S, th, tm, tm / th);
-    assert_true(tm <= 2.0 * th);
+    double ratio[S_PAIRS];
+    for (int i = 0; i < S_PAIRS; ++i) {
+        const double th = s_cpu(SIM_PLANT_THESIS), tm = s_cpu(SIM_PLANT_THERMAL);
+        ratio[i] = tm / th;
+        printf("fig6.22, %.0f s simulated after the settle, pair %d: thesis plant %.3f s CPU, "
+               "thermal %.3f s (ratio %.2f)\n", S_SIM_S, i, th, tm, ratio[i]);
+    }
+    qsort(ratio, S_PAIRS, sizeof ratio[0], s_cmp);
+    printf("median ratio %.2f (issue: at most 2)\n", ratio[S_PAIRS / 2]);
+    assert_true(ratio[S_PAIRS / 2] <= 2.0);
 }
 
 static void s_bad(const char *key, const char *value, const char *expect_key)
