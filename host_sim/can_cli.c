@@ -37,6 +37,10 @@ int can_cli_opt(can_cli_t *c, const char *a, const char *v)
         c->node_set = 1;
         return 1;
     }
+    if (strcmp(a, "--stream") == 0) {
+        c->streams = v;
+        return 1;
+    }
     if (strcmp(a, "--can-mode") == 0) {
         if (strcmp(v, "fd") == 0) {
             c->classic = 0;
@@ -51,9 +55,60 @@ int can_cli_opt(can_cli_t *c, const char *a, const char *v)
     return 0;
 }
 
+/* --stream NAME=DIV,...: names as stream_rate's enum (lower case), each
+ * divider checked by the streamer of the bus the run simulates. */
+static int s_parse_streams(can_cli_t *c)
+{
+    static const char *const names[SMA_STREAM__COUNT] = {
+        "tlm_force", "tlm_power", "tlm_pos", "tlm_fd", "heartbeat", "status", "tlm_raw"};
+    sma_streamer_t probe;
+    sma_streamer_init(&probe, 0U, c->classic ? 0U : 1U, 5000U);
+    char buf[256];
+    if (strlen(c->streams) >= sizeof buf) {
+        fprintf(stderr, "error: --stream '%s': too long\n", c->streams);
+        return -1;
+    }
+    strcpy(buf, c->streams);
+    char *save = NULL;
+    for (char *it = strtok_r(buf, ",", &save); it != NULL; it = strtok_r(NULL, ",", &save)) {
+        char *eq = strchr(it, '=');
+        int k = -1;
+        if (eq != NULL) {
+            *eq = '\0';
+            for (int i = 0; i < (int)SMA_STREAM__COUNT; ++i) {
+                if (strcmp(it, names[i]) == 0) {
+                    k = i;
+                }
+            }
+        }
+        char *end = NULL;
+        const long d = (eq != NULL) ? strtol(eq + 1, &end, 10) : -1;
+        if (k < 0 || end == eq + 1 || *end != '\0' || d < 0 || d > 65535) {
+            fprintf(stderr, "error: --stream '%s': expected NAME=DIV with NAME one of "
+                    "tlm_force, tlm_power, tlm_pos, tlm_fd, heartbeat, status, tlm_raw "
+                    "and DIV in [0, 65535]\n", c->streams);
+            return -1;
+        }
+        const sma_proto_err_t e = sma_streamer_set_div(&probe, (uint8_t)k, (uint16_t)d);
+        if (e != SMA_PROTO_ERR_OK) {
+            fprintf(stderr, "error: --stream %s=%ld: %s\n", names[k], d,
+                    e == SMA_PROTO_ERR_ENUM ? "not on a classic CAN bus (--can-mode fd)"
+                                            : "tlm_raw is 0 (off) or 1 (every tick)");
+            return -1;
+        }
+        c->stream_div[k] = (uint16_t)d;
+        c->stream_given[k] = 1U;
+    }
+    return 0;
+}
+
 int can_cli_open(can_cli_t *c, sim_setup_t *su)
 {
     const unsigned node = c->node_set ? (unsigned)c->node : 1U;
+    if (c->streams != NULL && s_parse_streams(c) != 0) {
+        return -1;
+    }
+    sma_rawtx_init(&c->rtx, (uint8_t)node);
     /* The board the run simulates: its node, its bus, and on a live bus
      * no virtual operator (sim.h). */
     su->node = (uint8_t)node;
@@ -237,6 +292,34 @@ static void s_tare_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
     s_emit(c, tk->t_s, &out, 1);
 }
 
+/* The replay stream of this tick (sma_rawtx.h): its frames, then a
+ * keyframe (the state before this tick) when the stream has just started
+ * or a second has passed since the last one; a keyframe that finds a blob
+ * still going out is taken on a later tick. */
+static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
+{
+    const int on = b->st.div[SMA_STREAM_TLM_RAW] != 0U;
+    if (on && !c->raw_on) {
+        sma_rawtx_restart(&c->rtx);
+        c->key_taken = 0;
+    }
+    c->raw_on = on;
+    if (on) {
+        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        const sma_rawtx_tick_t in = {tk->tlm->tick, tk->raw, tk->cmd, tk->cfg_gen,
+                                     isr_ctl_cfgbuf_current(b->cfgbuf), b->cfgbuf->generation};
+        s_emit(c, tk->t_s, fr, sma_rawtx_tick(&c->rtx, &in, fr));
+        const uint32_t tick = tk->tlm->tick;
+        if (c->have_prev && (!c->key_taken || tick - c->key_tick >= b->rate_hz) &&
+            sma_rawtx_keyframe(&c->rtx, &c->prev, tk->cfg, tk->cfg_gen, tk->cmd) == 0) {
+            c->key_tick = tick;
+            c->key_taken = 1;
+        }
+    }
+    c->prev = *tk->board;
+    c->have_prev = 1;
+}
+
 void can_cli_sink(void *ctx, const sim_tick_t *tk)
 {
     can_cli_t *c = ctx;
@@ -244,10 +327,19 @@ void can_cli_sink(void *ctx, const sim_tick_t *tk)
     if (c->sock_open) {
         can_sock_pace(&c->sock, tk->t_s);
     }
+    if (!c->streams_applied) {
+        for (unsigned k = 0U; k < (unsigned)SMA_STREAM__COUNT; ++k) {
+            if (c->stream_given[k]) {
+                (void)sma_streamer_set_div(&b->st, (uint8_t)k, c->stream_div[k]); /* checked by can_cli_open */
+            }
+        }
+        c->streams_applied = 1;
+    }
     sma_frame_t fr[SMA_STREAM_MAX_FRAMES];
     sma_board_status_t bs;
     s_status(tk, &bs);
     s_emit(c, tk->t_s, fr, sma_stream_tick(&b->st, tk->tlm, &bs, fr));
+    s_raw_stream(c, b, tk);
     /* The capture buffer records this tick and paces its readout. */
     b->cap = c->cap;
     if (c->cap != NULL) {

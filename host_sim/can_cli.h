@@ -6,6 +6,9 @@
  *   --node N         node id 0..31 (default 1)
  *   --can-mode fd|classic   CAN FD (default: full-rate tlm_fd) or classic
  *                    (decimated 8-byte streams, up to 1 kHz)
+ *   --stream NAME=DIV[,NAME=DIV...]   stream dividers from the first tick
+ *                    (as stream_rate frames would set them; 0 = off), e.g.
+ *                    tlm_fd=0,tlm_raw=1 for the replay stream (sma_rawtx.h)
  */
 #ifndef CAN_CLI_H
 #define CAN_CLI_H
@@ -13,6 +16,7 @@
 #include "can_dump.h"
 #include "can_sock.h"
 #include "board_store.h"
+#include "sma_rawtx.h"
 #include "sim.h"
 
 typedef struct {
@@ -25,6 +29,18 @@ typedef struct {
     uint8_t cfg_status;    /* sma_cfg_status_t of the last save or load */
     sma_tare_buf_t tare;   /* TARE over the bus: the codes collected so far */
     sma_capture_t *cap;    /* the board's capture buffer (64 kB, allocated by can_cli_open) */
+    const char *streams;   /* --stream, checked by can_cli_open */
+    uint16_t stream_div[SMA_STREAM__COUNT];
+    uint8_t stream_given[SMA_STREAM__COUNT];
+    int streams_applied;
+    /* The replay stream (TLM_RAW): its encoder, the state before the
+     * current tick (the previous tick's state after it), and when the
+     * last keyframe was taken. */
+    sma_rawtx_t rtx;
+    ctl_board_t prev;
+    int have_prev, raw_on;
+    uint32_t key_tick;
+    int key_taken;
     can_dump_t dump;
     can_sock_t sock;
     int dump_open, sock_open;

@@ -1,4 +1,4 @@
-/* candump log writer; see can_dump.h. */
+/* candump log writer and reader; see can_dump.h. */
 #include "can_dump.h"
 
 #include <string.h>
@@ -57,4 +57,83 @@ int can_dump_close(can_dump_t *d)
     }
     d->f = NULL;
     return d->error ? -1 : 0;
+}
+
+static int s_hex(char c)
+{
+    if (c >= '0' && c <= '9') {
+        return c - '0';
+    }
+    if (c >= 'A' && c <= 'F') {
+        return c - 'A' + 10;
+    }
+    if (c >= 'a' && c <= 'f') {
+        return c - 'a' + 10;
+    }
+    return -1;
+}
+
+int can_dump_parse(const char *line, double *t_s, sma_frame_t *f)
+{
+    char iface[32];
+    char body[300];
+    while (*line == ' ' || *line == '\t') {
+        ++line;
+    }
+    if (*line == '\0' || *line == '\n' || *line == '#') {
+        return 0;
+    }
+    if (sscanf(line, "(%lf) %31s %299s", t_s, iface, body) != 3) {
+        return -1;
+    }
+    const char *hash = strchr(body, '#');
+    if (hash == NULL || hash == body) {
+        return -1;
+    }
+    const size_t idlen = (size_t)(hash - body);
+    if (idlen == 8U) {
+        return 0; /* 29-bit id: not this protocol's */
+    }
+    if (idlen != 3U) {
+        return -1;
+    }
+    uint32_t id = 0U;
+    for (size_t i = 0; i < idlen; ++i) {
+        const int h = s_hex(body[i]);
+        if (h < 0) {
+            return -1;
+        }
+        id = (id << 4) | (uint32_t)h;
+    }
+    if (id > 0x7ffU) {
+        return -1;
+    }
+    const char *d = hash + 1;
+    memset(f, 0, sizeof *f);
+    f->id = id;
+    if (*d == 'R' || *d == 'r') {
+        return 0;
+    }
+    if (*d == '#') {
+        if (s_hex(d[1]) < 0) {
+            return -1;
+        }
+        f->fd = 1U;
+        d += 2;
+    }
+    const size_t n = strlen(d);
+    const size_t max = f->fd ? 64U : 8U;
+    if (n % 2U != 0U || n / 2U > max) {
+        return -1;
+    }
+    for (size_t i = 0; i < n / 2U; ++i) {
+        const int hi = s_hex(d[2U * i]);
+        const int lo = s_hex(d[2U * i + 1U]);
+        if (hi < 0 || lo < 0) {
+            return -1;
+        }
+        f->data[i] = (uint8_t)((hi << 4) | lo);
+    }
+    f->len = (uint8_t)(n / 2U);
+    return 1;
 }

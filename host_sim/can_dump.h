@@ -34,4 +34,10 @@ void can_dump_write(can_dump_t *d, double t_s, const sma_frame_t *fr, int n);
 /* Flush and close; 0, or -1 if any write failed. */
 int can_dump_close(can_dump_t *d);
 
+/* One candump log line (-L format, as can_dump_format writes it and
+ * candump -L prints it) back into a frame: 1, 0 for a line that holds no
+ * data frame (empty, a remote or error frame, an extended id), -1 for a
+ * malformed line. *t_s gets the time stamp. */
+int can_dump_parse(const char *line, double *t_s, sma_frame_t *f);
+
 #endif

@@ -27,6 +27,7 @@
 #include "sim.h"
 #include "summary.h"
 #include "sysid_cmd.h"
+#include "replay_cmd.h"
 
 #define EXIT_BAD_INPUT 2
 
@@ -36,11 +37,13 @@ static void s_usage(FILE *f)
           "[--set key=value]... [--duration S] [--seed N] [--csv FILE] "
           "[--every N] [--fault NAME@S[:ARG]]... [--quiet]\n"
           "               [--candump FILE] [--can IFACE] [--node N] [--can-mode fd|classic]\n"
+          "               [--stream NAME=DIV[,NAME=DIV...]]\n"
           "               [--flash FILE]\n"
           "       sma_sim calibrate --flash FILE [--plant thesis|thermal] [--set bed.key=value]...\n"
           "               [--seed N] [--mass KG] [--r-known OHM] [--amp-dac CODE] [--r0-dac CODE]\n"
           "               [--samples N] [--tare-std CODES] [--dry-run]\n"
           "       sma_sim config show|export --flash FILE\n"
+          "       sma_sim replay --candump FILE|- [--node N] [--csv FILE] [--every N] [--quiet]\n"
           "       sma_sim list\n"
           "       sma_sim faults\n"
           "       sma_sim params\n"
@@ -582,6 +585,9 @@ int main(int argc, char **argv)
     if (strcmp(cmd, "sysid") == 0) {
         return sysid_cmd_main(argc - 1, argv + 1);
     }
+    if (strcmp(cmd, "replay") == 0) {
+        return replay_cmd_main(argc - 1, argv + 1);
+    }
     if (strcmp(cmd, "calibrate") == 0) {
         return s_cmd_calibrate(argc, argv);
     }
@@ -610,6 +616,6 @@ int main(int argc, char **argv)
         s_usage(stdout);
         return 0;
     }
-    fprintf(stderr, "error: unknown command '%s' (run, calibrate, config, list, params, bench; see 'sma_sim help')\n", cmd);
+    fprintf(stderr, "error: unknown command '%s' (run, calibrate, config, replay, list, params, bench; see 'sma_sim help')\n", cmd);
     return EXIT_BAD_INPUT;
 }

@@ -286,7 +286,9 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
          * a copy, so the published setpoint stands again once it stops. */
         ctl_cmd_t tick_cmd = *cmd;
         (void)isr_sma_board_ref_q22(bd, &tick_cmd.ref_q22);
-        isr_ctl_tick(cs, isr_ctl_cfgbuf_current(cfgbuf), &tick_cmd, &raw, &out, &tlm);
+        const ctl_cfg_t *tick_cfg = isr_ctl_cfgbuf_current(cfgbuf);
+        const uint32_t tick_gen = cfgbuf->generation;
+        isr_ctl_tick(cs, tick_cfg, &tick_cmd, &raw, &out, &tlm);
         hal_sim_drive(sens, &out, i_a);
         i_cmd[0] = i_a[0];
         i_cmd[1] = i_a[1];
@@ -299,7 +301,8 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
             /* With the board's generator playing, the reference is the one
              * it produced this tick (what the controller tracked). */
             const double ref_used = (bw.shape != 0U) ? (double)tick_cmd.ref_q22 / 4194304.0 : ref;
-            sim_tick_t tk = {t, ref_used, slide_m, po, &tlm, &out, &raw, cs, bd};
+            sim_tick_t tk = {t, ref_used, slide_m, po, &tlm, &out, &raw, cs,
+                             &tick_cmd, tick_cfg, tick_gen, bd};
             sink(ctx, &tk);
         }
         if (thermal) {

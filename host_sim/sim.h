@@ -43,6 +43,9 @@ typedef struct {
     const ctl_out_t *out;
     const ctl_raw_t *raw;     /* this tick's samples, as the board read them */
     const ctl_board_t *board; /* the core's whole state (soak checks, tests) */
+    const ctl_cmd_t *cmd;     /* the command the tick ran (the generator's reference in) */
+    const ctl_cfg_t *cfg;     /* the parameter set the tick ran */
+    uint32_t cfg_gen;         /* its generation (ctl_cfgbuf_t.generation) */
     /* The board's main-loop command state: a sink that is a CAN link hands
      * it received frames (sma_board_rx); changes act from the next tick. */
     sma_board_t *io;

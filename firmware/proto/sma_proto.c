@@ -80,6 +80,9 @@ const sma_msg_info_t sma_msg_info[SMA_MSG__COUNT] = {
     {"tlm_power", 0x09u, 8u, 0u, 0u, 0u},
     {"tlm_pos", 0x0au, 8u, 0u, 0u, 0u},
     {"tlm_fd", 0x0cu, 64u, 1u, 0u, 0u},
+    {"tlm_raw", 0x0du, 64u, 1u, 0u, 0u},
+    {"replay_cmd", 0x0eu, 12u, 1u, 0u, 0u},
+    {"replay_blob", 0x0fu, 64u, 1u, 0u, 0u},
     {"bcast", 0x00u, 1u, 0u, 1u, 1u},
     {"command", 0x10u, 1u, 0u, 1u, 0u},
     {"set_mode", 0x11u, 1u, 0u, 1u, 0u},
@@ -553,6 +556,272 @@ sma_proto_err_t sma_unpack_tlm_fd(sma_tlm_fd_msg_t *m, const uint8_t *buf, uint8
     return SMA_PROTO_ERR_OK;
 }
 
+uint8_t sma_pack_tlm_raw(const sma_tlm_raw_msg_t *m, uint8_t *buf)
+{
+    memset(buf, 0, 64u);
+    s_put(buf, 0u, 16u, (uint32_t)m->seq);
+    s_put(buf, 16u, 16u, (uint32_t)m->tick);
+    s_put(buf, 32u, 16u, (uint32_t)m->s[0].lc_l);
+    s_put(buf, 48u, 16u, (uint32_t)m->s[0].lc_r);
+    s_put(buf, 64u, 16u, (uint32_t)m->s[0].v_l);
+    s_put(buf, 80u, 16u, (uint32_t)m->s[0].v_r);
+    s_put(buf, 96u, 16u, (uint32_t)m->s[0].vsup);
+    s_put(buf, 112u, 32u, s_from_signed(m->s[0].enc, 32u));
+    s_put(buf, 144u, 4u, (uint32_t)m->s[0].status);
+    s_put(buf, 148u, 4u, (uint32_t)m->s[0].din);
+    s_put(buf, 152u, 32u, s_from_signed(m->s[0].ref, 32u));
+    s_put(buf, 184u, 8u, (uint32_t)m->s[0].cfg_gen);
+    s_put(buf, 192u, 16u, (uint32_t)m->s[1].lc_l);
+    s_put(buf, 208u, 16u, (uint32_t)m->s[1].lc_r);
+    s_put(buf, 224u, 16u, (uint32_t)m->s[1].v_l);
+    s_put(buf, 240u, 16u, (uint32_t)m->s[1].v_r);
+    s_put(buf, 256u, 16u, (uint32_t)m->s[1].vsup);
+    s_put(buf, 272u, 32u, s_from_signed(m->s[1].enc, 32u));
+    s_put(buf, 304u, 4u, (uint32_t)m->s[1].status);
+    s_put(buf, 308u, 4u, (uint32_t)m->s[1].din);
+    s_put(buf, 312u, 32u, s_from_signed(m->s[1].ref, 32u));
+    s_put(buf, 344u, 8u, (uint32_t)m->s[1].cfg_gen);
+    s_put(buf, 352u, 16u, (uint32_t)m->s[2].lc_l);
+    s_put(buf, 368u, 16u, (uint32_t)m->s[2].lc_r);
+    s_put(buf, 384u, 16u, (uint32_t)m->s[2].v_l);
+    s_put(buf, 400u, 16u, (uint32_t)m->s[2].v_r);
+    s_put(buf, 416u, 16u, (uint32_t)m->s[2].vsup);
+    s_put(buf, 432u, 32u, s_from_signed(m->s[2].enc, 32u));
+    s_put(buf, 464u, 4u, (uint32_t)m->s[2].status);
+    s_put(buf, 468u, 4u, (uint32_t)m->s[2].din);
+    s_put(buf, 472u, 32u, s_from_signed(m->s[2].ref, 32u));
+    s_put(buf, 504u, 8u, (uint32_t)m->s[2].cfg_gen);
+    return 64u;
+}
+
+sma_proto_err_t sma_unpack_tlm_raw(sma_tlm_raw_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail)
+{
+    if (len != 64u) {
+        *detail = len;
+        return SMA_PROTO_ERR_DLC;
+    }
+    sma_tlm_raw_msg_t t;
+    t.seq = (uint16_t)s_get(buf, 0u, 16u);
+    t.tick = (uint16_t)s_get(buf, 16u, 16u);
+    t.s[0].lc_l = (uint16_t)s_get(buf, 32u, 16u);
+    t.s[0].lc_r = (uint16_t)s_get(buf, 48u, 16u);
+    t.s[0].v_l = (uint16_t)s_get(buf, 64u, 16u);
+    t.s[0].v_r = (uint16_t)s_get(buf, 80u, 16u);
+    t.s[0].vsup = (uint16_t)s_get(buf, 96u, 16u);
+    t.s[0].enc = (int32_t)s_to_signed(s_get(buf, 112u, 32u), 32u);
+    t.s[0].status = (uint8_t)s_get(buf, 144u, 4u);
+    t.s[0].din = (uint8_t)s_get(buf, 148u, 4u);
+    t.s[0].ref = (int32_t)s_to_signed(s_get(buf, 152u, 32u), 32u);
+    t.s[0].cfg_gen = (uint8_t)s_get(buf, 184u, 8u);
+    t.s[1].lc_l = (uint16_t)s_get(buf, 192u, 16u);
+    t.s[1].lc_r = (uint16_t)s_get(buf, 208u, 16u);
+    t.s[1].v_l = (uint16_t)s_get(buf, 224u, 16u);
+    t.s[1].v_r = (uint16_t)s_get(buf, 240u, 16u);
+    t.s[1].vsup = (uint16_t)s_get(buf, 256u, 16u);
+    t.s[1].enc = (int32_t)s_to_signed(s_get(buf, 272u, 32u), 32u);
+    t.s[1].status = (uint8_t)s_get(buf, 304u, 4u);
+    t.s[1].din = (uint8_t)s_get(buf, 308u, 4u);
+    t.s[1].ref = (int32_t)s_to_signed(s_get(buf, 312u, 32u), 32u);
+    t.s[1].cfg_gen = (uint8_t)s_get(buf, 344u, 8u);
+    t.s[2].lc_l = (uint16_t)s_get(buf, 352u, 16u);
+    t.s[2].lc_r = (uint16_t)s_get(buf, 368u, 16u);
+    t.s[2].v_l = (uint16_t)s_get(buf, 384u, 16u);
+    t.s[2].v_r = (uint16_t)s_get(buf, 400u, 16u);
+    t.s[2].vsup = (uint16_t)s_get(buf, 416u, 16u);
+    t.s[2].enc = (int32_t)s_to_signed(s_get(buf, 432u, 32u), 32u);
+    t.s[2].status = (uint8_t)s_get(buf, 464u, 4u);
+    t.s[2].din = (uint8_t)s_get(buf, 468u, 4u);
+    t.s[2].ref = (int32_t)s_to_signed(s_get(buf, 472u, 32u), 32u);
+    t.s[2].cfg_gen = (uint8_t)s_get(buf, 504u, 8u);
+    *m = t;
+    (void)detail;
+    return SMA_PROTO_ERR_OK;
+}
+
+uint8_t sma_pack_replay_cmd(const sma_replay_cmd_msg_t *m, uint8_t *buf)
+{
+    memset(buf, 0, 12u);
+    s_put(buf, 0u, 32u, (uint32_t)m->tick);
+    s_put(buf, 32u, 8u, (uint32_t)m->mode);
+    s_put(buf, 40u, 8u, (uint32_t)m->req);
+    s_put(buf, 48u, 8u, (uint32_t)m->req_seq);
+    s_put(buf, 56u, 8u, (uint32_t)m->link);
+    s_put(buf, 64u, 32u, (uint32_t)m->keepalive_seq);
+    return 12u;
+}
+
+sma_proto_err_t sma_unpack_replay_cmd(sma_replay_cmd_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail)
+{
+    if (len != 12u) {
+        *detail = len;
+        return SMA_PROTO_ERR_DLC;
+    }
+    sma_replay_cmd_msg_t t;
+    t.tick = (uint32_t)s_get(buf, 0u, 32u);
+    t.mode = (uint8_t)s_get(buf, 32u, 8u);
+    t.req = (uint8_t)s_get(buf, 40u, 8u);
+    t.req_seq = (uint8_t)s_get(buf, 48u, 8u);
+    t.link = (uint8_t)s_get(buf, 56u, 8u);
+    t.keepalive_seq = (uint32_t)s_get(buf, 64u, 32u);
+    if (t.mode >= 5u) {
+        *detail = 1u;
+        return SMA_PROTO_ERR_ENUM;
+    }
+    *m = t;
+    (void)detail;
+    return SMA_PROTO_ERR_OK;
+}
+
+uint8_t sma_pack_replay_blob(const sma_replay_blob_msg_t *m, uint8_t *buf)
+{
+    memset(buf, 0, 64u);
+    s_put(buf, 0u, 8u, (uint32_t)m->blob);
+    s_put(buf, 8u, 8u, (uint32_t)m->part);
+    s_put(buf, 16u, 8u, (uint32_t)m->nparts);
+    s_put(buf, 24u, 8u, (uint32_t)m->kind);
+    s_put(buf, 32u, 8u, (uint32_t)m->s[0].b);
+    s_put(buf, 40u, 8u, (uint32_t)m->s[1].b);
+    s_put(buf, 48u, 8u, (uint32_t)m->s[2].b);
+    s_put(buf, 56u, 8u, (uint32_t)m->s[3].b);
+    s_put(buf, 64u, 8u, (uint32_t)m->s[4].b);
+    s_put(buf, 72u, 8u, (uint32_t)m->s[5].b);
+    s_put(buf, 80u, 8u, (uint32_t)m->s[6].b);
+    s_put(buf, 88u, 8u, (uint32_t)m->s[7].b);
+    s_put(buf, 96u, 8u, (uint32_t)m->s[8].b);
+    s_put(buf, 104u, 8u, (uint32_t)m->s[9].b);
+    s_put(buf, 112u, 8u, (uint32_t)m->s[10].b);
+    s_put(buf, 120u, 8u, (uint32_t)m->s[11].b);
+    s_put(buf, 128u, 8u, (uint32_t)m->s[12].b);
+    s_put(buf, 136u, 8u, (uint32_t)m->s[13].b);
+    s_put(buf, 144u, 8u, (uint32_t)m->s[14].b);
+    s_put(buf, 152u, 8u, (uint32_t)m->s[15].b);
+    s_put(buf, 160u, 8u, (uint32_t)m->s[16].b);
+    s_put(buf, 168u, 8u, (uint32_t)m->s[17].b);
+    s_put(buf, 176u, 8u, (uint32_t)m->s[18].b);
+    s_put(buf, 184u, 8u, (uint32_t)m->s[19].b);
+    s_put(buf, 192u, 8u, (uint32_t)m->s[20].b);
+    s_put(buf, 200u, 8u, (uint32_t)m->s[21].b);
+    s_put(buf, 208u, 8u, (uint32_t)m->s[22].b);
+    s_put(buf, 216u, 8u, (uint32_t)m->s[23].b);
+    s_put(buf, 224u, 8u, (uint32_t)m->s[24].b);
+    s_put(buf, 232u, 8u, (uint32_t)m->s[25].b);
+    s_put(buf, 240u, 8u, (uint32_t)m->s[26].b);
+    s_put(buf, 248u, 8u, (uint32_t)m->s[27].b);
+    s_put(buf, 256u, 8u, (uint32_t)m->s[28].b);
+    s_put(buf, 264u, 8u, (uint32_t)m->s[29].b);
+    s_put(buf, 272u, 8u, (uint32_t)m->s[30].b);
+    s_put(buf, 280u, 8u, (uint32_t)m->s[31].b);
+    s_put(buf, 288u, 8u, (uint32_t)m->s[32].b);
+    s_put(buf, 296u, 8u, (uint32_t)m->s[33].b);
+    s_put(buf, 304u, 8u, (uint32_t)m->s[34].b);
+    s_put(buf, 312u, 8u, (uint32_t)m->s[35].b);
+    s_put(buf, 320u, 8u, (uint32_t)m->s[36].b);
+    s_put(buf, 328u, 8u, (uint32_t)m->s[37].b);
+    s_put(buf, 336u, 8u, (uint32_t)m->s[38].b);
+    s_put(buf, 344u, 8u, (uint32_t)m->s[39].b);
+    s_put(buf, 352u, 8u, (uint32_t)m->s[40].b);
+    s_put(buf, 360u, 8u, (uint32_t)m->s[41].b);
+    s_put(buf, 368u, 8u, (uint32_t)m->s[42].b);
+    s_put(buf, 376u, 8u, (uint32_t)m->s[43].b);
+    s_put(buf, 384u, 8u, (uint32_t)m->s[44].b);
+    s_put(buf, 392u, 8u, (uint32_t)m->s[45].b);
+    s_put(buf, 400u, 8u, (uint32_t)m->s[46].b);
+    s_put(buf, 408u, 8u, (uint32_t)m->s[47].b);
+    s_put(buf, 416u, 8u, (uint32_t)m->s[48].b);
+    s_put(buf, 424u, 8u, (uint32_t)m->s[49].b);
+    s_put(buf, 432u, 8u, (uint32_t)m->s[50].b);
+    s_put(buf, 440u, 8u, (uint32_t)m->s[51].b);
+    s_put(buf, 448u, 8u, (uint32_t)m->s[52].b);
+    s_put(buf, 456u, 8u, (uint32_t)m->s[53].b);
+    s_put(buf, 464u, 8u, (uint32_t)m->s[54].b);
+    s_put(buf, 472u, 8u, (uint32_t)m->s[55].b);
+    s_put(buf, 480u, 8u, (uint32_t)m->s[56].b);
+    s_put(buf, 488u, 8u, (uint32_t)m->s[57].b);
+    s_put(buf, 496u, 8u, (uint32_t)m->s[58].b);
+    s_put(buf, 504u, 8u, (uint32_t)m->s[59].b);
+    return 64u;
+}
+
+sma_proto_err_t sma_unpack_replay_blob(sma_replay_blob_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail)
+{
+    if (len != 64u) {
+        *detail = len;
+        return SMA_PROTO_ERR_DLC;
+    }
+    sma_replay_blob_msg_t t;
+    t.blob = (uint8_t)s_get(buf, 0u, 8u);
+    t.part = (uint8_t)s_get(buf, 8u, 8u);
+    t.nparts = (uint8_t)s_get(buf, 16u, 8u);
+    t.kind = (uint8_t)s_get(buf, 24u, 8u);
+    t.s[0].b = (uint8_t)s_get(buf, 32u, 8u);
+    t.s[1].b = (uint8_t)s_get(buf, 40u, 8u);
+    t.s[2].b = (uint8_t)s_get(buf, 48u, 8u);
+    t.s[3].b = (uint8_t)s_get(buf, 56u, 8u);
+    t.s[4].b = (uint8_t)s_get(buf, 64u, 8u);
+    t.s[5].b = (uint8_t)s_get(buf, 72u, 8u);
+    t.s[6].b = (uint8_t)s_get(buf, 80u, 8u);
+    t.s[7].b = (uint8_t)s_get(buf, 88u, 8u);
+    t.s[8].b = (uint8_t)s_get(buf, 96u, 8u);
+    t.s[9].b = (uint8_t)s_get(buf, 104u, 8u);
+    t.s[10].b = (uint8_t)s_get(buf, 112u, 8u);
+    t.s[11].b = (uint8_t)s_get(buf, 120u, 8u);
+    t.s[12].b = (uint8_t)s_get(buf, 128u, 8u);
+    t.s[13].b = (uint8_t)s_get(buf, 136u, 8u);
+    t.s[14].b = (uint8_t)s_get(buf, 144u, 8u);
+    t.s[15].b = (uint8_t)s_get(buf, 152u, 8u);
+    t.s[16].b = (uint8_t)s_get(buf, 160u, 8u);
+    t.s[17].b = (uint8_t)s_get(buf, 168u, 8u);
+    t.s[18].b = (uint8_t)s_get(buf, 176u, 8u);
+    t.s[19].b = (uint8_t)s_get(buf, 184u, 8u);
+    t.s[20].b = (uint8_t)s_get(buf, 192u, 8u);
+    t.s[21].b = (uint8_t)s_get(buf, 200u, 8u);
+    t.s[22].b = (uint8_t)s_get(buf, 208u, 8u);
+    t.s[23].b = (uint8_t)s_get(buf, 216u, 8u);
+    t.s[24].b = (uint8_t)s_get(buf, 224u, 8u);
+    t.s[25].b = (uint8_t)s_get(buf, 232u, 8u);
+    t.s[26].b = (uint8_t)s_get(buf, 240u, 8u);
+    t.s[27].b = (uint8_t)s_get(buf, 248u, 8u);
+    t.s[28].b = (uint8_t)s_get(buf, 256u, 8u);
+    t.s[29].b = (uint8_t)s_get(buf, 264u, 8u);
+    t.s[30].b = (uint8_t)s_get(buf, 272u, 8u);
+    t.s[31].b = (uint8_t)s_get(buf, 280u, 8u);
+    t.s[32].b = (uint8_t)s_get(buf, 288u, 8u);
+    t.s[33].b = (uint8_t)s_get(buf, 296u, 8u);
+    t.s[34].b = (uint8_t)s_get(buf, 304u, 8u);
+    t.s[35].b = (uint8_t)s_get(buf, 312u, 8u);
+    t.s[36].b = (uint8_t)s_get(buf, 320u, 8u);
+    t.s[37].b = (uint8_t)s_get(buf, 328u, 8u);
+    t.s[38].b = (uint8_t)s_get(buf, 336u, 8u);
+    t.s[39].b = (uint8_t)s_get(buf, 344u, 8u);
+    t.s[40].b = (uint8_t)s_get(buf, 352u, 8u);
+    t.s[41].b = (uint8_t)s_get(buf, 360u, 8u);
+    t.s[42].b = (uint8_t)s_get(buf, 368u, 8u);
+    t.s[43].b = (uint8_t)s_get(buf, 376u, 8u);
+    t.s[44].b = (uint8_t)s_get(buf, 384u, 8u);
+    t.s[45].b = (uint8_t)s_get(buf, 392u, 8u);
+    t.s[46].b = (uint8_t)s_get(buf, 400u, 8u);
+    t.s[47].b = (uint8_t)s_get(buf, 408u, 8u);
+    t.s[48].b = (uint8_t)s_get(buf, 416u, 8u);
+    t.s[49].b = (uint8_t)s_get(buf, 424u, 8u);
+    t.s[50].b = (uint8_t)s_get(buf, 432u, 8u);
+    t.s[51].b = (uint8_t)s_get(buf, 440u, 8u);
+    t.s[52].b = (uint8_t)s_get(buf, 448u, 8u);
+    t.s[53].b = (uint8_t)s_get(buf, 456u, 8u);
+    t.s[54].b = (uint8_t)s_get(buf, 464u, 8u);
+    t.s[55].b = (uint8_t)s_get(buf, 472u, 8u);
+    t.s[56].b = (uint8_t)s_get(buf, 480u, 8u);
+    t.s[57].b = (uint8_t)s_get(buf, 488u, 8u);
+    t.s[58].b = (uint8_t)s_get(buf, 496u, 8u);
+    t.s[59].b = (uint8_t)s_get(buf, 504u, 8u);
+    if (t.kind >= 2u) {
+        *detail = 3u;
+        return SMA_PROTO_ERR_ENUM;
+    }
+    *m = t;
+    (void)detail;
+    return SMA_PROTO_ERR_OK;
+}
+
 uint8_t sma_pack_bcast(const sma_bcast_msg_t *m, uint8_t *buf)
 {
     memset(buf, 0, 1u);
@@ -744,7 +1013,7 @@ sma_proto_err_t sma_unpack_stream_rate(sma_stream_rate_msg_t *m, const uint8_t *
     t.stream = (uint8_t)s_get(buf, 0u, 8u);
     t.pad = (uint8_t)s_get(buf, 8u, 8u);
     t.div = (uint16_t)s_get(buf, 16u, 16u);
-    if (t.stream >= 6u) {
+    if (t.stream >= 7u) {
         *detail = 0u;
         return SMA_PROTO_ERR_ENUM;
     }

@@ -127,8 +127,15 @@ typedef enum {
     SMA_STREAM_TLM_FD = 3,
     SMA_STREAM_HEARTBEAT = 4,
     SMA_STREAM_STATUS = 5,
-    SMA_STREAM__COUNT = 6
+    SMA_STREAM_TLM_RAW = 6,
+    SMA_STREAM__COUNT = 7
 } sma_stream_t;
+
+typedef enum {
+    SMA_BLOB_KIND_KEYFRAME = 0,
+    SMA_BLOB_KIND_CONFIG = 1,
+    SMA_BLOB_KIND__COUNT = 2
+} sma_blob_kind_t;
 
 typedef enum {
     SMA_CAP_SIG_F_REF = 0,
@@ -179,17 +186,20 @@ typedef enum {
     SMA_MSG_TLM_POWER = 8,
     SMA_MSG_TLM_POS = 9,
     SMA_MSG_TLM_FD = 10,
-    SMA_MSG_BCAST = 11,
-    SMA_MSG_COMMAND = 12,
-    SMA_MSG_SET_MODE = 13,
-    SMA_MSG_SETPOINT = 14,
-    SMA_MSG_WAVEFORM = 15,
-    SMA_MSG_PARAM_REQ = 16,
-    SMA_MSG_STREAM_RATE = 17,
-    SMA_MSG_CONFIG_REQ = 18,
-    SMA_MSG_SWEEP = 19,
-    SMA_MSG_CAPTURE_CFG = 20,
-    SMA_MSG__COUNT = 21
+    SMA_MSG_TLM_RAW = 11,
+    SMA_MSG_REPLAY_CMD = 12,
+    SMA_MSG_REPLAY_BLOB = 13,
+    SMA_MSG_BCAST = 14,
+    SMA_MSG_COMMAND = 15,
+    SMA_MSG_SET_MODE = 16,
+    SMA_MSG_SETPOINT = 17,
+    SMA_MSG_WAVEFORM = 18,
+    SMA_MSG_PARAM_REQ = 19,
+    SMA_MSG_STREAM_RATE = 20,
+    SMA_MSG_CONFIG_REQ = 21,
+    SMA_MSG_SWEEP = 22,
+    SMA_MSG_CAPTURE_CFG = 23,
+    SMA_MSG__COUNT = 24
 } sma_msg_t;
 
 typedef struct {
@@ -385,6 +395,61 @@ typedef struct {
 #define SMA_TLM_FD_R_R_NONE 8191u
 uint8_t sma_pack_tlm_fd(const sma_tlm_fd_msg_t *m, uint8_t *buf);
 sma_proto_err_t sma_unpack_tlm_fd(sma_tlm_fd_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
+
+/* tlm_raw: func 0x0d, 64 bytes (FD), board -> laptop. full-rate core inputs (stream TLM_RAW, CAN FD): 3 ticks per frame, replayed on the laptop */
+#define SMA_FUNC_TLM_RAW 0x0du
+#define SMA_LEN_TLM_RAW 64u
+#define SMA_TLM_RAW_NSAMPLES 3u
+typedef struct {
+    uint16_t lc_l; /* u16 bit; left load-cell ADC code */
+    uint16_t lc_r; /* u16 bit; right load-cell ADC code */
+    uint16_t v_l; /* u16 bit; left wire-voltage ADC code */
+    uint16_t v_r; /* u16 bit; right wire-voltage ADC code */
+    uint16_t vsup; /* u16 bit; supply ADC code */
+    int32_t enc; /* s32 bit; encoder count (32-bit extended) */
+    uint8_t status; /* u4 bit; SUP_ST_*: stale conversion, ISR overrun */
+    uint8_t din; /* u4 bit; SUP_DIN_*: e-stop, limit switches */
+    int32_t ref; /* s32 bit, x 2^-22; the reference the tick tracked (N, deg or W; the generator's when it plays) */
+    uint8_t cfg_gen; /* u8 bit; low 8 bits of the generation of the parameter set the tick used */
+} sma_tlm_raw_sample_t;
+typedef struct {
+    uint16_t seq; /* u16 bit; counts frames of this stream (wraps); a gap = lost frames */
+    uint16_t tick; /* u16 bit; low 16 bits of the first sample's tick (a keyframe has all 32) */
+    sma_tlm_raw_sample_t s[3];
+} sma_tlm_raw_msg_t;
+uint8_t sma_pack_tlm_raw(const sma_tlm_raw_msg_t *m, uint8_t *buf);
+sma_proto_err_t sma_unpack_tlm_raw(sma_tlm_raw_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
+
+/* replay_cmd: func 0x0e, 12 bytes (FD), board -> laptop. stream TLM_RAW: the command the ticks are handed from 'tick' on, sent when it changes (the reference is in every tlm_raw sample) */
+#define SMA_FUNC_REPLAY_CMD 0x0eu
+#define SMA_LEN_REPLAY_CMD 12u
+typedef struct {
+    uint32_t tick; /* u32 bit; first tick handed this command */
+    uint8_t mode; /* u8 bit, sma_mode_t */
+    uint8_t req; /* u8 bit; supervisor request (sup_req_t), acted on when req_seq changes */
+    uint8_t req_seq; /* u8 bit */
+    uint8_t link; /* u8 bit; SUP_LINK_*: bus-off, uncalibrated */
+    uint32_t keepalive_seq; /* u32 bit */
+} sma_replay_cmd_msg_t;
+uint8_t sma_pack_replay_cmd(const sma_replay_cmd_msg_t *m, uint8_t *buf);
+sma_proto_err_t sma_unpack_replay_cmd(sma_replay_cmd_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
+
+/* replay_blob: func 0x0f, 64 bytes (FD), board -> laptop. stream TLM_RAW: one 60-byte part of a keyframe (the core's whole state before a tick, its parameter set and command) or of a new parameter set; a new blob number abandons an unfinished blob */
+#define SMA_FUNC_REPLAY_BLOB 0x0fu
+#define SMA_LEN_REPLAY_BLOB 64u
+#define SMA_REPLAY_BLOB_NSAMPLES 60u
+typedef struct {
+    uint8_t b; /* u8 bit */
+} sma_replay_blob_sample_t;
+typedef struct {
+    uint8_t blob; /* u8 bit; blob number (wraps) */
+    uint8_t part; /* u8 bit; part index, 0 .. nparts - 1, sent in order */
+    uint8_t nparts; /* u8 bit */
+    uint8_t kind; /* u8 bit, sma_blob_kind_t */
+    sma_replay_blob_sample_t s[60];
+} sma_replay_blob_msg_t;
+uint8_t sma_pack_replay_blob(const sma_replay_blob_msg_t *m, uint8_t *buf);
+sma_proto_err_t sma_unpack_replay_blob(sma_replay_blob_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
 
 /* bcast: func 0x00, 1 bytes, laptop -> board. broadcast command (id 0x000): every board obeys (KEEPALIVE, DISARM, ESTOP) */
 #define SMA_FUNC_BCAST 0x00u

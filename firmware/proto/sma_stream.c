@@ -92,8 +92,12 @@ sma_proto_err_t sma_streamer_set_div(sma_streamer_t *st, uint8_t stream, uint16_
     if (stream >= SMA_STREAM__COUNT) {
         return SMA_PROTO_ERR_ENUM;
     }
-    if (stream == SMA_STREAM_TLM_FD && !st->fd && div != 0U) {
+    if ((stream == SMA_STREAM_TLM_FD || stream == SMA_STREAM_TLM_RAW) && !st->fd && div != 0U) {
         return SMA_PROTO_ERR_ENUM;
+    }
+    /* The replay needs every tick (sma_rawtx.h): on or off. */
+    if (stream == SMA_STREAM_TLM_RAW && div > 1U) {
+        return SMA_PROTO_ERR_RANGE;
     }
     st->div[stream] = div;
     st->cnt[stream] = 0U;

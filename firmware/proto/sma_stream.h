@@ -54,7 +54,10 @@ uint16_t sma_key_hash16(const char *key);
 void sma_streamer_init(sma_streamer_t *st, uint8_t node, uint8_t fd, uint32_t rate_hz);
 
 /* Set one stream's divider (0 = off). Returns OK, or ENUM for a stream the
- * bus cannot carry (tlm_fd on classic CAN) and then changes nothing. */
+ * bus cannot carry (tlm_fd, tlm_raw on classic CAN), RANGE for a TLM_RAW
+ * divider other than 0 or 1 (sma_rawtx.h), and then changes nothing.
+ * TLM_RAW's frames come from sma_rawtx_tick, which the application calls
+ * while div[SMA_STREAM_TLM_RAW] is 1. */
 sma_proto_err_t sma_streamer_set_div(sma_streamer_t *st, uint8_t stream, uint16_t div);
 
 /* One control tick: the frames to send now (at most SMA_STREAM_MAX_FRAMES).

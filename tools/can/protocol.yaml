@@ -39,7 +39,10 @@ enums:
   cfg_op:     {INFO: 0, LOAD: 1}
   cfg_status: {OK: 0, DEFAULTS: 1, FLASH: 2, INVALID: 3, REFUSED: 4, BUSY: 5}
   wave_shape: {"OFF": 0, STEP: 1, RAMP: 2, SINE: 3, TRAPEZOID: 4}
-  stream:     {TLM_FORCE: 0, TLM_POWER: 1, TLM_POS: 2, TLM_FD: 3, HEARTBEAT: 4, STATUS: 5}
+  stream:     {TLM_FORCE: 0, TLM_POWER: 1, TLM_POS: 2, TLM_FD: 3, HEARTBEAT: 4, STATUS: 5,
+               TLM_RAW: 6}
+  # replay stream (firmware/proto/sma_rawtx.h): what a replay_blob carries
+  blob_kind:  {KEYFRAME: 0, CONFIG: 1}
   # capture buffer (firmware/proto/sma_capture.h): the signals it can record,
   # each as a 16-bit signed word in the unit and scale of its tlm_fd signal
   cap_sig:    {F_REF: 0, FM_L: 1, FM_R: 2, FRAW_L: 3, FRAW_R: 4, THETA: 5, THETA_REF: 6,
@@ -212,6 +215,66 @@ messages:
         - {name: i_l, bits: 11, scale: 2^-10, unit: A}
         - {name: i_r, bits: 11, scale: 2^-10, unit: A}
         - {name: limits, bits: 6}
+
+  # CAN FD: the control core's inputs of every tick, 3 ticks per frame; the
+  # laptop reruns the board's own core on them and gets every signal of
+  # every tick exactly (docs/protocol.md "Replay stream")
+  - name: tlm_raw
+    func: 0x0D
+    dir: tx
+    dlc: 64
+    fd: true
+    doc: "full-rate core inputs (stream TLM_RAW, CAN FD): 3 ticks per frame, replayed on the laptop"
+    signals:
+      - {name: seq, bits: 16, doc: "counts frames of this stream (wraps); a gap = lost frames"}
+      - {name: tick, bits: 16, doc: "low 16 bits of the first sample's tick (a keyframe has all 32)"}
+    samples:
+      count: 3
+      start: 32
+      stride: 160
+      signals:
+        - {name: lc_l, bits: 16, doc: left load-cell ADC code}
+        - {name: lc_r, bits: 16, doc: right load-cell ADC code}
+        - {name: v_l, bits: 16, doc: left wire-voltage ADC code}
+        - {name: v_r, bits: 16, doc: right wire-voltage ADC code}
+        - {name: vsup, bits: 16, doc: supply ADC code}
+        - {name: enc, bits: 32, signed: true, doc: encoder count (32-bit extended)}
+        - {name: status, bits: 4, doc: "SUP_ST_*: stale conversion, ISR overrun"}
+        - {name: din, bits: 4, doc: "SUP_DIN_*: e-stop, limit switches"}
+        - {name: ref, bits: 32, signed: true, scale: 2^-22, unit: "", doc: "the reference the tick tracked (N, deg or W; the generator's when it plays)"}
+        - {name: cfg_gen, bits: 8, doc: "low 8 bits of the generation of the parameter set the tick used"}
+
+  - name: replay_cmd
+    func: 0x0E
+    dir: tx
+    dlc: 12
+    fd: true
+    doc: "stream TLM_RAW: the command the ticks are handed from 'tick' on, sent when it changes (the reference is in every tlm_raw sample)"
+    signals:
+      - {name: tick, bits: 32, doc: first tick handed this command}
+      - {name: mode, bits: 8, enum: mode}
+      - {name: req, bits: 8, doc: "supervisor request (sup_req_t), acted on when req_seq changes"}
+      - {name: req_seq, bits: 8}
+      - {name: link, bits: 8, doc: "SUP_LINK_*: bus-off, uncalibrated"}
+      - {name: keepalive_seq, bits: 32}
+
+  - name: replay_blob
+    func: 0x0F
+    dir: tx
+    dlc: 64
+    fd: true
+    doc: "stream TLM_RAW: one 60-byte part of a keyframe (the core's whole state before a tick, its parameter set and command) or of a new parameter set; a new blob number abandons an unfinished blob"
+    signals:
+      - {name: blob, bits: 8, doc: "blob number (wraps)"}
+      - {name: part, bits: 8, doc: "part index, 0 .. nparts - 1, sent in order"}
+      - {name: nparts, bits: 8}
+      - {name: kind, bits: 8, enum: blob_kind}
+    samples:
+      count: 60
+      start: 32
+      stride: 8
+      signals:
+        - {name: b, bits: 8}
 
   # ---------------------------------------------------------------- laptop -> board
   - name: bcast

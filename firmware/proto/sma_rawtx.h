@@ -1,0 +1,100 @@
+/* The replay stream (stream TLM_RAW, CAN FD only), board side: instead of
+ * the controller's signals, the inputs that determine them. Every signal
+ * of the tick snapshot is a function of the tick's raw samples, the command
+ * it was handed, the parameter set in force and the core's state; the core
+ * is the same object code on the board and on the laptop (bit-identical:
+ * tools/qemu), so the laptop reruns it (host_sim's `sma_sim replay`) and
+ * gets every signal of every tick exactly, at 28.4 % of a 1/5 Mbit/s bus
+ * where tlm_fd needs 42.5 % (docs/protocol.md "Replay stream").
+ *
+ * On the bus:
+ *   tlm_raw       every tick's raw samples, reference and parameter-set
+ *                 generation, 3 ticks per 64-byte frame
+ *   replay_cmd    the command from a given tick on, when it changes (the
+ *                 reference excepted)
+ *   replay_blob   a keyframe (the core's whole state before a tick, with
+ *                 the parameter set and the command of that tick) or a
+ *                 new parameter set, in 60-byte parts, one every
+ *                 SMA_RAWTX_PART_PACE ticks
+ * The board's application takes a keyframe when the stream starts and
+ * about once a second (a laptop joins, or resynchronises after a lost
+ * frame, at the next one). Pure C11, no heap, no I/O; the main loop's side
+ * (host_sim's CAN sink and firmware/app/main.c call it).
+ */
+#ifndef SMA_RAWTX_H
+#define SMA_RAWTX_H
+
+#include <stdint.h>
+
+#include "ctl_tick.h"
+#include "sma_stream.h"
+
+/* Blob header (little-endian), then the payload:
+ *   0  u16 magic SMA_RAWTX_MAGIC      2 u8 version     3 u8 kind (sma_blob_kind_t)
+ *   4  u16 sizeof(ctl_board_t) (0 in CONFIG)   6 u16 sizeof(ctl_cfg_t)
+ *   8  u16 sizeof(ctl_cmd_t) (0 in CONFIG)     10 u8 low 8 bits of the cfg generation
+ *   11 u8 0                            12 u32 KEYFRAME: the tick the state
+ *                                             precedes; CONFIG: the whole generation
+ * KEYFRAME payload: ctl_board_t, ctl_cfg_t, ctl_cmd_t bytes; CONFIG: ctl_cfg_t.
+ * The structs travel as bytes: both ends are the same core built for
+ * Cortex-M4 and for the host, whose layouts the QEMU harness proves equal
+ * (it hands the host's structs to the target build as bytes); the sizes in
+ * the header let the laptop refuse another build's layout. */
+#define SMA_RAWTX_MAGIC 0x4b53U /* "SK" */
+#define SMA_RAWTX_VERSION 1U
+#define SMA_RAWTX_HDR 16U
+#define SMA_RAWTX_BLOB_MAX \
+    (SMA_RAWTX_HDR + sizeof(ctl_board_t) + sizeof(ctl_cfg_t) + sizeof(ctl_cmd_t))
+/* A part every other tick: with tlm_raw every third tick the FD bus stays
+ * below one 64-byte frame (170 us at 1/5 Mbit/s) per 200 us tick while a
+ * blob goes out, so the controller's three TX buffers never fill. */
+#define SMA_RAWTX_PART_PACE 2U
+#define SMA_RAWTX_MAX_FRAMES 3
+
+/* What one tick hands the stream. */
+typedef struct {
+    uint32_t tick;            /* the tick's number (tlm_snapshot_t.tick) */
+    const ctl_raw_t *raw;     /* its samples */
+    const ctl_cmd_t *cmd;     /* the command it ran (the generator's reference in) */
+    uint32_t cfg_gen;         /* generation of the parameter set it ran */
+    /* The newest published parameter set: sent as a CONFIG blob when its
+     * generation is not the last one sent. */
+    const ctl_cfg_t *cfg_new;
+    uint32_t cfg_new_gen;
+} sma_rawtx_tick_t;
+
+typedef struct {
+    uint8_t node;
+    sma_tlm_raw_msg_t batch;
+    uint8_t nbatch;
+    uint16_t seq;
+    ctl_cmd_t cmd_sent;   /* the last replay_cmd's command */
+    uint8_t cmd_valid;
+    uint32_t cfg_sent_gen;
+    uint8_t cfg_valid;
+    uint8_t blob[SMA_RAWTX_BLOB_MAX];
+    uint16_t blob_len;    /* 0 = no blob being sent */
+    uint8_t blob_id, part, nparts, kind, pace;
+} sma_rawtx_t;
+
+void sma_rawtx_init(sma_rawtx_t *t, uint8_t node);
+
+/* The stream (re)starts: forget what the laptop was told, so the command
+ * and the parameter set go out again. */
+void sma_rawtx_restart(sma_rawtx_t *t);
+
+/* Take a keyframe: the core's state before tick pre->ctl.tick, the
+ * parameter set and the command that tick runs. Copied now. Returns 0, or
+ * -1 while another blob is still going out (the caller tries again on a
+ * later tick). */
+int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *cfg,
+                       uint32_t cfg_gen, const ctl_cmd_t *cmd);
+
+/* One tick: the frames to send now (at most SMA_RAWTX_MAX_FRAMES). */
+int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out);
+
+/* The command fields a replay_cmd carries are equal (the reference is not
+ * one of them). */
+int sma_rawtx_cmd_same(const ctl_cmd_t *a, const ctl_cmd_t *b);
+
+#endif

@@ -1,0 +1,272 @@
+/* The replay stream end to end, without a bus: host_sim's CAN sink with
+ * stream TLM_RAW on (can_cli, firmware/proto/sma_rawtx.c) writes a candump
+ * log; the log is read back line by line (can_dump_parse) into the laptop's
+ * replay (replay_rx.c), whose snapshots are compared byte for byte with
+ * the ones the run itself produced. The claim is exactness (the same core
+ * on the same inputs), so the bound is zero differing bytes. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "can_cli.h"
+#include "can_dump.h"
+#include "fault.h"
+#include "replay_rx.h"
+#include "sim.h"
+
+#define S_MAX_TICKS 60000
+
+typedef struct {
+    tlm_snapshot_t tlm;
+    ctl_out_t out;
+} s_snap_t;
+
+typedef struct {
+    can_cli_t *can;
+    s_snap_t *snap;     /* what the run produced, by tlm.tick - tick0 */
+    uint32_t tick0;
+    long n;
+} s_run_t;
+
+static void s_both(void *ctx, const sim_tick_t *tk)
+{
+    s_run_t *r = ctx;
+    if (r->n == 0) {
+        r->tick0 = tk->tlm->tick;
+    }
+    assert_true(r->n < S_MAX_TICKS);
+    r->snap[r->n].tlm = *tk->tlm;
+    r->snap[r->n].out = *tk->out;
+    r->n++;
+    can_cli_sink(r->can, tk);
+}
+
+typedef struct {
+    const s_run_t *run;
+    long checked, differ;
+    uint32_t first, last;
+} s_cmp_t;
+
+static void s_check(void *ctx, const tlm_snapshot_t *tlm, const ctl_out_t *out)
+{
+    s_cmp_t *c = ctx;
+    const long i = (long)tlm->tick - (long)c->run->tick0;
+    assert_true(i >= 0 && i < c->run->n);
+    const s_snap_t *s = &c->run->snap[i];
+    if (c->checked == 0) {
+        c->first = tlm->tick;
+    }
+    c->last = tlm->tick;
+    c->checked++;
+    if (memcmp(&s->tlm, tlm, sizeof *tlm) != 0 || s->out.dac_code[0] != out->dac_code[0] ||
+        s->out.dac_code[1] != out->dac_code[1] || s->out.amp_enable != out->amp_enable) {
+        c->differ++;
+    }
+}
+
+/* Run the scenario with the replay stream into a candump log. */
+static void s_run(const char *scn, double dur, const char *fault, const char *log, s_run_t *r)
+{
+    static sim_setup_t su;
+    char err[256];
+    assert_int_equal(sim_setup_init(&su, scn, err, sizeof err), 0);
+    su.duration = dur;
+    if (fault != NULL) {
+        assert_int_equal(flt_parse(&su.faults, fault, err, sizeof err), 0);
+    }
+    if (strcmp(scn, "fig6.22") == 0) {
+        /* A parameter change mid-run: the replay must follow it (CONFIG blob). */
+        scn_change_t *ch = &su.scn.change[su.scn.nchange++];
+        ch->t = 1.5;
+        strcpy(ch->key, "antioverload.fmax");
+        ch->value = 3.0f;
+    }
+    static can_cli_t can;
+    memset(&can, 0, sizeof can);
+    assert_int_equal(can_cli_opt(&can, "--candump", log), 1);
+    assert_int_equal(can_cli_opt(&can, "--stream", "tlm_fd=0,tlm_raw=1"), 1);
+    assert_int_equal(can_cli_open(&can, &su), 0);
+    r->can = &can;
+    r->n = 0;
+    assert_true(sim_run(&su, s_both, r, err, sizeof err) > 0);
+    assert_int_equal(can_cli_close(&can), 0);
+}
+
+/* Replay the log, dropping tlm_raw frame number drop_raw (-1: none). */
+static rrx_stats_t s_replay(const char *log, long drop_raw, s_cmp_t *cmp)
+{
+    FILE *f = fopen(log, "r");
+    assert_non_null(f);
+    rrx_t *r = malloc(sizeof *r);
+    assert_non_null(r);
+    rrx_init(r, 1U, s_check, cmp);
+    char line[512];
+    long raw_seen = 0;
+    while (fgets(line, sizeof line, f) != NULL) {
+        double t;
+        sma_frame_t fr;
+        assert_int_equal(can_dump_parse(line, &t, &fr), 1);
+        if (((fr.id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_TLM_RAW && raw_seen++ == drop_raw) {
+            continue;
+        }
+        assert_int_equal(rrx_frame(r, &fr), 0);
+    }
+    fclose(f);
+    rrx_finish(r);
+    const rrx_stats_t st = r->stats;
+    free(r);
+    return st;
+}
+
+static void s_print(const char *what, const rrx_stats_t *s, const s_cmp_t *c)
+{
+    printf("%s: %llu ticks replayed (%u..%u), %llu not, %llu frames lost, keyframes %llu/%llu "
+           "checked, %llu differed, %llu parameter sets; %ld snapshots compared, %ld differ\n",
+           what, (unsigned long long)s->ticks, c->first, c->last,
+           (unsigned long long)s->unreplayed, (unsigned long long)s->seq_gaps,
+           (unsigned long long)s->keys_checked, (unsigned long long)s->keys,
+           (unsigned long long)s->keys_mismatch, (unsigned long long)s->cfgs, c->checked,
+           c->differ);
+}
+
+static s_snap_t *s_snaps(void)
+{
+    s_snap_t *s = calloc(S_MAX_TICKS, sizeof *s);
+    assert_non_null(s);
+    return s;
+}
+
+static void test_lossless_exact(void **state)
+{
+    (void)state;
+    char log[] = "/tmp/sma_replay_XXXXXX";
+    const int fd = mkstemp(log);
+    assert_true(fd >= 0);
+    close(fd);
+    s_run_t run = {NULL, s_snaps(), 0, 0};
+    s_run("fig6.22", 4.0, NULL, log, &run);
+    s_cmp_t cmp = {&run, 0, 0, 0, 0};
+    const rrx_stats_t s = s_replay(log, -1, &cmp);
+    s_print("fig6.22 (change at 1.5 s)", &s, &cmp);
+    /* Every tick from the first keyframe on: it is taken once the first
+     * parameter set (6 parts, one every 2 ticks) is out. */
+    assert_int_equal(cmp.differ, 0);
+    assert_int_equal(s.keys_mismatch, 0);
+    assert_int_equal(s.seq_gaps, 0);
+    assert_true(s.unreplayed <= 2U * 6U + SMA_TLM_RAW_NSAMPLES);
+    assert_int_equal((long)s.ticks + (long)s.unreplayed, run.n - (run.n % 3));
+    /* 4 s: keyframes at the start and then every second, all but the
+     * first checked against the replay; two parameter sets (start, change). */
+    assert_true(s.keys >= 4U);
+    assert_int_equal(s.keys_checked, s.keys - 1U);
+    assert_int_equal(s.cfgs, 2U);
+    remove(log);
+    free(run.snap);
+}
+
+static void test_lost_frame_resyncs(void **state)
+{
+    (void)state;
+    char log[] = "/tmp/sma_replay_XXXXXX";
+    const int fd = mkstemp(log);
+    assert_true(fd >= 0);
+    close(fd);
+    s_run_t run = {NULL, s_snaps(), 0, 0};
+    s_run("fig6.22", 4.0, NULL, log, &run);
+    s_cmp_t cmp = {&run, 0, 0, 0, 0};
+    /* frame 2000: tick ~6000 after the start, 0.2 s past the 1 s keyframe */
+    const rrx_stats_t s = s_replay(log, 2000, &cmp);
+    s_print("fig6.22, tlm_raw frame 2000 dropped", &s, &cmp);
+    assert_int_equal(s.seq_gaps, 1);
+    assert_int_equal(cmp.differ, 0);
+    assert_int_equal(s.keys_mismatch, 0);
+    /* Lost: the dropped 3 ticks and the rest of the second up to the next
+     * keyframe (5000 ticks apart), at most. */
+    assert_true(s.unreplayed > 3U && s.unreplayed <= 5000U + 2U * 6U + 3U);
+    assert_true(s.keys_loaded == 2U);
+    remove(log);
+    free(run.snap);
+}
+
+static void test_fault_and_generator(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *scn;
+        const char *fault;
+    } cases[] = {
+        {"fig6.22", "overforce@2.0:9.5"},                   /* a latched trip */
+        {SMA_SOURCE_DIR "/tools/qemu/wave.scn", NULL}, /* the board's generator plays */
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
+        char log[] = "/tmp/sma_replay_XXXXXX";
+        const int fd = mkstemp(log);
+        assert_true(fd >= 0);
+        close(fd);
+        s_run_t run = {NULL, s_snaps(), 0, 0};
+        s_run(cases[k].scn, 3.0, cases[k].fault, log, &run);
+        s_cmp_t cmp = {&run, 0, 0, 0, 0};
+        const rrx_stats_t s = s_replay(log, -1, &cmp);
+        s_print(cases[k].scn, &s, &cmp);
+        assert_int_equal(cmp.differ, 0);
+        assert_true(s.ticks > 14000U);
+        if (cases[k].fault != NULL) {
+            assert_int_not_equal(run.snap[run.n - 1].tlm.fault, 0);
+        }
+        remove(log);
+        free(run.snap);
+    }
+}
+
+/* A keyframe from a build with another layout is refused, with the reason. */
+static void test_other_layout_refused(void **state)
+{
+    (void)state;
+    sma_rawtx_t tx;
+    sma_rawtx_init(&tx, 1U);
+    static ctl_board_t b;
+    static ctl_cfg_t cfg;
+    ctl_cmd_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    ctl_board_init(&b, 0U);
+    ctl_raw_t raw;
+    memset(&raw, 0, sizeof raw);
+    const sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, 1U};
+    rrx_t *r = malloc(sizeof *r);
+    assert_non_null(r);
+    rrx_init(r, 1U, NULL, NULL);
+    int rc = 0;
+    for (int t = 0; t < 20 && rc == 0; ++t) {
+        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        const int n = sma_rawtx_tick(&tx, &in, fr);
+        for (int i = 0; i < n && rc == 0; ++i) {
+            if (((fr[i].id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_BLOB && fr[i].data[1] == 0U) {
+                fr[i].data[4 + 6] ^= 0x01U; /* blob byte 6: sizeof(ctl_cfg_t) */
+            }
+            rc = rrx_frame(r, &fr[i]);
+        }
+    }
+    printf("refused: %s\n", r->err);
+    assert_int_equal(rc, -1);
+    assert_non_null(strstr(r->err, "another layout"));
+    assert_int_equal(r->stats.cfgs, 0U);
+    free(r);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_lossless_exact),
+        cmocka_unit_test(test_lost_frame_resyncs),
+        cmocka_unit_test(test_fault_and_generator),
+        cmocka_unit_test(test_other_layout_refused),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
