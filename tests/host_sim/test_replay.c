@@ -260,6 +260,47 @@ static void test_other_layout_refused(void **state)
     free(r);
 }
 
+/* The part counts tests/socketcan/busload.py's bus load assumes
+ * (RAW_KEY_PARTS): a parameter set 6 parts, a keyframe 11. */
+static void test_blob_parts(void **state)
+{
+    (void)state;
+    sma_rawtx_t tx;
+    sma_rawtx_init(&tx, 1U);
+    static ctl_board_t b;
+    static ctl_cfg_t cfg;
+    ctl_cmd_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    ctl_board_init(&b, 0U);
+    ctl_raw_t raw;
+    memset(&raw, 0, sizeof raw);
+    const sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, 1U};
+    int parts[2] = {0, 0};
+    int nparts[2] = {0, 0};
+    for (int t = 0; t < 60; ++t) {
+        if (t == 20) {
+            assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, 1U, &cmd), 0);
+            assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, 1U, &cmd), -1); /* busy */
+        }
+        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        const int n = sma_rawtx_tick(&tx, &in, fr);
+        for (int i = 0; i < n; ++i) {
+            if (((fr[i].id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_BLOB) {
+                const int kind = fr[i].data[3];
+                assert_true(kind == SMA_BLOB_KIND_CONFIG || kind == SMA_BLOB_KIND_KEYFRAME);
+                parts[kind]++;
+                nparts[kind] = fr[i].data[2];
+            }
+        }
+    }
+    printf("parameter set %d parts, keyframe %d parts (%u bytes)\n", nparts[SMA_BLOB_KIND_CONFIG],
+           nparts[SMA_BLOB_KIND_KEYFRAME], (unsigned)SMA_RAWTX_BLOB_MAX);
+    assert_int_equal(nparts[SMA_BLOB_KIND_CONFIG], 6);
+    assert_int_equal(parts[SMA_BLOB_KIND_CONFIG], 6);
+    assert_int_equal(nparts[SMA_BLOB_KIND_KEYFRAME], 11);
+    assert_int_equal(parts[SMA_BLOB_KIND_KEYFRAME], 11);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -267,6 +308,7 @@ int main(void)
         cmocka_unit_test(test_lost_frame_resyncs),
         cmocka_unit_test(test_fault_and_generator),
         cmocka_unit_test(test_other_layout_refused),
+        cmocka_unit_test(test_blob_parts),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

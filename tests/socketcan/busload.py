@@ -98,6 +98,27 @@ def stream_frames(proto, canfd, rate_hz=5000.0, classic_div=5):
     return out
 
 
+# Parts of a keyframe (replay_blob, 60 bytes each): its 16-byte header,
+# ctl_board_t 304, ctl_cfg_t 296 and ctl_cmd_t 16 bytes = 632 bytes, 11
+# parts; tests/host_sim/test_replay.c asserts the count the C build makes.
+RAW_KEY_PARTS = 11
+
+
+def raw_stream_frames(proto, rate_hz=5000.0, key_hz=1.0, cmd_hz=10.0):
+    """Frames per second of the replay stream (firmware/proto/sma_rawtx.h):
+    heartbeat and status, tlm_raw every tick (3 ticks per frame), a keyframe
+    of RAW_KEY_PARTS parts key_hz times a second and a replay_cmd per
+    command change (cmd_hz: a laptop's keepalive every 0.1 s changes the
+    command ten times a second). A new parameter set (6 parts) is a one-off
+    per change, not a rate."""
+    hb, st = proto.by_name["heartbeat"], proto.by_name["status"]
+    raw, blob, cmd = (proto.by_name[n] for n in ("tlm_raw", "replay_blob", "replay_cmd"))
+    return [(float(hb.rate_hz), hb.dlc, False), (float(st.rate_hz), st.dlc, False),
+            (rate_hz / len(raw.samples), raw.dlc, True),
+            (key_hz * RAW_KEY_PARTS, blob.dlc, True),
+            (cmd_hz, cmd.dlc, True)]
+
+
 def fd_sample_capacity_bits(limit, tick_hz, nominal_bps, data_bps, header_bits,
                             other_load=0.0, n_bytes=64):
     """The most bits per tick's sample a stream of n-byte CAN FD frames can

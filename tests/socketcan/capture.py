@@ -9,6 +9,9 @@ other can-utils (candump records every frame; cansend and cangen send) and
 smactl:
 
   fd         10 s of fig6.22 on the CAN FD bus, full rate (tlm_fd every tick)
+  raw        the same with the replay stream instead (--stream
+             tlm_fd=0,tlm_raw=1: every tick's core inputs, which the laptop
+             reruns the core on, sma_sim replay)
   classic    10 s of fig6.22 on the classic bus, default 1 kHz streams
   mode       on the FD bus: cansend stream_rate TLM_FD div 100 (a Python
              client under TCG cannot keep up with 2 500 frames/s), smactl
@@ -22,12 +25,12 @@ smactl:
 On a bus nobody arms the board but the laptop: every phase sends command
 ARM with cansend shortly after the board starts (the scenario then drives
 mode and reference until the bus sets them). Each phase writes into OUT
-PHASE.log (candump -L), PHASE.sim.err and, for fd and classic, the board's
+PHASE.log (candump -L), PHASE.sim.err and, for fd, raw and classic, the board's
 own record of the same run, PHASE.board.log (sma_sim --candump) and
 PHASE.csv (sma_sim --csv --every 10: every tick's CSV row would slow the
 board below real time under TCG); its events go to OUT/manifest.json.
 
-    capture.py --sim SMA_SIM --out OUT --run-id ID [--phases fd,classic,mode,keepalive,capture]
+    capture.py --sim SMA_SIM --out OUT --run-id ID [--phases fd,raw,classic,mode,keepalive,capture]
 """
 
 import argparse
@@ -62,6 +65,7 @@ RCVBUF = 8 << 20
 CANDUMP_START_S = 1.0
 ARM_AFTER_S = 0.2           # after its first heartbeat: boot (10 ms) long over
 CSV_EVERY = 10              # ticks per CSV row of the stream phases
+RAW_STREAMS = "tlm_fd=0,tlm_raw=1"   # the raw phase: the replay stream alone
 
 
 def log(msg):
@@ -154,11 +158,11 @@ class Phase:
         return self.events
 
 
-def phase_stream(name, iface, mode):
+def phase_stream(name, iface, mode, extra=()):
     ph = Phase(name, iface)
     ph.start_candump()
     ph.start_sim(mode, STREAM_S, ["--candump", ph.board_path, "--csv", ph.csv_path,
-                                  "--every", str(CSV_EVERY)])
+                                  "--every", str(CSV_EVERY)] + list(extra))
     ph.events["csv_every"] = CSV_EVERY
     ph.arm()
     # a board that cannot keep real time is reported (test_bus.py checks the
@@ -265,7 +269,7 @@ def main():
     ap.add_argument("--sim", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--run-id", required=True)
-    ap.add_argument("--phases", default="fd,classic,mode,keepalive,capture")
+    ap.add_argument("--phases", default="fd,raw,classic,mode,keepalive,capture")
     ARGS = ap.parse_args()
     ARGS.tmp = os.environ.get("TMPDIR", "/tmp")
     classic = os.environ.get("SMA_CAN_CLASSIC", "vcan0")
@@ -289,6 +293,7 @@ def main():
             if os.path.exists(os.path.join(ARGS.out, name + ext)):
                 os.unlink(os.path.join(ARGS.out, name + ext))
     fns = {"fd": lambda: phase_stream("fd", fd, "fd"),
+           "raw": lambda: phase_stream("raw", fd, "fd", ["--stream", RAW_STREAMS]),
            "classic": lambda: phase_stream("classic", classic, "classic"),
            "mode": lambda: phase_mode(fd),
            "keepalive": lambda: phase_keepalive(classic),

@@ -13,6 +13,12 @@ below run here, on the host, on those records:
                 CAN) to the run's CSV within half an LSB; the frame rate
                 measured from candump's time stamps matches the streams'
                 and the bus load it implies is within the limits
+  raw           the replay stream (TLM_RAW) alone on the FD bus for 10 s:
+                no tlm_raw frame lost, the frames identical to the board's
+                own record, and `sma_sim replay` of the bus log reproduces
+                every CSV row of the run exactly (the same text in every
+                column both have), every keyframe it reaches equal to its
+                own state; the measured load within the computed <= 30 %
   mode          stream_rate, smactl `cmd mode single` and a cansend set_mode
                 OFF are acknowledged, and the heartbeats then report the mode
   keepalive     while keepalives flow no KEEPALIVE fault; once the bus goes
@@ -20,7 +26,7 @@ below run here, on the host, on those records:
                 plus one heartbeat period (in the board's time)
 
     SMA_SIM=build/host/host_sim/sma_sim /usr/bin/python3 tests/socketcan/test_bus.py
-    [SMA_SOCKETCAN_OUT=DIR] [SMA_SOCKETCAN_PHASES=fd,classic,mode,keepalive,capture]
+    [SMA_SOCKETCAN_OUT=DIR] [SMA_SOCKETCAN_PHASES=fd,raw,classic,mode,keepalive,capture]
     [SMA_SOCKETCAN_REUSE=1: check the records already in DIR, capture nothing]
     [SMA_SOCKETCAN_TIMING=0: measure the frame rates but do not check them]
 
@@ -31,6 +37,7 @@ nor a VM it can run.
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -74,7 +81,7 @@ RATE_TOL = 0.02
 # loosely (measured: its frames up to 1.1 s late mid-run, 6 % off over 9 s).
 TIMING = os.environ.get("SMA_SOCKETCAN_TIMING", "1") != "0"
 OUT = os.environ.get("SMA_SOCKETCAN_OUT") or tempfile.mkdtemp(prefix="socketcan_")
-PHASES = os.environ.get("SMA_SOCKETCAN_PHASES", "fd,classic,mode,keepalive,capture").split(",")
+PHASES = os.environ.get("SMA_SOCKETCAN_PHASES", "fd,raw,classic,mode,keepalive,capture").split(",")
 
 
 
@@ -310,6 +317,100 @@ class ClassicStream(Stream, unittest.TestCase):
                 if s.name in sigs:
                     cols[sigs[s.name]] = s.scale
         return cols
+
+
+@unittest.skipIf(SIM is None, "sma_sim not found")
+class RawStream(unittest.TestCase):
+    """The replay stream: the board sends every tick's core inputs, the
+    laptop reruns the core (sma_sim replay) and gets every signal exactly."""
+    name = "raw"
+
+    @classmethod
+    def setUpClass(cls):
+        cls.ev = phase(cls.name)
+        cls.frames = read_log(os.path.join(OUT, cls.name + ".log"))
+        cls.ref = read_log(os.path.join(OUT, cls.name + ".board.log"))
+        _, cls.sim_rows = read_csv(os.path.join(OUT, cls.name + ".csv"))
+        cls.rep_csv = os.path.join(OUT, cls.name + "_replay.csv")
+        p = subprocess.run([SIM, "replay", "--candump", os.path.join(OUT, cls.name + ".log"),
+                            "--node", str(NODE), "--csv", cls.rep_csv],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           universal_newlines=True, timeout=300)
+        cls.rep_rc, cls.rep_err = p.returncode, p.stderr
+        cls.rep_rows = read_csv(cls.rep_csv)[1] if p.returncode == 0 else []
+
+    test_board_ran = Stream.test_board_ran
+    test_armed_over_can = Stream.test_armed_over_can
+    test_frames_identical_to_sma_sim_candump = Stream.test_frames_identical_to_sma_sim_candump
+
+    def test_lossless(self):
+        n = int(capture.STREAM_S * RATE_HZ) // len(PROTO.by_name["tlm_raw"].samples)
+        seqs = [v["seq"] for _, v in decoded(self.frames, "tlm_raw")]
+        self.assertEqual(len(seqs), n, "tlm_raw frames in %g s" % capture.STREAM_S)
+        self.assertEqual(seqs, [k % 65536 for k in range(n)], "tlm_raw sequence")
+        self.assertEqual(decoded(self.frames, "tlm_fd"), [], "tlm_fd was turned off")
+
+    def test_replay_equals_csv(self):
+        self.assertEqual(self.rep_rc, 0, self.rep_err)
+        sys.stderr.write("\nraw: %s" % self.rep_err)
+        checked = re.search(r"(\d+) checked", self.rep_err)
+        # the replay starts at the first keyframe (after the parameter set's
+        # 6 parts, one every 2 ticks) and then runs every tick to the end
+        n = int(capture.STREAM_S * RATE_HZ)
+        self.assertGreaterEqual(len(self.rep_rows), n - 2 * 6 - 3)
+        self.assertIn(" 0 tlm_raw frames lost", self.rep_err)
+        self.assertIn(" 0 differed", self.rep_err)
+        self.assertIsNotNone(checked, self.rep_err)
+        self.assertGreaterEqual(int(checked.group(1)), int(capture.STREAM_S) - 1,
+                                "keyframes compared with the replay")
+        # sma_sim's CSV row k is tick k + the settle ticks (fig6.22: 3 s)
+        settle_s = None
+        with open(os.path.join(REPO, "host_sim", "scenarios", capture.SCENARIO + ".scn")) as f:
+            for line in f:
+                part = line.split("#")[0].split("=")
+                if len(part) == 2 and part[0].strip() == "settle":
+                    settle_s = float(part[1])
+        offset = int(round(settle_s * RATE_HZ))
+        by_tick = {int(r["tick"]): r for r in self.rep_rows}
+        cols = [c for c in self.rep_rows[0] if c in self.sim_rows[0] and c != "t_s"]
+        self.assertGreaterEqual(len(cols), 22, cols)
+        compared = 0
+        for r in self.sim_rows:
+            tick = int(round(float(r["t_s"]) * RATE_HZ)) + offset
+            q = by_tick.get(tick)
+            if q is None:
+                continue
+            compared += 1
+            diff = [c for c in cols if q[c] != r[c]]
+            self.assertEqual(diff, [], "tick %d: replay %s, CSV %s" % (
+                tick, [q[c] for c in diff], [r[c] for c in diff]))
+        self.assertGreaterEqual(compared, len(self.sim_rows) - 2)
+        moving = [c for c in cols if len(set(r[c] for r in self.sim_rows)) > 10]
+        self.assertGreaterEqual(len(moving), 10, moving)
+        sys.stderr.write("raw: %d CSV rows x %d columns identical to the replay's "
+                         "(%d replayed ticks)\n" % (compared, len(cols), len(self.rep_rows)))
+
+    def test_rate_and_bus_load(self):
+        span = [f[0] for f in self.frames]
+        dur = span[-1] - span[0]
+        load = 0.0
+        lines = []
+        for name in ("tlm_raw", "replay_blob", "replay_cmd", "heartbeat", "status"):
+            m = PROTO.by_name[name]
+            k = len(decoded(self.frames, name))
+            lines.append("%s %.1f/s" % (name, k / dur))
+            load += k / dur * FdStream.frame_time(m)
+        computed = test_busload.figures(PROTO)["raw_5k_at_5M"]
+        sys.stderr.write("\nraw: measured %s over %.1f s; bus load %.2f %% measured, %.2f %% "
+                         "computed (1/5 Mbit/s, worst-case stuffing; issue: <= 30 %%)\n"
+                         % ("; ".join(lines), dur, 100 * load, 100 * computed))
+        self.assertLessEqual(computed, test_busload.LIMIT_FD)
+        # the computed budget allows 10 command changes a second and one
+        # keyframe; what the bus carried stays inside it (and near it:
+        # tlm_raw is 98.6 % of it)
+        if TIMING:
+            self.assertLessEqual(load, computed * (1 + RATE_TOL))
+            self.assertGreater(load, computed * (1 - 2 * RATE_TOL) - 0.01)
 
 
 def board_time(frames):

@@ -53,6 +53,10 @@ def figures(proto):
                                             worst_stuff=False),
         "fd_2k5_at_5M": busload.load(busload.stream_frames(proto, canfd=True, rate_hz=2500.0),
                                      FD_NOMINAL_BPS, FD_DATA_BPS_SPEC),
+        "raw_5k_at_5M": busload.load(busload.raw_stream_frames(proto), FD_NOMINAL_BPS,
+                                     FD_DATA_BPS_SPEC),
+        "raw_5k_at_5M_nostuff": busload.load(busload.raw_stream_frames(proto), FD_NOMINAL_BPS,
+                                             FD_DATA_BPS_SPEC, worst_stuff=False),
     }
 
 
@@ -102,10 +106,13 @@ class StreamLoad(unittest.TestCase):
         cls.f = figures(cls.p)
         sys.stderr.write("\nbus load, worst-case stuffing: classic 1 kHz at 1 Mbit/s %.1f %% "
                          "(%.1f %% unstuffed); CAN FD 5 kHz at 1/5 Mbit/s %.1f %% (%.1f %% "
-                         "unstuffed), over the issue's 30 %%; 2.5 kHz at 1/5 Mbit/s %.1f %%\n"
+                         "unstuffed), over the issue's 30 %%; 2.5 kHz at 1/5 Mbit/s %.1f %%; "
+                         "replay stream (TLM_RAW) 5 kHz at 1/5 Mbit/s %.2f %% (%.2f %% "
+                         "unstuffed)\n"
                          % tuple(100 * cls.f[k] for k in (
                              "classic_1k", "classic_1k_nostuff", "fd_5k_at_5M",
-                             "fd_5k_at_5M_nostuff", "fd_2k5_at_5M")))
+                             "fd_5k_at_5M_nostuff", "fd_2k5_at_5M", "raw_5k_at_5M",
+                             "raw_5k_at_5M_nostuff")))
 
     def test_streams_as_in_the_protocol(self):
         cl = busload.stream_frames(self.p, canfd=False)
@@ -126,6 +133,21 @@ class StreamLoad(unittest.TestCase):
         self.assertGreater(self.f["fd_5k_at_5M"], LIMIT_FD)
         # half rate (stream_rate div 2) is the board's full-signal option within it
         self.assertAlmostEqual(self.f["fd_2k5_at_5M"], 0.21335, places=9)
+
+    def test_replay_stream_within_30_percent(self):
+        # Every controller signal of every tick, as the inputs the laptop
+        # reruns the core on (docs/protocol.md "Replay stream"): 5000 / 3
+        # tlm_raw frames of 169.6 us, 11 keyframe parts and 11 heartbeat +
+        # status frames a second, 10 replay_cmd frames (12 bytes: 34
+        # nominal + 153 data bits = 64.6 us) = 28.67 % at 1/5 Mbit/s.
+        raw = self.p.by_name["tlm_raw"]
+        self.assertEqual(len(raw.samples), 3)
+        self.assertEqual(raw.dlc, 64)
+        self.assertEqual(busload.fd_frame_bits(12), (34, 153))
+        self.assertAlmostEqual(self.f["raw_5k_at_5M"], 0.28666327, places=6)
+        self.assertLessEqual(self.f["raw_5k_at_5M"], LIMIT_FD)
+        # The samples fill the frame: the 32-bit header and 3 x 160 bits.
+        self.assertEqual(32 + 3 * sum(sig.bits for sig in raw.samples[0]), 512)
 
     def test_capacity_of_a_30_percent_stream(self):
         # What a 30 % stream at 1/5 Mbit/s can carry: heartbeat + status take
