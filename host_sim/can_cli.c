@@ -293,7 +293,8 @@ static void s_tare_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
 }
 
 /* The replay stream of this tick (sma_rawtx.h): its frames, then a
- * keyframe (the state before this tick) when the stream has just started
+ * keyframe (the state before this tick, the command of the one before)
+ * when the stream has just started
  * or a second has passed since the last one; a keyframe that finds a blob
  * still going out is taken on a later tick. */
 static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
@@ -311,12 +312,13 @@ static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
         s_emit(c, tk->t_s, fr, sma_rawtx_tick(&c->rtx, &in, fr));
         const uint32_t tick = tk->tlm->tick;
         if (c->have_prev && (!c->key_taken || tick - c->key_tick >= b->rate_hz) &&
-            sma_rawtx_keyframe(&c->rtx, &c->prev, tk->cfg, tk->cfg_gen, tk->cmd) == 0) {
+            sma_rawtx_keyframe(&c->rtx, &c->prev, tk->cfg, tk->cfg_gen, &c->prev_cmd) == 0) {
             c->key_tick = tick;
             c->key_taken = 1;
         }
     }
     c->prev = *tk->board;
+    c->prev_cmd = *tk->cmd;
     c->have_prev = 1;
 }
 

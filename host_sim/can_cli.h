@@ -38,6 +38,7 @@ typedef struct {
      * last keyframe was taken. */
     sma_rawtx_t rtx;
     ctl_board_t prev;
+    ctl_cmd_t prev_cmd;
     int have_prev, raw_on;
     uint32_t key_tick;
     int key_taken;

@@ -179,9 +179,6 @@ int replay_cmd_main(int argc, char **argv)
         fprintf(stderr, "error: replay: writing %s failed\n", csv_path);
         rc = rc != 0 ? rc : 1;
     }
-    if (rc != 0 && csv_path != NULL) {
-        remove(csv_path); /* nothing half-written is left as if it were whole */
-    }
     const rrx_stats_t *s = &r->stats;
     if (!quiet || rc == 0) {
         fprintf(stderr,
@@ -203,6 +200,9 @@ int replay_cmd_main(int argc, char **argv)
         fprintf(stderr, "error: replay: %llu keyframes differ from the replayed state: this "
                 "core is not the board's\n", (unsigned long long)s->keys_mismatch);
         rc = 1;
+    }
+    if (rc != 0 && csv_path != NULL) {
+        remove(csv_path); /* nothing half-written is left as if it were whole */
     }
     free(r);
     return rc;

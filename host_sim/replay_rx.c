@@ -227,6 +227,9 @@ static void s_pump(rrx_t *r, int finishing)
             memmove(&r->cmdq[0], &r->cmdq[used], (r->ncmd - used) * sizeof r->cmdq[0]);
             r->ncmd -= used;
         }
+        if (h->ka != 0U) {
+            r->cmd.keepalive_seq++;
+        }
         ctl_cmd_t cmd = r->cmd;
         cmd.ref_q22 = h->ref_q22;
         r->hist[r->nhist % RRX_HIST].u = h->u;
@@ -269,6 +272,7 @@ static void s_samples(rrx_t *r, const sma_tlm_raw_msg_t *m)
         q->raw.enc_count = s->enc;
         q->raw.status = s->status;
         q->raw.din = s->din;
+        q->ka = s->ka;
         q->ref_q22 = s->ref;
         q->cfg_gen = s->cfg_gen;
         r->qlen++;

@@ -35,6 +35,7 @@ typedef struct {
     ctl_raw_t raw;
     int32_t ref_q22;
     uint8_t cfg_gen;
+    uint8_t ka;       /* the keepalive count is one more than the tick before's */
 } rrx_sample_t;
 
 typedef struct {

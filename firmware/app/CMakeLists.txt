@@ -5,7 +5,8 @@ set(Python3_EXECUTABLE /usr/bin/python3) # Debian's, as the other tools
 add_library(sma_hal_stm32g4 STATIC
   ${SMA_HAL_DIR}/hal_adc.c ${SMA_HAL_DIR}/hal_can.c ${SMA_HAL_DIR}/hal_clock.c
   ${SMA_HAL_DIR}/hal_dac.c ${SMA_HAL_DIR}/hal_enc.c ${SMA_HAL_DIR}/hal_fault.c
-  ${SMA_HAL_DIR}/hal_gpio.c ${SMA_HAL_DIR}/hal_wdg.c ${SMA_HAL_DIR}/hal_flash_stm32g4.c)
+  ${SMA_HAL_DIR}/hal_gpio.c ${SMA_HAL_DIR}/hal_wdg.c ${SMA_HAL_DIR}/hal_flash_stm32g4.c
+  ${SMA_HAL_DIR}/hal_irq.c)
 target_include_directories(sma_hal_stm32g4 PUBLIC ${SMA_HAL_DIR} ${CMAKE_SOURCE_DIR}/hal/include)
 target_compile_options(sma_hal_stm32g4 PRIVATE ${SMA_WARNINGS})
 

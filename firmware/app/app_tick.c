@@ -62,8 +62,9 @@ void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
     rec->isr_cycles_max = g_app.cycles_max;
     rec->cfg_generation = g_app.cfg.generation;
     rec->dropped = g_app.ring.dropped;
-    rec->lc_code[0] = raw->lc_code[0];
-    rec->lc_code[1] = raw->lc_code[1];
+    rec->raw = *raw;
+    rec->cmd = *cmd;
+    g_app.last_rec = rec;
     if (slot != NULL) {
         isr_tlm_ring_commit(&g_app.ring);
     }

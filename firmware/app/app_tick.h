@@ -22,6 +22,8 @@ typedef struct {
     atomic_uint cmd_active;
     tlm_ring_t ring;
     app_tlm_t scratch;         /* the tick's record when the ring is full */
+    const app_tlm_t *last_rec; /* the last tick's record (ring slot or scratch):
+                                * the replay stream's keyframe reads its command */
     uint32_t cycles_last, cycles_max;
     uint32_t isr_period_cycles; /* core clock cycles per tick (board) */
     /* The bus's command state (firmware/proto/sma_board.h), for its

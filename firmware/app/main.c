@@ -38,8 +38,10 @@
 #include "hal_fault.h"
 #include "hal_flash.h"
 #include "hal_gpio.h"
+#include "hal_irq.h"
 #include "hal_wdg.h"
 #include "sma_board.h"
+#include "sma_rawtx.h"
 
 #define APP_WDG_MS 50U
 #define APP_CAN_NODE 1U  /* node id of this board (docs/protocol.md: 0..31) */
@@ -64,6 +66,12 @@ static uint32_t s_tx_full;   /* frames the TX FIFO could not take */
 static sma_frame_t s_fr[SMA_STREAM_MAX_FRAMES];
 static sma_frame_t s_in, s_out;
 static app_tlm_t s_rec;       /* the record being handled */
+/* The replay stream (stream TLM_RAW, sma_rawtx.h) and its keyframe copy
+ * of the core's state. */
+static sma_rawtx_t s_rtx;
+static ctl_board_t s_key_state;
+static uint8_t s_raw_on, s_key_taken;
+static uint32_t s_key_tick;
 static hal_can_frame_t s_hw;
 
 static void s_send(const sma_frame_t *f)
@@ -174,7 +182,7 @@ static void s_tare_work(const app_tlm_t *r)
         s_send(out);
         return;
     }
-    if (sma_board_tare_feed(&s_bus, &s_tare, r->lc_code) == 0) {
+    if (sma_board_tare_feed(&s_bus, &s_tare, r->raw.lc_code) == 0) {
         return;
     }
     ctl_params_t p = s_bus.live;
@@ -199,6 +207,52 @@ static void s_tare_work(const app_tlm_t *r)
     s_tare.n = 0U;
     sma_board_answer_tare(&s_bus, err, detail, out);
     s_send(out);
+}
+
+/* A keyframe: between two ticks (the interrupt masked for the copy, about
+ * 80 words), the core's state, the parameter set the next tick runs and
+ * the command the last one ran. Only while no blob is going out (the copy
+ * would be wasted) and once a tick has run. */
+static void s_keyframe(void)
+{
+    if (!sma_rawtx_idle(&s_rtx) || g_app.last_rec == NULL) {
+        return;
+    }
+    const uint32_t m = hal_irq_off();
+    s_key_state = g_app.board;
+    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current(&g_app.cfg);
+    const uint32_t gen = g_app.cfg.generation;
+    const ctl_cmd_t cmd = g_app.last_rec->cmd;
+    hal_irq_restore(m);
+    if (sma_rawtx_keyframe(&s_rtx, &s_key_state, cfg, gen, &cmd) == 0) {
+        s_key_tick = s_key_state.ctl.tick;
+        s_key_taken = 1U;
+    }
+}
+
+/* The replay stream's frames for one drained record, and a keyframe when
+ * the stream has just started or a second has passed since the last. */
+static void s_raw_stream(const app_tlm_t *r)
+{
+    const uint8_t on = (uint8_t)(s_bus.st.div[SMA_STREAM_TLM_RAW] != 0U);
+    if (on != 0U && s_raw_on == 0U) {
+        sma_rawtx_restart(&s_rtx);
+        s_key_taken = 0U;
+    }
+    s_raw_on = on;
+    if (on == 0U) {
+        return;
+    }
+    const sma_rawtx_tick_t in = {r->tlm.tick, &r->raw, &r->cmd, r->cfg_generation,
+                                 isr_ctl_cfgbuf_current(&g_app.cfg), g_app.cfg.generation};
+    static sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+    const int n = sma_rawtx_tick(&s_rtx, &in, fr);
+    for (int i = 0; i < n; ++i) {
+        s_send(&fr[i]);
+    }
+    if (s_key_taken == 0U || r->tlm.tick - s_key_tick >= s_bus.rate_hz) {
+        s_keyframe();
+    }
 }
 
 int main(void)
@@ -237,6 +291,7 @@ int main(void)
     s_bus.cmd.mode = CTL_MODE_OFF;
     sma_capture_init(&s_cap);
     s_bus.cap = &s_cap;
+    sma_rawtx_init(&s_rtx, APP_CAN_NODE);
     /* Every frame for this node (any function: unknown ones are refused and
      * counted, not dropped unseen by the filter) and the broadcast id. */
     static const uint16_t filt[2] = {APP_CAN_NODE, SMA_BCAST_ID};
@@ -266,6 +321,7 @@ int main(void)
             for (int i = 0; i < n; ++i) {
                 s_send(&s_fr[i]);
             }
+            s_raw_stream(&s_rec);
             /* The capture buffer records every tick here, not in the ISR. */
             sma_capture_tick(&s_cap, &s_rec.tlm);
             if (sma_capture_poll(&s_cap, s_bus.node, &s_fr[0]) == 1) {

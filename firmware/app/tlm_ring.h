@@ -19,7 +19,10 @@ typedef struct {
     uint32_t isr_cycles_max;  /* maximum since boot (or last reset) */
     uint32_t cfg_generation;  /* parameter sets published so far */
     uint32_t dropped;         /* records dropped because the ring was full */
-    uint16_t lc_code[2];      /* the tick's load-cell codes (TARE averages them) */
+    /* The tick's inputs: TARE averages the load-cell codes; the replay
+     * stream (sma_rawtx.h) sends the samples and the command. */
+    ctl_raw_t raw;
+    ctl_cmd_t cmd;            /* as the tick ran it (the generator's reference in) */
 } app_tlm_t;
 
 #define TLM_RING_LEN 32U /* power of two */

@@ -567,7 +567,8 @@ uint8_t sma_pack_tlm_raw(const sma_tlm_raw_msg_t *m, uint8_t *buf)
     s_put(buf, 80u, 16u, (uint32_t)m->s[0].v_r);
     s_put(buf, 96u, 16u, (uint32_t)m->s[0].vsup);
     s_put(buf, 112u, 32u, s_from_signed(m->s[0].enc, 32u));
-    s_put(buf, 144u, 4u, (uint32_t)m->s[0].status);
+    s_put(buf, 144u, 3u, (uint32_t)m->s[0].status);
+    s_put(buf, 147u, 1u, (uint32_t)m->s[0].ka);
     s_put(buf, 148u, 4u, (uint32_t)m->s[0].din);
     s_put(buf, 152u, 32u, s_from_signed(m->s[0].ref, 32u));
     s_put(buf, 184u, 8u, (uint32_t)m->s[0].cfg_gen);
@@ -577,7 +578,8 @@ uint8_t sma_pack_tlm_raw(const sma_tlm_raw_msg_t *m, uint8_t *buf)
     s_put(buf, 240u, 16u, (uint32_t)m->s[1].v_r);
     s_put(buf, 256u, 16u, (uint32_t)m->s[1].vsup);
     s_put(buf, 272u, 32u, s_from_signed(m->s[1].enc, 32u));
-    s_put(buf, 304u, 4u, (uint32_t)m->s[1].status);
+    s_put(buf, 304u, 3u, (uint32_t)m->s[1].status);
+    s_put(buf, 307u, 1u, (uint32_t)m->s[1].ka);
     s_put(buf, 308u, 4u, (uint32_t)m->s[1].din);
     s_put(buf, 312u, 32u, s_from_signed(m->s[1].ref, 32u));
     s_put(buf, 344u, 8u, (uint32_t)m->s[1].cfg_gen);
@@ -587,7 +589,8 @@ uint8_t sma_pack_tlm_raw(const sma_tlm_raw_msg_t *m, uint8_t *buf)
     s_put(buf, 400u, 16u, (uint32_t)m->s[2].v_r);
     s_put(buf, 416u, 16u, (uint32_t)m->s[2].vsup);
     s_put(buf, 432u, 32u, s_from_signed(m->s[2].enc, 32u));
-    s_put(buf, 464u, 4u, (uint32_t)m->s[2].status);
+    s_put(buf, 464u, 3u, (uint32_t)m->s[2].status);
+    s_put(buf, 467u, 1u, (uint32_t)m->s[2].ka);
     s_put(buf, 468u, 4u, (uint32_t)m->s[2].din);
     s_put(buf, 472u, 32u, s_from_signed(m->s[2].ref, 32u));
     s_put(buf, 504u, 8u, (uint32_t)m->s[2].cfg_gen);
@@ -609,7 +612,8 @@ sma_proto_err_t sma_unpack_tlm_raw(sma_tlm_raw_msg_t *m, const uint8_t *buf, uin
     t.s[0].v_r = (uint16_t)s_get(buf, 80u, 16u);
     t.s[0].vsup = (uint16_t)s_get(buf, 96u, 16u);
     t.s[0].enc = (int32_t)s_to_signed(s_get(buf, 112u, 32u), 32u);
-    t.s[0].status = (uint8_t)s_get(buf, 144u, 4u);
+    t.s[0].status = (uint8_t)s_get(buf, 144u, 3u);
+    t.s[0].ka = (uint8_t)s_get(buf, 147u, 1u);
     t.s[0].din = (uint8_t)s_get(buf, 148u, 4u);
     t.s[0].ref = (int32_t)s_to_signed(s_get(buf, 152u, 32u), 32u);
     t.s[0].cfg_gen = (uint8_t)s_get(buf, 184u, 8u);
@@ -619,7 +623,8 @@ sma_proto_err_t sma_unpack_tlm_raw(sma_tlm_raw_msg_t *m, const uint8_t *buf, uin
     t.s[1].v_r = (uint16_t)s_get(buf, 240u, 16u);
     t.s[1].vsup = (uint16_t)s_get(buf, 256u, 16u);
     t.s[1].enc = (int32_t)s_to_signed(s_get(buf, 272u, 32u), 32u);
-    t.s[1].status = (uint8_t)s_get(buf, 304u, 4u);
+    t.s[1].status = (uint8_t)s_get(buf, 304u, 3u);
+    t.s[1].ka = (uint8_t)s_get(buf, 307u, 1u);
     t.s[1].din = (uint8_t)s_get(buf, 308u, 4u);
     t.s[1].ref = (int32_t)s_to_signed(s_get(buf, 312u, 32u), 32u);
     t.s[1].cfg_gen = (uint8_t)s_get(buf, 344u, 8u);
@@ -629,7 +634,8 @@ sma_proto_err_t sma_unpack_tlm_raw(sma_tlm_raw_msg_t *m, const uint8_t *buf, uin
     t.s[2].v_r = (uint16_t)s_get(buf, 400u, 16u);
     t.s[2].vsup = (uint16_t)s_get(buf, 416u, 16u);
     t.s[2].enc = (int32_t)s_to_signed(s_get(buf, 432u, 32u), 32u);
-    t.s[2].status = (uint8_t)s_get(buf, 464u, 4u);
+    t.s[2].status = (uint8_t)s_get(buf, 464u, 3u);
+    t.s[2].ka = (uint8_t)s_get(buf, 467u, 1u);
     t.s[2].din = (uint8_t)s_get(buf, 468u, 4u);
     t.s[2].ref = (int32_t)s_to_signed(s_get(buf, 472u, 32u), 32u);
     t.s[2].cfg_gen = (uint8_t)s_get(buf, 504u, 8u);

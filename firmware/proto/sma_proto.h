@@ -407,7 +407,8 @@ typedef struct {
     uint16_t v_r; /* u16 bit; right wire-voltage ADC code */
     uint16_t vsup; /* u16 bit; supply ADC code */
     int32_t enc; /* s32 bit; encoder count (32-bit extended) */
-    uint8_t status; /* u4 bit; SUP_ST_*: stale conversion, ISR overrun */
+    uint8_t status; /* u3 bit; SUP_ST_*: stale conversion, ISR overrun */
+    uint8_t ka; /* u1 bit; 1: the command's keepalive count is one more than the previous tick's (instead of a replay_cmd) */
     uint8_t din; /* u4 bit; SUP_DIN_*: e-stop, limit switches */
     int32_t ref; /* s32 bit, x 2^-22; the reference the tick tracked (N, deg or W; the generator's when it plays) */
     uint8_t cfg_gen; /* u8 bit; low 8 bits of the generation of the parameter set the tick used */

@@ -57,10 +57,15 @@ static void s_blob_begin(sma_rawtx_t *t, uint8_t kind, uint16_t len, uint32_t sz
     t->pace = 0U;
 }
 
+int sma_rawtx_idle(const sma_rawtx_t *t)
+{
+    return t->blob_len == 0U;
+}
+
 int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *cfg,
                        uint32_t cfg_gen, const ctl_cmd_t *cmd)
 {
-    if (t->blob_len != 0U) {
+    if (!sma_rawtx_idle(t)) {
         return -1;
     }
     s_blob_begin(t, (uint8_t)SMA_BLOB_KIND_KEYFRAME, (uint16_t)SMA_RAWTX_BLOB_MAX,
@@ -90,7 +95,15 @@ int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out)
         t->cfg_sent_gen = in->cfg_new_gen;
         t->cfg_valid = 1U;
     }
-    if (t->cmd_valid == 0U || sma_rawtx_cmd_same(in->cmd, &t->cmd_sent) == 0) {
+    /* A keepalive (one more on the count, nothing else changed) is a bit of
+     * the sample, not a replay_cmd: host_sim's virtual operator sends one
+     * every tick, a laptop ten a second. */
+    ctl_cmd_t ka = t->cmd_sent;
+    ka.keepalive_seq++;
+    const uint8_t ka_bump = (uint8_t)(t->cmd_valid != 0U && sma_rawtx_cmd_same(in->cmd, &ka) != 0);
+    if (ka_bump != 0U) {
+        t->cmd_sent = *in->cmd;
+    } else if (t->cmd_valid == 0U || sma_rawtx_cmd_same(in->cmd, &t->cmd_sent) == 0) {
         sma_replay_cmd_msg_t m;
         m.tick = in->tick;
         m.mode = in->cmd->mode;
@@ -115,8 +128,9 @@ int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out)
     s->v_r = r->v_code[1];
     s->vsup = r->vsup_code;
     s->enc = r->enc_count;
-    /* SUP_ST_* and SUP_DIN_* use the low 3 bits; the frame has 4 of each. */
-    s->status = (uint8_t)(r->status & 0x0fU);
+    /* SUP_ST_* use the low 2 bits (the frame has 3), SUP_DIN_* 3 (4). */
+    s->status = (uint8_t)(r->status & 0x07U);
+    s->ka = ka_bump;
     s->din = (uint8_t)(r->din & 0x0fU);
     s->ref = in->cmd->ref_q22;
     s->cfg_gen = (uint8_t)(in->cfg_gen & 0xffU);

@@ -11,7 +11,8 @@
  *   tlm_raw       every tick's raw samples, reference and parameter-set
  *                 generation, 3 ticks per 64-byte frame
  *   replay_cmd    the command from a given tick on, when it changes (the
- *                 reference excepted)
+ *                 reference excepted; a keepalive alone is a bit of the
+ *                 tick's sample)
  *   replay_blob   a keyframe (the core's whole state before a tick, with
  *                 the parameter set and the command of that tick) or a
  *                 new parameter set, in 60-byte parts, one every
@@ -35,7 +36,8 @@
  *   8  u16 sizeof(ctl_cmd_t) (0 in CONFIG)     10 u8 low 8 bits of the cfg generation
  *   11 u8 0                            12 u32 KEYFRAME: the tick the state
  *                                             precedes; CONFIG: the whole generation
- * KEYFRAME payload: ctl_board_t, ctl_cfg_t, ctl_cmd_t bytes; CONFIG: ctl_cfg_t.
+ * KEYFRAME payload: ctl_board_t, ctl_cfg_t, ctl_cmd_t (the previous tick's)
+ * bytes; CONFIG: ctl_cfg_t.
  * The structs travel as bytes: both ends are the same core built for
  * Cortex-M4 and for the host, whose layouts the QEMU harness proves equal
  * (it hands the host's structs to the target build as bytes); the sizes in
@@ -84,11 +86,16 @@ void sma_rawtx_init(sma_rawtx_t *t, uint8_t node);
 void sma_rawtx_restart(sma_rawtx_t *t);
 
 /* Take a keyframe: the core's state before tick pre->ctl.tick, the
- * parameter set and the command that tick runs. Copied now. Returns 0, or
+ * parameter set that tick runs and the command the tick before it ran
+ * (that tick's own replay_cmd or keepalive bit then applies on top, as on
+ * every tick). Copied now. Returns 0, or
  * -1 while another blob is still going out (the caller tries again on a
  * later tick). */
 int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *cfg,
                        uint32_t cfg_gen, const ctl_cmd_t *cmd);
+
+/* No blob is going out: a keyframe taken now would be accepted. */
+int sma_rawtx_idle(const sma_rawtx_t *t);
 
 /* One tick: the frames to send now (at most SMA_RAWTX_MAX_FRAMES). */
 int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out);

@@ -6,6 +6,7 @@
 
 uint32_t fake_mem[FAKE_NPERIPH][FAKE_WORDS];
 fake_knobs_t fake_knobs;
+uint32_t fake_primask;
 
 #define W(p, off) fake_mem[(p)][(off) / 4U]
 

@@ -54,6 +54,8 @@ typedef struct {
     uint32_t polls;
 } fake_knobs_t;
 extern fake_knobs_t fake_knobs;
+/* The Cortex-M4's PRIMASK for hal_irq.c (1 = interrupts masked). */
+extern uint32_t fake_primask;
 
 void fake_reset(void);  /* reset values of the modelled registers, knobs off */
 void fake_poll(void);

@@ -5,7 +5,7 @@ add_executable(hal_test_stm32g4 test_stm32g4.c
   ${CMAKE_SOURCE_DIR}/tests/fakes/fake_regs.c
   ${SMA_HAL_DIR}/hal_adc.c ${SMA_HAL_DIR}/hal_can.c ${SMA_HAL_DIR}/hal_clock.c
   ${SMA_HAL_DIR}/hal_dac.c ${SMA_HAL_DIR}/hal_enc.c ${SMA_HAL_DIR}/hal_fault.c
-  ${SMA_HAL_DIR}/hal_gpio.c ${SMA_HAL_DIR}/hal_wdg.c)
+  ${SMA_HAL_DIR}/hal_gpio.c ${SMA_HAL_DIR}/hal_wdg.c ${SMA_HAL_DIR}/hal_irq.c)
 target_compile_definitions(hal_test_stm32g4 PRIVATE SMA_HAL_FAKE)
 target_include_directories(hal_test_stm32g4 PRIVATE ${CMAKE_SOURCE_DIR}/tests/fakes
   ${SMA_HAL_DIR} ${CMAKE_SOURCE_DIR}/hal/include)

@@ -14,6 +14,7 @@
 #include "hal_enc.h"
 #include "hal_fault.h"
 #include "hal_gpio.h"
+#include "hal_irq.h"
 #include "hal_wdg.h"
 #include "stm32g4_regs.h"
 
@@ -385,6 +386,23 @@ static void test_safe_after_hard_fault(void **state)
     assert_null(hal_fault_last());
 }
 
+/* hal_irq: a section masks and restores the mask it found, so sections
+ * nest (the fake's fake_primask stands for PRIMASK). */
+static void test_irq_sections_nest(void **state)
+{
+    (void)state;
+    fake_primask = 0U;
+    const uint32_t outer = hal_irq_off();
+    assert_int_equal(outer, 0U);
+    assert_int_equal(fake_primask, 1U);
+    const uint32_t inner = hal_irq_off();
+    assert_int_equal(inner, 1U);
+    hal_irq_restore(inner);
+    assert_int_equal(fake_primask, 1U); /* still inside the outer section */
+    hal_irq_restore(outer);
+    assert_int_equal(fake_primask, 0U);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -402,6 +420,7 @@ int main(void)
         cmocka_unit_test_setup(test_iwdg_setup, s_setup),
         cmocka_unit_test_setup(test_safe_after_reset, s_setup),
         cmocka_unit_test_setup(test_safe_after_hard_fault, s_setup),
+        cmocka_unit_test(test_irq_sections_nest),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -99,6 +99,8 @@ static void s_run(const char *scn, double dur, const char *fault, const char *lo
     assert_int_equal(can_cli_close(&can), 0);
 }
 
+static long s_cmd_frames; /* replay_cmd frames in the last log replayed */
+
 /* Replay the log, dropping tlm_raw frame number drop_raw (-1: none). */
 static rrx_stats_t s_replay(const char *log, long drop_raw, s_cmp_t *cmp)
 {
@@ -109,10 +111,12 @@ static rrx_stats_t s_replay(const char *log, long drop_raw, s_cmp_t *cmp)
     rrx_init(r, 1U, s_check, cmp);
     char line[512];
     long raw_seen = 0;
+    s_cmd_frames = 0;
     while (fgets(line, sizeof line, f) != NULL) {
         double t;
         sma_frame_t fr;
         assert_int_equal(can_dump_parse(line, &t, &fr), 1);
+        s_cmd_frames += ((fr.id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_CMD;
         if (((fr.id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_TLM_RAW && raw_seen++ == drop_raw) {
             continue;
         }
@@ -167,6 +171,11 @@ static void test_lossless_exact(void **state)
     assert_true(s.keys >= 4U);
     assert_int_equal(s.keys_checked, s.keys - 1U);
     assert_int_equal(s.cfgs, 2U);
+    /* The virtual operator's keepalive every tick rides in the samples'
+     * keepalive bit: one replay_cmd, for the first command (the operator
+     * armed during the settle time), not 5000 a second. */
+    printf("replay_cmd frames: %ld\n", s_cmd_frames);
+    assert_true(s_cmd_frames <= 3);
     remove(log);
     free(run.snap);
 }

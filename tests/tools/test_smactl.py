@@ -213,6 +213,50 @@ class FromHostSim(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertTrue(r.stdout.startswith("(0.000000) can0 03F#"))   # heartbeat, node 31
 
+    def test_replay_stream(self):
+        """smactl log --replay hands the replay stream to sma_sim replay: its
+        CSV has every tick from the first keyframe, equal as text to the
+        run's own CSV in every column both have (host_sim/replay_cmd.c)."""
+        log = os.path.join(self.tmp, "raw.log")
+        sim_csv = os.path.join(self.tmp, "raw_sim.csv")
+        subprocess.run([SIM, "run", "--scenario", "fig6.22", "--duration", "1.0", "--quiet",
+                        "--node", "5", "--candump", log, "--csv", sim_csv,
+                        "--stream", "tlm_fd=0,tlm_raw=1"], check=True)
+        out = os.path.join(self.tmp, "raw_rep.csv")
+        rc, _, err = run_smactl(["log", "--candump", log, "--node", "5", "-o", out, "--replay",
+                                 "--sim", SIM])
+        self.assertEqual(rc, 0, err)
+        _, rep = read_csv(out)
+        _, sim = read_csv(sim_csv)
+        self.assertGreaterEqual(len(rep), 5000 - 2 * 6 - 3)
+        # CSV row k is tick k + the scenario's settle ticks (fig6.22: settle = 3 s)
+        with open(os.path.join(REPO, "host_sim", "scenarios", "fig6.22.scn")) as f:
+            settle = [float(l.split("=")[1]) for l in f if l.split("=")[0].strip() == "settle"]
+        self.assertEqual(len(settle), 1)
+        offset = int(round(settle[0] * 5000))
+        cols = [c for c in rep[0] if c in sim[0] and c != "t_s"]
+        self.assertGreaterEqual(len(cols), 22)
+        for r in rep:
+            s = sim[int(r["tick"]) - offset]
+            self.assertEqual([r[c] for c in cols], [s[c] for c in cols], "tick %s" % r["tick"])
+        # without --replay: no rows, and the hint
+        rc, _, err = run_smactl(["log", "--candump", log, "--node", "5", "-o",
+                                 os.path.join(self.tmp, "x.csv")])
+        self.assertIn("tlm_raw frames (the replay stream): log --replay", err)
+        # a --sim that is not there: the clear error, nothing written
+        gone = os.path.join(self.tmp, "gone.csv")
+        rc, _, err = run_smactl(["log", "--candump", log, "-o", gone, "--replay",
+                                 "--sim", "/nonexistent/sma_sim"])
+        self.assertEqual(rc, 2)
+        self.assertIn("--sim /nonexistent/sma_sim: not an executable", err)
+        self.assertFalse(os.path.exists(gone))
+        # a log without the replay stream: sma_sim replay says so, exit 1
+        rc, _, err = run_smactl(["log", "--candump", self.log, "--node", "5", "-o", gone,
+                                 "--replay", "--sim", SIM])
+        self.assertEqual(rc, 1)
+        self.assertIn("no tick replayed", err)
+        self.assertFalse(os.path.exists(gone))
+
     def test_other_node_ignored(self):
         out = os.path.join(self.tmp, "n.csv")
         rc, _, err = run_smactl(["log", "--candump", self.log, "--node", "6", "-o", out])

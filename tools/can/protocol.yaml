@@ -239,7 +239,8 @@ messages:
         - {name: v_r, bits: 16, doc: right wire-voltage ADC code}
         - {name: vsup, bits: 16, doc: supply ADC code}
         - {name: enc, bits: 32, signed: true, doc: encoder count (32-bit extended)}
-        - {name: status, bits: 4, doc: "SUP_ST_*: stale conversion, ISR overrun"}
+        - {name: status, bits: 3, doc: "SUP_ST_*: stale conversion, ISR overrun"}
+        - {name: ka, bits: 1, doc: "1: the command's keepalive count is one more than the previous tick's (instead of a replay_cmd)"}
         - {name: din, bits: 4, doc: "SUP_DIN_*: e-stop, limit switches"}
         - {name: ref, bits: 32, signed: true, scale: 2^-22, unit: "", doc: "the reference the tick tracked (N, deg or W; the generator's when it plays)"}
         - {name: cfg_gen, bits: 8, doc: "low 8 bits of the generation of the parameter set the tick used"}

@@ -34,6 +34,8 @@ import argparse
 import csv
 import math
 import os
+import shutil
+import subprocess
 import sys
 import time
 
@@ -297,7 +299,60 @@ def fmt(v):
 
 # ------------------------------------------------------------------ commands
 
+REPLAY_FRAMES = ("tlm_raw", "replay_cmd", "replay_blob")
+
+
+def find_sma_sim(a):
+    """sma_sim for `log --replay`: --sim, $SMA_SIM, PATH, or this tree's host build."""
+    if a.sim is not None:
+        if not os.access(a.sim, os.X_OK):
+            raise UserError("--sim %s: not an executable sma_sim" % a.sim)
+        return a.sim
+    for p in (os.environ.get("SMA_SIM"), shutil.which("sma_sim"),
+              os.path.join(REPO, "build", "host", "host_sim", "sma_sim")):
+        if p and os.access(p, os.X_OK):
+            return p
+    raise UserError("sma_sim not found for --replay: build the host tree (cmake --preset host "
+                    "&& cmake --build --preset host) or give --sim PATH")
+
+
+def candump_line(ts, cid, data, fd):
+    return "(%.6f) can0 %03X#%s%s\n" % (ts, cid, "#1" if fd else "", data.hex().upper())
+
+
+def log_replay(a, proto):
+    """The replay stream (TLM_RAW): every frame to `sma_sim replay`, which
+    reruns the board's core and writes every signal of every tick."""
+    if a.output == "-":
+        raise UserError("--replay writes a file: give -o FILE")
+    sim = find_sma_sim(a)
+    ids = set(proto.by_name[n].can_id(a.node) for n in REPLAY_FRAMES)
+    frames, bus = source_frames(a)
+    p = subprocess.Popen([sim, "replay", "--candump", "-", "--node", str(a.node),
+                          "--csv", a.output], stdin=subprocess.PIPE, stderr=subprocess.PIPE,
+                         universal_newlines=True)
+    n = 0
+    try:
+        for ts, cid, data, fd in frames:
+            if cid in ids:
+                p.stdin.write(candump_line(ts, cid, data, fd))
+                n += 1
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if bus is not None:
+            bus.shutdown()
+        p.stdin.close()
+    sys.stderr.write(p.stderr.read())   # a few lines: its summary, or why it failed
+    rc = p.wait()
+    sys.stderr.write("%s: %d replay-stream frames of node %d handed to %s replay (exit %d)\n"
+                     % (PROG, n, a.node, sim, rc))
+    return rc
+
+
 def cmd_log(a, proto):
+    if getattr(a, "replay", False):
+        return log_replay(a, proto)
     frames, bus = source_frames(a)
     dec = Decoder(proto, a.node, a.rate)
     out = sys.stdout if a.output == "-" else open(a.output, "w", newline="")
@@ -319,6 +374,11 @@ def cmd_log(a, proto):
     sys.stderr.write("%s: %d rows\n" % (PROG, rows))
     for line in dec.report():
         sys.stderr.write("%s: %s\n" % (PROG, line))
+    raw = [n for n, _ in dec.last.get("_other", []) if n == "tlm_raw"]
+    if raw:
+        sys.stderr.write("%s: %d tlm_raw frames (the replay stream): log --replay reruns the "
+                         "board's core on them for every signal of every tick\n"
+                         % (PROG, len(raw)))
     return 1 if dec.lost_total() else 0
 
 
@@ -961,6 +1021,10 @@ def parse_args(argv):
     p = sub.add_parser("log")
     src_opts(p)
     p.add_argument("-o", "--output", required=True)
+    p.add_argument("--replay", action="store_true",
+                   help="the replay stream (stream_rate TLM_RAW 1): rerun the board's core "
+                        "with sma_sim replay, every signal of every tick")
+    p.add_argument("--sim", help="sma_sim for --replay (default: $SMA_SIM, PATH, this tree's build)")
     p = sub.add_parser("plot")
     src_opts(p)
     p.add_argument("csv", nargs="?", help="a CSV written by smactl log or sma_sim")
