@@ -105,6 +105,10 @@ static int s_parse_streams(can_cli_t *c)
 int can_cli_open(can_cli_t *c, sim_setup_t *su)
 {
     const unsigned node = c->node_set ? (unsigned)c->node : 1U;
+    if (c->streams != NULL && c->candump == NULL && c->iface == NULL) {
+        fprintf(stderr, "error: --stream sets what the board sends: give --candump FILE or --can IFACE\n");
+        return -1;
+    }
     if (c->streams != NULL && s_parse_streams(c) != 0) {
         return -1;
     }
@@ -301,20 +305,20 @@ static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
 {
     const int on = b->st.div[SMA_STREAM_TLM_RAW] != 0U;
     if (on && !c->raw_on) {
-        sma_rawtx_restart(&c->rtx);
-        c->key_taken = 0;
+        sma_rawtx_restart(&c->rtx); /* and a keyframe as soon as it can */
     }
     c->raw_on = on;
     if (on) {
         sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
-        const sma_rawtx_tick_t in = {tk->tlm->tick, tk->raw, tk->cmd, tk->cfg_gen,
-                                     isr_ctl_cfgbuf_current(b->cfgbuf), b->cfgbuf->generation};
+        uint32_t gen;
+        const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(b->cfgbuf, &gen);
+        const sma_rawtx_tick_t in = {tk->tlm->tick, tk->raw, tk->cmd, tk->cfg_gen, cfg, gen};
         s_emit(c, tk->t_s, fr, sma_rawtx_tick(&c->rtx, &in, fr));
         const uint32_t tick = tk->tlm->tick;
-        if (c->have_prev && (!c->key_taken || tick - c->key_tick >= b->rate_hz) &&
+        if (c->have_prev &&
+            (sma_rawtx_wants_key(&c->rtx) || (int32_t)(tick - c->key_tick) >= (int32_t)b->rate_hz) &&
             sma_rawtx_keyframe(&c->rtx, &c->prev, tk->cfg, tk->cfg_gen, &c->prev_cmd) == 0) {
             c->key_tick = tick;
-            c->key_taken = 1;
         }
     }
     c->prev = *tk->board;

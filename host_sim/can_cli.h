@@ -41,7 +41,6 @@ typedef struct {
     ctl_cmd_t prev_cmd;
     int have_prev, raw_on;
     uint32_t key_tick;
-    int key_taken;
     can_dump_t dump;
     can_sock_t sock;
     int dump_open, sock_open;

@@ -180,7 +180,12 @@ int replay_cmd_main(int argc, char **argv)
         rc = rc != 0 ? rc : 1;
     }
     const rrx_stats_t *s = &r->stats;
-    if (!quiet || rc == 0) {
+    const int no_ticks = rc == 0 && s->ticks == 0U;
+    const int differed = rc == 0 && s->keys_mismatch != 0U;
+    if (no_ticks || differed) {
+        rc = 1;
+    }
+    if (!quiet || rc != 0) {
         fprintf(stderr,
                 "replay: node %ld: %llu frames, %llu ticks replayed, %llu not (before the first "
                 "keyframe or after a loss), %llu tlm_raw frames lost; keyframes %llu received, "
@@ -191,15 +196,14 @@ int replay_cmd_main(int argc, char **argv)
                 (unsigned long long)s->keys_checked, (unsigned long long)s->keys_mismatch,
                 (unsigned long long)s->cfgs, (unsigned long long)s->bad);
     }
-    if (rc == 0 && s->ticks == 0U) {
+    if (no_ticks) {
         fprintf(stderr, "error: replay: no tick replayed (no replay stream of node %ld, or no "
                 "keyframe: stream_rate TLM_RAW 1 on the board)\n", node);
-        rc = 1;
     }
-    if (rc == 0 && s->keys_mismatch != 0U) {
-        fprintf(stderr, "error: replay: %llu keyframes differ from the replayed state: this "
-                "core is not the board's\n", (unsigned long long)s->keys_mismatch);
-        rc = 1;
+    if (differed) {
+        fprintf(stderr, "error: replay: %llu keyframes differ from the replayed state: a frame "
+                "the board lost without a sequence gap, or a core that is not the board's\n",
+                (unsigned long long)s->keys_mismatch);
     }
     if (rc != 0 && csv_path != NULL) {
         remove(csv_path); /* nothing half-written is left as if it were whole */

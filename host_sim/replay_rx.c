@@ -106,6 +106,13 @@ static int s_blob_done(rrx_t *r)
                  (unsigned)want_board, (unsigned)sizeof(ctl_cfg_t), (unsigned)want_cmd);
         return -1;
     }
+    /* The parts the length the header implies takes (every byte of the
+     * payload came in this blob, none is left from an earlier one). */
+    const uint32_t len = SMA_RAWTX_HDR + want_board + (uint32_t)sizeof(ctl_cfg_t) + want_cmd;
+    if (r->nparts != (len + SMA_REPLAY_BLOB_NSAMPLES - 1U) / SMA_REPLAY_BLOB_NSAMPLES) {
+        r->stats.bad++;
+        return 0;
+    }
     const uint8_t *p = h + SMA_RAWTX_HDR;
     if (kind == SMA_BLOB_KIND_CONFIG) {
         ctl_cfg_t cfg;
@@ -114,7 +121,28 @@ static int s_blob_done(rrx_t *r)
         r->stats.cfgs++;
         return 0;
     }
-    /* A keyframe: replace the oldest (lowest tick) slot. */
+    /* A keyframe: into a free slot, else over the oldest (lowest tick) one;
+     * built in a scratch first, so that one the replay has already passed
+     * (checked against its history below) takes no slot. */
+    static rrx_key_t k;
+    k.u = s_unwrap(r, s_get32(h + 12) & 0xffffU, 16U);
+    memcpy(&k.st, p, sizeof k.st);
+    memcpy(&k.cfg, p + sizeof k.st, sizeof k.cfg);
+    memcpy(&k.cmd, p + sizeof k.st + sizeof k.cfg, sizeof k.cmd);
+    k.cfg_gen = h[10];
+    s_add_cfg(r, k.cfg_gen, &k.cfg);
+    r->stats.keys++;
+    /* A tick the replay has run already: compare with its state then. */
+    for (unsigned i = 0U; i < RRX_HIST && i < r->nhist; ++i) {
+        if (r->hist[i].u == k.u) {
+            r->stats.keys_checked++;
+            if (memcmp(&r->hist[i].st, &k.st, sizeof k.st) != 0) {
+                r->stats.keys_mismatch++;
+                r->valid = 0; /* restart from the board's state at the next keyframe */
+            }
+            return 0;
+        }
+    }
     unsigned slot = 0U;
     for (unsigned i = 0U; i < RRX_KEYS; ++i) {
         if (!r->key_used[i]) {
@@ -125,25 +153,7 @@ static int s_blob_done(rrx_t *r)
             slot = i;
         }
     }
-    rrx_key_t *k = &r->key[slot];
-    k->u = s_unwrap(r, s_get32(h + 12) & 0xffffU, 16U);
-    memcpy(&k->st, p, sizeof k->st);
-    memcpy(&k->cfg, p + sizeof k->st, sizeof k->cfg);
-    memcpy(&k->cmd, p + sizeof k->st + sizeof k->cfg, sizeof k->cmd);
-    k->cfg_gen = h[10];
-    s_add_cfg(r, k->cfg_gen, &k->cfg);
-    r->stats.keys++;
-    /* A tick the replay has run already: compare with its state then. */
-    for (unsigned i = 0U; i < RRX_HIST && i < r->nhist; ++i) {
-        if (r->hist[i].u == k->u) {
-            r->stats.keys_checked++;
-            if (memcmp(&r->hist[i].st, &k->st, sizeof k->st) != 0) {
-                r->stats.keys_mismatch++;
-                r->valid = 0; /* restart from the board's state at the next keyframe */
-            }
-            return 0;
-        }
-    }
+    r->key[slot] = k;
     r->key_used[slot] = 1U;
     return 0;
 }
@@ -201,17 +211,19 @@ static void s_pump(rrx_t *r, int finishing)
             r->stats.keys_checked++;
             if (memcmp(&r->key[i].st, &r->st, sizeof r->st) != 0) {
                 r->stats.keys_mismatch++;
-                r->st = r->key[i].st;
+                s_load_key(r, i); /* go on from the board's state, set and command */
+                r->stats.keys_loaded--;
+            } else {
+                r->key_used[i] = 0U;
             }
-            r->key_used[i] = 0U;
         }
         if (h->cfg_gen != r->run_cfg_gen) {
             const ctl_cfg_t *c = s_cfg(r, h->cfg_gen);
             if (c != NULL) {
                 r->run_cfg = *c;
                 r->run_cfg_gen = h->cfg_gen;
-            } else if (finishing || full) {
-                r->valid = 0;
+            } else if (finishing || full || s_key_after(r, h->u)) {
+                r->valid = 0; /* the set was lost: go on from the next keyframe */
                 continue;
             } else {
                 return; /* its parameter set is still arriving */
@@ -255,6 +267,14 @@ static void s_samples(rrx_t *r, const sma_tlm_raw_msg_t *m)
     r->next_seq = (uint16_t)(m->seq + 1U);
     r->have_seq = 1;
     const int64_t u0 = s_unwrap(r, m->tick, 16U);
+    if (u0 <= r->last_u - (int64_t)SMA_TLM_RAW_NSAMPLES + 1 && r->nhist > 0U) {
+        /* The ticks went back: the board restarted (or its stream did).
+         * What was held for the old count would only get in the way. */
+        memset(r->key_used, 0, sizeof r->key_used);
+        r->ncmd = 0U;
+        r->nhist = 0U;
+        r->valid = 0;
+    }
     for (unsigned i = 0U; i < SMA_TLM_RAW_NSAMPLES; ++i) {
         if (r->qlen == RRX_QUEUE) {
             r->stats.unreplayed++;

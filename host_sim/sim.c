@@ -286,8 +286,8 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
          * a copy, so the published setpoint stands again once it stops. */
         ctl_cmd_t tick_cmd = *cmd;
         (void)isr_sma_board_ref_q22(bd, &tick_cmd.ref_q22);
-        const ctl_cfg_t *tick_cfg = isr_ctl_cfgbuf_current(cfgbuf);
-        const uint32_t tick_gen = cfgbuf->generation;
+        uint32_t tick_gen;
+        const ctl_cfg_t *tick_cfg = isr_ctl_cfgbuf_current_gen(cfgbuf, &tick_gen);
         isr_ctl_tick(cs, tick_cfg, &tick_cmd, &raw, &out, &tlm);
         hal_sim_drive(sens, &out, i_a);
         i_cmd[0] = i_a[0];

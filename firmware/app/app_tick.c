@@ -41,7 +41,8 @@ void app_set_cmd(const ctl_cmd_t *cmd)
 
 void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
 {
-    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current(&g_app.cfg);
+    uint32_t cfg_gen;
+    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &cfg_gen);
     const unsigned ci = atomic_load_explicit(&g_app.cmd_active, memory_order_acquire);
     /* The core writes its snapshot straight into the ring slot (no copy in
      * the 5 kHz path); slots are zeroed at init, so padding stays zero. */
@@ -60,7 +61,7 @@ void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
     isr_ctl_tick(&g_app.board, cfg, cmd, raw, out, &rec->tlm);
     rec->isr_cycles_last = g_app.cycles_last;
     rec->isr_cycles_max = g_app.cycles_max;
-    rec->cfg_generation = g_app.cfg.generation;
+    rec->cfg_generation = cfg_gen;
     rec->dropped = g_app.ring.dropped;
     rec->raw = *raw;
     rec->cmd = *cmd;

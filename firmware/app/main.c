@@ -59,7 +59,16 @@ static uint8_t s_cfg_status; /* sma_cfg_status_t of the last save or load */
 static sma_board_t s_bus;    /* the protocol's command state (sma_board.h) */
 static sma_tare_buf_t s_tare;
 static sma_capture_t s_cap;  /* 64 kB of SRAM (sma_capture.h) */
-static uint32_t s_tx_full;   /* frames the TX FIFO could not take */
+static uint32_t s_tx_full;   /* frames the TX queue could not take */
+/* Frames waiting for the FDCAN's three TX buffers: the main loop drains
+ * the ring in bursts after a long piece of work (a SAVE stalls it for up to
+ * 45 ms), and one burst of records is several frames at once (tlm_fd every
+ * 2 records, tlm_raw every 3, a keyframe part every 2). 32 frames hold
+ * 6 ms of the replay stream's worst case; a full queue drops the frame and
+ * counts it (status tlm_dropped). */
+#define APP_TXQ_LEN 32U
+static hal_can_frame_t s_txq[APP_TXQ_LEN];
+static uint32_t s_txq_head, s_txq_tail;
 /* Frame buffers of the main loop, static rather than on its stack: the
  * stack budget (fw_report: main + exception frame + ISR <= 4 kB) has no
  * room for eight 72-byte frames. Only the main loop touches them. */
@@ -70,21 +79,36 @@ static app_tlm_t s_rec;       /* the record being handled */
  * of the core's state. */
 static sma_rawtx_t s_rtx;
 static ctl_board_t s_key_state;
-static uint8_t s_raw_on, s_key_taken;
+static uint8_t s_raw_on;
 static uint32_t s_key_tick;
 static hal_can_frame_t s_hw;
 
-static void s_send(const sma_frame_t *f)
+/* Queued frames into the controller while it takes them, in order. */
+static void s_tx_pump(void)
 {
-    hal_can_frame_t *h = &s_hw;
+    while (s_txq_tail != s_txq_head && hal_can_send(&s_txq[s_txq_tail % APP_TXQ_LEN]) == HAL_CAN_OK) {
+        s_txq_tail++;
+    }
+}
+
+/* Queue one frame: 0, or -1 when the queue is full (the frame is dropped
+ * and counted). */
+static int s_send(const sma_frame_t *f)
+{
+    s_tx_pump();
+    if (s_txq_head - s_txq_tail >= APP_TXQ_LEN) {
+        s_tx_full++;
+        return -1;
+    }
+    hal_can_frame_t *h = &s_txq[s_txq_head % APP_TXQ_LEN];
     h->id = f->id;
     h->len = f->len;
     h->fd = f->fd;
     h->brs = (uint8_t)(f->fd != 0U && s_can_mode == HAL_CAN_FD_1M_5M);
     memcpy(h->data, f->data, sizeof h->data);
-    if (hal_can_send(h) != HAL_CAN_OK) {
-        s_tx_full++;
-    }
+    s_txq_head++;
+    s_tx_pump();
+    return 0;
 }
 
 /* Field by field: struct padding is not part of a command. */
@@ -220,13 +244,12 @@ static void s_keyframe(void)
     }
     const uint32_t m = hal_irq_off();
     s_key_state = g_app.board;
-    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current(&g_app.cfg);
-    const uint32_t gen = g_app.cfg.generation;
+    uint32_t gen;
+    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &gen);
     const ctl_cmd_t cmd = g_app.last_rec->cmd;
     hal_irq_restore(m);
     if (sma_rawtx_keyframe(&s_rtx, &s_key_state, cfg, gen, &cmd) == 0) {
         s_key_tick = s_key_state.ctl.tick;
-        s_key_taken = 1U;
     }
 }
 
@@ -236,21 +259,27 @@ static void s_raw_stream(const app_tlm_t *r)
 {
     const uint8_t on = (uint8_t)(s_bus.st.div[SMA_STREAM_TLM_RAW] != 0U);
     if (on != 0U && s_raw_on == 0U) {
-        sma_rawtx_restart(&s_rtx);
-        s_key_taken = 0U;
+        sma_rawtx_restart(&s_rtx); /* and a keyframe as soon as it can */
     }
     s_raw_on = on;
     if (on == 0U) {
         return;
     }
-    const sma_rawtx_tick_t in = {r->tlm.tick, &r->raw, &r->cmd, r->cfg_generation,
-                                 isr_ctl_cfgbuf_current(&g_app.cfg), g_app.cfg.generation};
+    uint32_t gen;
+    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &gen);
+    const sma_rawtx_tick_t in = {r->tlm.tick, &r->raw, &r->cmd, r->cfg_generation, cfg, gen};
     static sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
     const int n = sma_rawtx_tick(&s_rtx, &in, fr);
+    int lost = 0;
     for (int i = 0; i < n; ++i) {
-        s_send(&fr[i]);
+        lost |= (s_send(&fr[i]) != 0);
     }
-    if (s_key_taken == 0U || r->tlm.tick - s_key_tick >= s_bus.rate_hz) {
+    if (lost != 0) {
+        sma_rawtx_lost(&s_rtx); /* the laptop sees a gap and waits for a keyframe */
+    }
+    /* Signed: the record being drained may be older than the last
+     * keyframe's tick (the main loop lags the ISR). */
+    if (sma_rawtx_wants_key(&s_rtx) || (int32_t)(r->tlm.tick - s_key_tick) >= (int32_t)s_bus.rate_hz) {
         s_keyframe();
     }
 }
@@ -312,6 +341,7 @@ int main(void)
     uint8_t sup_state = (uint8_t)SUP_BOOT;
     for (;;) {
         hal_wdg_feed();
+        s_tx_pump();
         uint32_t ticks = 0U;
         while (tlm_ring_take(&g_app.ring, &s_rec) != 0) {
             ++ticks;

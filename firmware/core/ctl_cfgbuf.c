@@ -8,6 +8,8 @@ prm_err_t ctl_cfgbuf_init(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key)
     const prm_err_t e = ctl_config_compile(p, &b->slot[0], bad_key);
     atomic_init(&b->active, 0U);
     b->generation = (e == PRM_OK) ? 1U : 0U;
+    b->slot_gen[0] = b->generation;
+    b->slot_gen[1] = 0U;
     return e;
 }
 
@@ -36,7 +38,9 @@ prm_err_t ctl_cfgbuf_apply(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key)
         e = ctl_config_compile(&run, &b->slot[next], bad_key);
     }
     if (e == PRM_OK) {
-        /* Release: every store into slot[next] is visible before the index. */
+        b->slot_gen[next] = b->generation + 1U;
+        /* Release: every store into slot[next] (and its generation) is
+         * visible before the index. */
         atomic_store_explicit(&b->active, next, memory_order_release);
         b->generation++;
     }
@@ -46,4 +50,11 @@ prm_err_t ctl_cfgbuf_apply(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key)
 const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b)
 {
     return &b->slot[atomic_load_explicit(&b->active, memory_order_acquire)];
+}
+
+const ctl_cfg_t *isr_ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint32_t *gen)
+{
+    const unsigned i = atomic_load_explicit(&b->active, memory_order_acquire);
+    *gen = b->slot_gen[i];
+    return &b->slot[i];
 }

@@ -20,6 +20,7 @@
 
 typedef struct {
     ctl_cfg_t slot[2];
+    uint32_t slot_gen[2]; /* generation of the set in each slot */
     atomic_uint active;   /* index of the published slot */
     uint32_t generation;  /* number of sets published, for telemetry */
 } ctl_cfgbuf_t;
@@ -36,5 +37,10 @@ prm_err_t ctl_cfgbuf_apply(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key)
 
 /* ISR, once per tick: the configuration to use for this tick. */
 const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b);
+
+/* The same, with the generation of that very set (one load of the index:
+ * a publish between two separate reads would pair a set with another's
+ * generation; the replay stream relies on the pair, sma_rawtx.h). */
+const ctl_cfg_t *isr_ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint32_t *gen);
 
 #endif

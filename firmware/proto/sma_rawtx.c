@@ -15,6 +15,23 @@ void sma_rawtx_restart(sma_rawtx_t *t)
     t->cmd_valid = 0U;
     t->cfg_valid = 0U;
     t->blob_len = 0U;
+    t->have_tick = 0U;
+    t->want_key = 1U;
+}
+
+int sma_rawtx_wants_key(const sma_rawtx_t *t)
+{
+    return t->want_key != 0U;
+}
+
+void sma_rawtx_lost(sma_rawtx_t *t)
+{
+    t->nbatch = 0U;
+    t->seq++;
+    t->cmd_valid = 0U;
+    t->cfg_valid = 0U;
+    t->blob_len = 0U;
+    t->want_key = 1U;
 }
 
 int sma_rawtx_cmd_same(const ctl_cmd_t *a, const ctl_cmd_t *b)
@@ -74,6 +91,7 @@ int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *
     memcpy(p, pre, sizeof *pre);
     memcpy(p + sizeof *pre, cfg, sizeof *cfg);
     memcpy(p + sizeof *pre + sizeof *cfg, cmd, sizeof *cmd);
+    t->want_key = 0U;
     return 0;
 }
 
@@ -86,9 +104,18 @@ static void s_frame(const sma_rawtx_t *t, uint8_t func, sma_frame_t *f)
 int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out)
 {
     int n = 0;
+    if (t->have_tick != 0U && in->tick != t->last_tick + 1U) {
+        sma_rawtx_lost(t);
+    }
+    t->last_tick = in->tick;
+    t->have_tick = 1U;
     /* A new parameter set goes out before anything else of the stream; it
-     * abandons a keyframe in flight (the next one comes within a second). */
+     * abandons a blob in flight, and the laptop then needs a keyframe (the
+     * ticks of an abandoned set cannot be replayed). */
     if (t->cfg_valid == 0U || in->cfg_new_gen != t->cfg_sent_gen) {
+        if (t->blob_len != 0U) {
+            t->want_key = 1U;
+        }
         s_blob_begin(t, (uint8_t)SMA_BLOB_KIND_CONFIG, (uint16_t)(SMA_RAWTX_HDR + sizeof(ctl_cfg_t)),
                      0U, 0U, in->cfg_new_gen, in->cfg_new_gen);
         memcpy(t->blob + SMA_RAWTX_HDR, in->cfg_new, sizeof(ctl_cfg_t));

@@ -4,7 +4,7 @@
  * it was handed, the parameter set in force and the core's state; the core
  * is the same object code on the board and on the laptop (bit-identical:
  * tools/qemu), so the laptop reruns it (host_sim's `sma_sim replay`) and
- * gets every signal of every tick exactly, at 28.4 % of a 1/5 Mbit/s bus
+ * gets every signal of every tick exactly, in 28.67 % of a 1/5 Mbit/s bus
  * where tlm_fd needs 42.5 % (docs/protocol.md "Replay stream").
  *
  * On the bus:
@@ -77,6 +77,9 @@ typedef struct {
     uint8_t blob[SMA_RAWTX_BLOB_MAX];
     uint16_t blob_len;    /* 0 = no blob being sent */
     uint8_t blob_id, part, nparts, kind, pace;
+    uint32_t last_tick;   /* the last tick handed to sma_rawtx_tick */
+    uint8_t have_tick;
+    uint8_t want_key;     /* the laptop needs a keyframe to go on */
 } sma_rawtx_t;
 
 void sma_rawtx_init(sma_rawtx_t *t, uint8_t node);
@@ -97,7 +100,21 @@ int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *
 /* No blob is going out: a keyframe taken now would be accepted. */
 int sma_rawtx_idle(const sma_rawtx_t *t);
 
-/* One tick: the frames to send now (at most SMA_RAWTX_MAX_FRAMES). */
+/* The laptop cannot go on without a keyframe: the stream has just
+ * started, ticks were missing (records the main loop lost), a frame of the
+ * stream was not sent, or a blob was abandoned. The application takes one
+ * as soon as it can (sma_rawtx_keyframe clears it). */
+int sma_rawtx_wants_key(const sma_rawtx_t *t);
+
+/* A frame sma_rawtx_tick returned could not be sent (TX queue full): the
+ * stream skips a sequence number, so that the laptop sees a gap and
+ * resynchronises at the next keyframe, and sends the command and the
+ * parameter set again. */
+void sma_rawtx_lost(sma_rawtx_t *t);
+
+/* One tick: the frames to send now (at most SMA_RAWTX_MAX_FRAMES). A tick
+ * that does not follow the last one (records lost between the ISR and the
+ * main loop) ends the batch and counts as sma_rawtx_lost. */
 int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out);
 
 /* The command fields a replay_cmd carries are equal (the reference is not

@@ -36,6 +36,11 @@ static void test_publish_and_reject(void **state)
     assert_ptr_not_equal(c0, c1);
     assert_int_equal(c1->force_pid.kp_q16, 100 * 65536);
     assert_int_equal(b.generation, 2U);
+    /* Each slot carries its own set's generation: the pair the ISR reads
+     * with one index load (the replay stream's cfg_gen). */
+    uint32_t g = 0U;
+    assert_ptr_equal(isr_ctl_cfgbuf_current_gen(&b, &g), c1);
+    assert_int_equal(g, 2U);
 
     /* An inconsistent set (Rt >= Rramp) is rejected: the published slot
      * keeps every byte, the generation does not move. */
@@ -55,6 +60,8 @@ static void test_publish_and_reject(void **state)
     const ctl_cfg_t *c2 = isr_ctl_cfgbuf_current(&b);
     assert_int_equal(c2->force_pid.kp_q16, 120 * 65536);
     assert_int_equal(c2->rapid.rt_q16, 85 * 65536);
+    assert_ptr_equal(isr_ctl_cfgbuf_current_gen(&b, &g), c2);
+    assert_int_equal(g, 3U);
 }
 
 /* ctl.rate_hz is fixed at boot (the ISR's timer): a live set publishes

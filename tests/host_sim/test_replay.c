@@ -20,6 +20,7 @@
 #include "fault.h"
 #include "replay_rx.h"
 #include "sim.h"
+#include "sup_supervisor.h"
 
 #define S_MAX_TICKS 60000
 
@@ -78,8 +79,13 @@ static void s_run(const char *scn, double dur, const char *fault, const char *lo
     char err[256];
     assert_int_equal(sim_setup_init(&su, scn, err, sizeof err), 0);
     su.duration = dur;
-    if (fault != NULL) {
-        assert_int_equal(flt_parse(&su.faults, fault, err, sizeof err), 0);
+    if (fault != NULL) { /* several, separated by spaces */
+        char list[256];
+        snprintf(list, sizeof list, "%s", fault);
+        char *save = NULL;
+        for (char *f = strtok_r(list, " ", &save); f != NULL; f = strtok_r(NULL, " ", &save)) {
+            assert_int_equal(flt_parse(&su.faults, f, err, sizeof err), 0);
+        }
     }
     if (strcmp(scn, "fig6.22") == 0) {
         /* A parameter change mid-run: the replay must follow it (CONFIG blob). */
@@ -212,6 +218,9 @@ static void test_fault_and_generator(void **state)
         const char *fault;
     } cases[] = {
         {"fig6.22", "overforce@2.0:9.5"},                   /* a latched trip */
+        /* commands mid-replay: disarm, an e-stop, clear, arm again, and
+         * the keepalive lost for a while (the count stops moving) */
+        {"fig6.22", "disarm@0.8 estop_request@1.0 clear@1.3 arm@1.5 keepalive_lost@2.0:0.3"},
         {SMA_SOURCE_DIR "/tools/qemu/wave.scn", NULL}, /* the board's generator plays */
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
@@ -225,13 +234,88 @@ static void test_fault_and_generator(void **state)
         const rrx_stats_t s = s_replay(log, -1, &cmp);
         s_print(cases[k].scn, &s, &cmp);
         assert_int_equal(cmp.differ, 0);
+        assert_int_equal(s.keys_mismatch, 0);
         assert_true(s.ticks > 14000U);
-        if (cases[k].fault != NULL) {
+        if (k == 0U) {
             assert_int_not_equal(run.snap[run.n - 1].tlm.fault, 0);
+        }
+        if (k == 1U) {
+            /* the requests reached the replay as replay_cmd frames: the
+             * board went DISARMED, ESTOP, DISARMED, RUNNING */
+            printf("replay_cmd frames: %ld\n", s_cmd_frames);
+            assert_true(s_cmd_frames >= 5);
+            int seen[6] = {0};
+            for (long i = 0; i < run.n; ++i) {
+                seen[run.snap[i].tlm.sup_state % 6U] = 1;
+            }
+            assert_true(seen[SUP_DISARMED] && seen[SUP_ESTOP] && seen[SUP_RUNNING]);
         }
         remove(log);
         free(run.snap);
     }
+}
+
+/* Records lost between the ISR and the main loop (the firmware's ring
+ * full): the sink skips 7 ticks. The board side ends its batch, skips a
+ * sequence number and takes a keyframe at once, so the laptop loses those
+ * ticks and the few until that keyframe is in, and nothing it replays is
+ * wrong. */
+typedef struct {
+    s_run_t *run;
+    long skip_from, skip_n, k;
+} s_gap_t;
+
+static void s_gappy(void *ctx, const sim_tick_t *tk)
+{
+    s_gap_t *g = ctx;
+    const long k = g->k++;
+    if (k >= g->skip_from && k < g->skip_from + g->skip_n) {
+        s_run_t *r = g->run; /* the run's own record still has every tick */
+        if (r->n == 0) {
+            r->tick0 = tk->tlm->tick;
+        }
+        r->snap[r->n].tlm = *tk->tlm;
+        r->snap[r->n].out = *tk->out;
+        r->n++;
+        return;
+    }
+    s_both(g->run, tk);
+}
+
+static void test_lost_records_resync_at_once(void **state)
+{
+    (void)state;
+    char log[] = "/tmp/sma_replay_XXXXXX";
+    const int fd = mkstemp(log);
+    assert_true(fd >= 0);
+    close(fd);
+    static sim_setup_t su;
+    char err[256];
+    assert_int_equal(sim_setup_init(&su, "fig6.22", err, sizeof err), 0);
+    su.duration = 2.0;
+    static can_cli_t can;
+    memset(&can, 0, sizeof can);
+    assert_int_equal(can_cli_opt(&can, "--candump", log), 1);
+    assert_int_equal(can_cli_opt(&can, "--stream", "tlm_fd=0,tlm_raw=1"), 1);
+    assert_int_equal(can_cli_open(&can, &su), 0);
+    s_run_t run = {&can, s_snaps(), 0, 0};
+    s_gap_t g = {&run, 5001, 7, 0};
+    assert_true(sim_run(&su, s_gappy, &g, err, sizeof err) > 0);
+    assert_int_equal(can_cli_close(&can), 0);
+    s_cmp_t cmp = {&run, 0, 0, 0, 0};
+    const rrx_stats_t s = s_replay(log, -1, &cmp);
+    s_print("fig6.22, 7 records lost at tick 5001", &s, &cmp);
+    assert_int_equal(cmp.differ, 0);
+    assert_int_equal(s.keys_mismatch, 0);
+    assert_true(s.seq_gaps >= 1U);
+    assert_int_equal(s.keys_loaded, 2U);
+    /* the first keyframe's 10 ticks, the batch cut short, the parameter
+     * set sent again (6 parts) and the keyframe (11 parts), 2 ticks each */
+    const long lost = (long)s.unreplayed;
+    printf("unreplayed %ld ticks (7 never sent)\n", lost);
+    assert_true(lost <= 10 + 3 + 2 * (6 + 11) + 3);
+    remove(log);
+    free(run.snap);
 }
 
 /* A keyframe from a build with another layout is refused, with the reason. */
@@ -247,13 +331,14 @@ static void test_other_layout_refused(void **state)
     ctl_board_init(&b, 0U);
     ctl_raw_t raw;
     memset(&raw, 0, sizeof raw);
-    const sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, 1U};
+    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, 1U};
     rrx_t *r = malloc(sizeof *r);
     assert_non_null(r);
     rrx_init(r, 1U, NULL, NULL);
     int rc = 0;
     for (int t = 0; t < 20 && rc == 0; ++t) {
         sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        in.tick = (uint32_t)t; /* consecutive ticks: a jump would count as lost records */
         const int n = sma_rawtx_tick(&tx, &in, fr);
         for (int i = 0; i < n && rc == 0; ++i) {
             if (((fr[i].id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_BLOB && fr[i].data[1] == 0U) {
@@ -283,7 +368,7 @@ static void test_blob_parts(void **state)
     ctl_board_init(&b, 0U);
     ctl_raw_t raw;
     memset(&raw, 0, sizeof raw);
-    const sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, 1U};
+    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, 1U};
     int parts[2] = {0, 0};
     int nparts[2] = {0, 0};
     for (int t = 0; t < 60; ++t) {
@@ -292,6 +377,7 @@ static void test_blob_parts(void **state)
             assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, 1U, &cmd), -1); /* busy */
         }
         sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        in.tick = (uint32_t)t;
         const int n = sma_rawtx_tick(&tx, &in, fr);
         for (int i = 0; i < n; ++i) {
             if (((fr[i].id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_BLOB) {
@@ -315,6 +401,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lossless_exact),
         cmocka_unit_test(test_lost_frame_resyncs),
+        cmocka_unit_test(test_lost_records_resync_at_once),
         cmocka_unit_test(test_fault_and_generator),
         cmocka_unit_test(test_other_layout_refused),
         cmocka_unit_test(test_blob_parts),

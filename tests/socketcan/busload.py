@@ -108,9 +108,9 @@ def raw_stream_frames(proto, rate_hz=5000.0, key_hz=1.0, cmd_hz=10.0):
     """Frames per second of the replay stream (firmware/proto/sma_rawtx.h):
     heartbeat and status, tlm_raw every tick (3 ticks per frame), a keyframe
     of RAW_KEY_PARTS parts key_hz times a second and a replay_cmd per
-    command change (cmd_hz: a laptop's keepalive every 0.1 s changes the
-    command ten times a second). A new parameter set (6 parts) is a one-off
-    per change, not a rate."""
+    command change (cmd_hz: a budget for mode changes, arming, clearing;
+    keepalives and setpoints ride in the samples). A new parameter set (6
+    parts) is a one-off per change, not a rate."""
     hb, st = proto.by_name["heartbeat"], proto.by_name["status"]
     raw, blob, cmd = (proto.by_name[n] for n in ("tlm_raw", "replay_blob", "replay_cmd"))
     return [(float(hb.rate_hz), hb.dlc, False), (float(st.rate_hz), st.dlc, False),

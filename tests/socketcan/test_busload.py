@@ -138,7 +138,7 @@ class StreamLoad(unittest.TestCase):
         # Every controller signal of every tick, as the inputs the laptop
         # reruns the core on (docs/protocol.md "Replay stream"): 5000 / 3
         # tlm_raw frames of 169.6 us, 11 keyframe parts and 11 heartbeat +
-        # status frames a second, 10 replay_cmd frames (12 bytes: 34
+        # status frames a second, a budget of 10 replay_cmd frames (12 bytes: 34
         # nominal + 153 data bits = 64.6 us) = 28.67 % at 1/5 Mbit/s.
         raw = self.p.by_name["tlm_raw"]
         self.assertEqual(len(raw.samples), 3)

@@ -250,6 +250,26 @@ class FromHostSim(unittest.TestCase):
         self.assertEqual(rc, 2)
         self.assertIn("--sim /nonexistent/sma_sim: not an executable", err)
         self.assertFalse(os.path.exists(gone))
+        # a board build with another layout: sma_sim replay stops at the
+        # first blob with the reason; smactl passes its status and message on
+        bad_log = os.path.join(self.tmp, "raw_bad.log")
+        blob_id = "%03X" % self.proto.by_name["replay_blob"].can_id(5)
+        with open(log) as f, open(bad_log, "w") as g:
+            done = False
+            for line in f:
+                if not done and (" %s##" % blob_id) in line:
+                    head, data = line.rstrip("\n").split("##")
+                    b = bytearray.fromhex(data[1:])
+                    b[4 + 6] ^= 1        # blob header byte 6: sizeof(ctl_cfg_t)
+                    line = "%s##%s%s\n" % (head, data[0], b.hex().upper())
+                    done = True
+                g.write(line)
+        self.assertTrue(done)
+        rc, _, err = run_smactl(["log", "--candump", bad_log, "--node", "5", "-o", gone,
+                                 "--replay", "--sim", SIM])
+        self.assertEqual(rc, 1, err)
+        self.assertIn("another layout", err)
+        self.assertFalse(os.path.exists(gone))
         # a log without the replay stream: sma_sim replay says so, exit 1
         rc, _, err = run_smactl(["log", "--candump", self.log, "--node", "5", "-o", gone,
                                  "--replay", "--sim", SIM])

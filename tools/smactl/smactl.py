@@ -339,10 +339,15 @@ def log_replay(a, proto):
                 n += 1
     except KeyboardInterrupt:
         pass
+    except BrokenPipeError:
+        pass        # sma_sim stopped reading (a fatal error): its stderr says why
     finally:
         if bus is not None:
             bus.shutdown()
-        p.stdin.close()
+        try:
+            p.stdin.close()
+        except BrokenPipeError:
+            pass
     sys.stderr.write(p.stderr.read())   # a few lines: its summary, or why it failed
     rc = p.wait()
     sys.stderr.write("%s: %d replay-stream frames of node %d handed to %s replay (exit %d)\n"
