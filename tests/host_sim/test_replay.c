@@ -107,9 +107,16 @@ static void s_run(const char *scn, double dur, const char *fault, const char *lo
 
 static long s_cmd_frames; /* replay_cmd frames in the last log replayed */
 
+/* tlm_raw frames held back by this many frames (0: the log's order): the
+ * firmware's main loop lags the ISR, so there a keyframe, taken between
+ * two ticks, goes out before the records of the ticks just before it. */
+static int s_delay_raw;
+
 /* Replay the log, dropping tlm_raw frame number drop_raw (-1: none). */
 static rrx_stats_t s_replay(const char *log, long drop_raw, s_cmp_t *cmp)
 {
+    static sma_frame_t held[64];
+    int nheld = 0;
     FILE *f = fopen(log, "r");
     assert_non_null(f);
     rrx_t *r = malloc(sizeof *r);
@@ -126,7 +133,19 @@ static rrx_stats_t s_replay(const char *log, long drop_raw, s_cmp_t *cmp)
         if (((fr.id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_TLM_RAW && raw_seen++ == drop_raw) {
             continue;
         }
+        if (((fr.id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_TLM_RAW && s_delay_raw > 0) {
+            held[nheld++] = fr;
+            if (nheld <= s_delay_raw) {
+                continue;
+            }
+            fr = held[0];
+            memmove(&held[0], &held[1], (size_t)(nheld - 1) * sizeof held[0]);
+            nheld--;
+        }
         assert_int_equal(rrx_frame(r, &fr), 0);
+    }
+    for (int i = 0; i < nheld; ++i) {
+        assert_int_equal(rrx_frame(r, &held[i]), 0);
     }
     fclose(f);
     rrx_finish(r);
@@ -146,6 +165,14 @@ static void s_print(const char *what, const rrx_stats_t *s, const s_cmp_t *c)
            c->differ);
 }
 
+/* A fresh temporary file for a candump log (path: a mkstemp template). */
+static void s_tmp(char *path)
+{
+    const int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    close(fd);
+}
+
 static s_snap_t *s_snaps(void)
 {
     s_snap_t *s = calloc(S_MAX_TICKS, sizeof *s);
@@ -153,18 +180,31 @@ static s_snap_t *s_snaps(void)
     return s;
 }
 
+/* 4 s of fig6.22 (with its parameter change) into a log, replayed with
+ * drop_raw dropped and tlm_raw held back by delay frames; the log is
+ * removed, run->snap stays for the caller to free. */
+static rrx_stats_t s_fig622(s_run_t *run, s_cmp_t *cmp, long drop_raw, int delay,
+                            const char *what)
+{
+    char log[] = "/tmp/sma_replay_XXXXXX";
+    s_tmp(log);
+    *run = (s_run_t){NULL, s_snaps(), 0, 0};
+    s_run("fig6.22", 4.0, NULL, log, run);
+    *cmp = (s_cmp_t){run, 0, 0, 0, 0};
+    s_delay_raw = delay;
+    const rrx_stats_t s = s_replay(log, drop_raw, cmp);
+    s_delay_raw = 0;
+    s_print(what, &s, cmp);
+    remove(log);
+    return s;
+}
+
 static void test_lossless_exact(void **state)
 {
     (void)state;
-    char log[] = "/tmp/sma_replay_XXXXXX";
-    const int fd = mkstemp(log);
-    assert_true(fd >= 0);
-    close(fd);
-    s_run_t run = {NULL, s_snaps(), 0, 0};
-    s_run("fig6.22", 4.0, NULL, log, &run);
-    s_cmp_t cmp = {&run, 0, 0, 0, 0};
-    const rrx_stats_t s = s_replay(log, -1, &cmp);
-    s_print("fig6.22 (change at 1.5 s)", &s, &cmp);
+    s_run_t run;
+    s_cmp_t cmp;
+    const rrx_stats_t s = s_fig622(&run, &cmp, -1, 0, "fig6.22 (change at 1.5 s)");
     /* Every tick from the first keyframe on: it is taken once the first
      * parameter set (6 parts, one every 2 ticks) is out. */
     assert_int_equal(cmp.differ, 0);
@@ -182,23 +222,32 @@ static void test_lossless_exact(void **state)
      * armed during the settle time), not 5000 a second. */
     printf("replay_cmd frames: %ld\n", s_cmd_frames);
     assert_true(s_cmd_frames <= 3);
-    remove(log);
+    free(run.snap);
+}
+
+/* Keyframes ahead of their ticks' samples (tlm_raw held back by 20
+ * frames, 60 ticks): the replay meets each keyframe before it runs its
+ * tick, compares it there, and is still exact. */
+static void test_keyframe_ahead_of_samples(void **state)
+{
+    (void)state;
+    s_run_t run;
+    s_cmp_t cmp;
+    const rrx_stats_t s = s_fig622(&run, &cmp, -1, 20, "fig6.22, tlm_raw 20 frames late");
+    assert_int_equal(cmp.differ, 0);
+    assert_int_equal(s.keys_mismatch, 0);
+    assert_int_equal(s.keys_checked, s.keys - 1U);
+    assert_true(s.ticks >= (uint64_t)(run.n - 2 * 6 - 3 - 3));
     free(run.snap);
 }
 
 static void test_lost_frame_resyncs(void **state)
 {
     (void)state;
-    char log[] = "/tmp/sma_replay_XXXXXX";
-    const int fd = mkstemp(log);
-    assert_true(fd >= 0);
-    close(fd);
-    s_run_t run = {NULL, s_snaps(), 0, 0};
-    s_run("fig6.22", 4.0, NULL, log, &run);
-    s_cmp_t cmp = {&run, 0, 0, 0, 0};
+    s_run_t run;
+    s_cmp_t cmp;
     /* frame 2000: tick ~6000 after the start, 0.2 s past the 1 s keyframe */
-    const rrx_stats_t s = s_replay(log, 2000, &cmp);
-    s_print("fig6.22, tlm_raw frame 2000 dropped", &s, &cmp);
+    const rrx_stats_t s = s_fig622(&run, &cmp, 2000, 0, "fig6.22, tlm_raw frame 2000 dropped");
     assert_int_equal(s.seq_gaps, 1);
     assert_int_equal(cmp.differ, 0);
     assert_int_equal(s.keys_mismatch, 0);
@@ -206,7 +255,6 @@ static void test_lost_frame_resyncs(void **state)
      * keyframe (5000 ticks apart), at most. */
     assert_true(s.unreplayed > 3U && s.unreplayed <= 5000U + 2U * 6U + 3U);
     assert_true(s.keys_loaded == 2U);
-    remove(log);
     free(run.snap);
 }
 
@@ -225,9 +273,7 @@ static void test_fault_and_generator(void **state)
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
         char log[] = "/tmp/sma_replay_XXXXXX";
-        const int fd = mkstemp(log);
-        assert_true(fd >= 0);
-        close(fd);
+        s_tmp(log);
         s_run_t run = {NULL, s_snaps(), 0, 0};
         s_run(cases[k].scn, 3.0, cases[k].fault, log, &run);
         s_cmp_t cmp = {&run, 0, 0, 0, 0};
@@ -286,9 +332,7 @@ static void test_lost_records_resync_at_once(void **state)
 {
     (void)state;
     char log[] = "/tmp/sma_replay_XXXXXX";
-    const int fd = mkstemp(log);
-    assert_true(fd >= 0);
-    close(fd);
+    s_tmp(log);
     static sim_setup_t su;
     char err[256];
     assert_int_equal(sim_setup_init(&su, "fig6.22", err, sizeof err), 0);
@@ -400,6 +444,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lossless_exact),
+        cmocka_unit_test(test_keyframe_ahead_of_samples),
         cmocka_unit_test(test_lost_frame_resyncs),
         cmocka_unit_test(test_lost_records_resync_at_once),
         cmocka_unit_test(test_fault_and_generator),
