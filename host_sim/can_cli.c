@@ -312,12 +312,12 @@ static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
         sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
         uint32_t gen;
         const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(b->cfgbuf, &gen);
-        const sma_rawtx_tick_t in = {tk->tlm->tick, tk->raw, tk->cmd, tk->cfg_gen, cfg, gen};
+        const sma_rawtx_tick_t in = {tk->tlm->tick, tk->raw, tk->cmd, tk->cfg_gen, cfg, &b->live, gen};
         s_emit(c, tk->t_s, fr, sma_rawtx_tick(&c->rtx, &in, fr));
         const uint32_t tick = tk->tlm->tick;
         if (c->have_prev &&
             (sma_rawtx_wants_key(&c->rtx) || (int32_t)(tick - c->key_tick) >= (int32_t)b->rate_hz) &&
-            sma_rawtx_keyframe(&c->rtx, &c->prev, tk->cfg, tk->cfg_gen, &c->prev_cmd) == 0) {
+            sma_rawtx_keyframe(&c->rtx, &c->prev, tk->cfg, &b->live, tk->cfg_gen, &c->prev_cmd) == 0) {
             c->key_tick = tick;
         }
     }

@@ -1,6 +1,8 @@
 /* The replay stream, laptop side; see replay_rx.h. */
 #include "replay_rx.h"
 
+#include "ctl_config.h"
+
 #include <stdio.h>
 #include <string.h>
 
@@ -86,6 +88,30 @@ static int s_key_after(const rrx_t *r, int64_t u)
     return 0;
 }
 
+/* The board's parameter values compiled here, never its compiled bytes:
+ * ctl_config_compile validates every value, and the result must hash like
+ * the set the board runs. Returns 1 (cfg holds it), 0 (the values are
+ * refused: counted, the ticks that ran it cannot be replayed) or -1 (the
+ * board compiled them differently: fatal, r->err says so). */
+static int s_compile(rrx_t *r, const uint8_t *params, uint32_t hash, uint8_t gen, ctl_cfg_t *cfg)
+{
+    ctl_params_t p;
+    memcpy(&p, params, sizeof p);
+    int bad = -1;
+    if (ctl_config_compile(&p, cfg, &bad) != PRM_OK) {
+        r->stats.sets_refused++;
+        return 0;
+    }
+    if (sma_rawtx_cfg_hash(cfg) != hash) {
+        snprintf(r->err, sizeof r->err,
+                 "the board compiled parameter set %u differently (hash %08lx, here %08lx): "
+                 "replay with the host build of the board's tree",
+                 (unsigned)gen, (unsigned long)hash, (unsigned long)sma_rawtx_cfg_hash(cfg));
+        return -1;
+    }
+    return 1;
+}
+
 /* A whole blob: check its header, keep what it carries. */
 static int s_blob_done(rrx_t *r)
 {
@@ -97,38 +123,44 @@ static int s_blob_done(rrx_t *r)
         r->stats.bad++;
         return 0;
     }
-    if (s_get16(h + 4) != want_board || s_get16(h + 6) != sizeof(ctl_cfg_t) ||
+    if (s_get16(h + 4) != want_board || s_get16(h + 6) != sizeof(ctl_params_t) ||
         s_get16(h + 8) != want_cmd) {
         snprintf(r->err, sizeof r->err,
-                 "the board's core has another layout (state %u, parameter set %u, command %u "
+                 "the board's core has another layout (state %u, parameters %u, command %u "
                  "bytes; this build: %u, %u, %u): replay it with the host build of the same tree",
                  (unsigned)s_get16(h + 4), (unsigned)s_get16(h + 6), (unsigned)s_get16(h + 8),
-                 (unsigned)want_board, (unsigned)sizeof(ctl_cfg_t), (unsigned)want_cmd);
+                 (unsigned)want_board, (unsigned)sizeof(ctl_params_t), (unsigned)want_cmd);
         return -1;
     }
     /* The parts the length the header implies takes (every byte of the
      * payload came in this blob, none is left from an earlier one). */
-    const uint32_t len = SMA_RAWTX_HDR + want_board + (uint32_t)sizeof(ctl_cfg_t) + want_cmd;
+    const uint32_t len = SMA_RAWTX_HDR + want_board + (uint32_t)sizeof(ctl_params_t) + want_cmd;
     if (r->nparts != (len + SMA_REPLAY_BLOB_NSAMPLES - 1U) / SMA_REPLAY_BLOB_NSAMPLES) {
         r->stats.bad++;
         return 0;
     }
     const uint8_t *p = h + SMA_RAWTX_HDR;
+    const uint32_t hash = s_get32(h + 16);
     if (kind == SMA_BLOB_KIND_CONFIG) {
-        ctl_cfg_t cfg;
-        memcpy(&cfg, p, sizeof cfg);
-        s_add_cfg(r, h[10], &cfg);
-        r->stats.cfgs++;
-        return 0;
+        static ctl_cfg_t cfg;
+        const int c = s_compile(r, p, hash, h[10], &cfg);
+        if (c == 1) {
+            s_add_cfg(r, h[10], &cfg);
+            r->stats.cfgs++;
+        }
+        return c < 0 ? -1 : 0;
     }
     /* A keyframe: into a free slot, else over the oldest (lowest tick) one;
      * built in a scratch first, so that one the replay has already passed
      * (checked against its history below) takes no slot. */
     static rrx_key_t k;
+    const int c = s_compile(r, p + sizeof k.st, hash, h[10], &k.cfg);
+    if (c <= 0) {
+        return c;
+    }
     k.u = s_unwrap(r, s_get32(h + 12) & 0xffffU, 16U);
     memcpy(&k.st, p, sizeof k.st);
-    memcpy(&k.cfg, p + sizeof k.st, sizeof k.cfg);
-    memcpy(&k.cmd, p + sizeof k.st + sizeof k.cfg, sizeof k.cmd);
+    memcpy(&k.cmd, p + sizeof k.st + sizeof(ctl_params_t), sizeof k.cmd);
     k.cfg_gen = h[10];
     s_add_cfg(r, k.cfg_gen, &k.cfg);
     r->stats.keys++;

@@ -13,7 +13,7 @@
 #   SMA_FUZZ_TIME     seconds per target, --long (default 3600)
 #   SMA_FUZZ_JOBS     targets run at the same time (default: cores, at most 3)
 #   SMA_FUZZ_SEED     libFuzzer random seed (default 1: the CI run repeats)
-#   SMA_FUZZ_TARGETS  subset, e.g. "can_rx param" (default all three)
+#   SMA_FUZZ_TARGETS  subset, e.g. "can_rx param" (default all four)
 #   SMA_FUZZ_STRICT   1: also check the invariants of reported, unfixed bugs
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,7 +32,7 @@ secs=${SMA_FUZZ_TIME:-3600}
 seed=${SMA_FUZZ_SEED:-1}
 strict=${SMA_FUZZ_STRICT:-0}
 # Slowest first, so that with two at a time the other two share a core.
-targets=${SMA_FUZZ_TARGETS:-"cfg_store can_rx param"}
+targets=${SMA_FUZZ_TARGETS:-"cfg_store replay_rx can_rx param"}
 ncpu=$(nproc 2>/dev/null || echo 2)
 jobs=${SMA_FUZZ_JOBS:-$(( ncpu < 3 ? ncpu : 3 ))}
 for v in runs secs seed jobs; do
@@ -43,8 +43,8 @@ done
 [ "$jobs" -ge 1 ] || jobs=1
 case "$strict" in 0|1) ;; *) echo "fuzz.sh: SMA_FUZZ_STRICT must be 0 or 1, got '$strict'" >&2; exit 2 ;; esac
 for t in $targets; do
-  case "$t" in can_rx|param|cfg_store) ;;
-    *) echo "fuzz.sh: unknown target '$t' (can_rx, param, cfg_store)" >&2; exit 2 ;;
+  case "$t" in can_rx|param|cfg_store|replay_rx) ;;
+    *) echo "fuzz.sh: unknown target '$t' (can_rx, param, cfg_store, replay_rx)" >&2; exit 2 ;;
   esac
 done
 
@@ -69,8 +69,9 @@ cmake --build "$dir" -j"$ncpu" >/dev/null
 
 # Longest input per target: a few CAN frames (an FD frame is 67 bytes); 20
 # parameter requests; two records of the whole table (58 pairs: 488 bytes
-# each) and room to grow.
-declare -A maxlen=([can_rx]=512 [param]=160 [cfg_store]=1200)
+# each) and room to grow; the replay stream's seed (60 ticks: a parameter
+# set, a keyframe, 20 sample frames, 2.8 kB) and room to grow.
+declare -A maxlen=([can_rx]=512 [param]=160 [cfg_store]=1200 [replay_rx]=4096)
 
 run_one() {
   local t=$1 log=$dir/log/$1.txt

@@ -248,7 +248,7 @@ static void s_keyframe(void)
     const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &gen);
     const ctl_cmd_t cmd = g_app.last_rec->cmd;
     hal_irq_restore(m);
-    if (sma_rawtx_keyframe(&s_rtx, &s_key_state, cfg, gen, &cmd) == 0) {
+    if (sma_rawtx_keyframe(&s_rtx, &s_key_state, cfg, &s_bus.live, gen, &cmd) == 0) {
         s_key_tick = s_key_state.ctl.tick;
     }
 }
@@ -267,7 +267,8 @@ static void s_raw_stream(const app_tlm_t *r)
     }
     uint32_t gen;
     const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &gen);
-    const sma_rawtx_tick_t in = {r->tlm.tick, &r->raw, &r->cmd, r->cfg_generation, cfg, gen};
+    const sma_rawtx_tick_t in = {r->tlm.tick, &r->raw, &r->cmd, r->cfg_generation, cfg,
+                                 &s_bus.live, gen};
     static sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
     const int n = sma_rawtx_tick(&s_rtx, &in, fr);
     int lost = 0;

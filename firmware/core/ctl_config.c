@@ -149,7 +149,7 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     c.sup.boot_ticks = (uint16_t)P(SUP_BOOT_TICKS);
 
     if (cfg != NULL) {
-        *cfg = c;
+        (void)memcpy(cfg, &c, sizeof c); /* padding too: zero, so the bytes hash alike */
     }
     return PRM_OK;
 }

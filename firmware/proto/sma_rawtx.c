@@ -52,20 +52,41 @@ static void s_put32(uint8_t *p, uint32_t v)
     s_put16(p + 2, v >> 16);
 }
 
+uint32_t sma_rawtx_cfg_hash(const ctl_cfg_t *cfg)
+{
+    /* FNV-1a 32-bit offset basis and prime, as sma_key_hash16. The compiler
+     * zeroes the whole struct before it fills it (ctl_config_compile), so
+     * the padding bytes hash alike on both ends. */
+    const uint8_t *b = (const uint8_t *)cfg;
+    uint32_t h = 2166136261U;
+    for (size_t i = 0U; i < sizeof *cfg; ++i) {
+        h ^= b[i];
+        h *= 16777619U;
+    }
+    return h;
+}
+
+void sma_rawtx_params_as_run(const ctl_params_t *live, const ctl_cfg_t *cfg, ctl_params_t *out)
+{
+    *out = *live;
+    out->v[CTL_P_RATE] = (float)cfg->rate_hz;
+}
+
 /* A blob's header; the payload follows at SMA_RAWTX_HDR. */
 static void s_blob_begin(sma_rawtx_t *t, uint8_t kind, uint16_t len, uint32_t sz_board,
-                         uint32_t sz_cmd, uint32_t cfg_gen, uint32_t word)
+                         uint32_t sz_cmd, uint32_t cfg_gen, uint32_t word, uint32_t hash)
 {
     uint8_t *h = t->blob;
     s_put16(h, SMA_RAWTX_MAGIC);
     h[2] = (uint8_t)SMA_RAWTX_VERSION;
     h[3] = kind;
     s_put16(h + 4, sz_board);
-    s_put16(h + 6, (uint32_t)sizeof(ctl_cfg_t));
+    s_put16(h + 6, (uint32_t)sizeof(ctl_params_t));
     s_put16(h + 8, sz_cmd);
     h[10] = (uint8_t)(cfg_gen & 0xffU);
     h[11] = 0U;
     s_put32(h + 12, word);
+    s_put32(h + 16, hash);
     t->blob_len = len;
     t->blob_id++;
     t->part = 0U;
@@ -80,17 +101,20 @@ int sma_rawtx_idle(const sma_rawtx_t *t)
 }
 
 int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *cfg,
-                       uint32_t cfg_gen, const ctl_cmd_t *cmd)
+                       const ctl_params_t *params, uint32_t cfg_gen, const ctl_cmd_t *cmd)
 {
     if (!sma_rawtx_idle(t)) {
         return -1;
     }
     s_blob_begin(t, (uint8_t)SMA_BLOB_KIND_KEYFRAME, (uint16_t)SMA_RAWTX_BLOB_MAX,
-                 (uint32_t)sizeof *pre, (uint32_t)sizeof *cmd, cfg_gen, pre->ctl.tick);
+                 (uint32_t)sizeof *pre, (uint32_t)sizeof *cmd, cfg_gen, pre->ctl.tick,
+                 sma_rawtx_cfg_hash(cfg));
+    ctl_params_t run;
+    sma_rawtx_params_as_run(params, cfg, &run);
     uint8_t *p = t->blob + SMA_RAWTX_HDR;
     memcpy(p, pre, sizeof *pre);
-    memcpy(p + sizeof *pre, cfg, sizeof *cfg);
-    memcpy(p + sizeof *pre + sizeof *cfg, cmd, sizeof *cmd);
+    memcpy(p + sizeof *pre, &run, sizeof run);
+    memcpy(p + sizeof *pre + sizeof run, cmd, sizeof *cmd);
     t->want_key = 0U;
     return 0;
 }
@@ -116,9 +140,12 @@ int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out)
         if (t->blob_len != 0U) {
             t->want_key = 1U;
         }
-        s_blob_begin(t, (uint8_t)SMA_BLOB_KIND_CONFIG, (uint16_t)(SMA_RAWTX_HDR + sizeof(ctl_cfg_t)),
-                     0U, 0U, in->cfg_new_gen, in->cfg_new_gen);
-        memcpy(t->blob + SMA_RAWTX_HDR, in->cfg_new, sizeof(ctl_cfg_t));
+        s_blob_begin(t, (uint8_t)SMA_BLOB_KIND_CONFIG,
+                     (uint16_t)(SMA_RAWTX_HDR + sizeof(ctl_params_t)), 0U, 0U, in->cfg_new_gen,
+                     in->cfg_new_gen, sma_rawtx_cfg_hash(in->cfg_new));
+        ctl_params_t run;
+        sma_rawtx_params_as_run(in->params_new, in->cfg_new, &run);
+        memcpy(t->blob + SMA_RAWTX_HDR, &run, sizeof run);
         t->cfg_sent_gen = in->cfg_new_gen;
         t->cfg_valid = 1U;
     }

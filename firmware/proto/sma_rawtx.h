@@ -4,7 +4,7 @@
  * it was handed, the parameter set in force and the core's state; the core
  * is the same object code on the board and on the laptop (bit-identical:
  * tools/qemu), so the laptop reruns it (host_sim's `sma_sim replay`) and
- * gets every signal of every tick exactly, in 28.67 % of a 1/5 Mbit/s bus
+ * gets every signal of every tick exactly, in 28.65 % of a 1/5 Mbit/s bus
  * where tlm_fd needs 42.5 % (docs/protocol.md "Replay stream").
  *
  * On the bus:
@@ -32,21 +32,27 @@
 
 /* Blob header (little-endian), then the payload:
  *   0  u16 magic SMA_RAWTX_MAGIC      2 u8 version     3 u8 kind (sma_blob_kind_t)
- *   4  u16 sizeof(ctl_board_t) (0 in CONFIG)   6 u16 sizeof(ctl_cfg_t)
+ *   4  u16 sizeof(ctl_board_t) (0 in CONFIG)   6 u16 sizeof(ctl_params_t)
  *   8  u16 sizeof(ctl_cmd_t) (0 in CONFIG)     10 u8 low 8 bits of the cfg generation
  *   11 u8 0                            12 u32 KEYFRAME: the tick the state
  *                                             precedes; CONFIG: the whole generation
- * KEYFRAME payload: ctl_board_t, ctl_cfg_t, ctl_cmd_t (the previous tick's)
- * bytes; CONFIG: ctl_cfg_t.
- * The structs travel as bytes: both ends are the same core built for
- * Cortex-M4 and for the host, whose layouts the QEMU harness proves equal
- * (it hands the host's structs to the target build as bytes); the sizes in
- * the header let the laptop refuse another build's layout. */
+ *   16 u32 FNV-1a of the compiled ctl_cfg_t the board runs (sma_rawtx_cfg_hash)
+ * KEYFRAME payload: ctl_board_t, ctl_params_t, ctl_cmd_t (the previous
+ * tick's) bytes; CONFIG: ctl_params_t.
+ * The parameter set travels as its values, not compiled: the laptop
+ * compiles them itself (ctl_config_compile validates every value) and
+ * refuses to go on unless its compiled set hashes like the board's, so the
+ * core never runs on coefficients from the bus (bytes it cannot check
+ * could overflow its arithmetic: docs/fuzzing.md). The state and the
+ * command travel as bytes: both ends are the same core built for Cortex-M4
+ * and for the host, whose layouts the QEMU harness proves equal (it hands
+ * the host's structs to the target build as bytes); the sizes in the
+ * header let the laptop refuse another build's layout. */
 #define SMA_RAWTX_MAGIC 0x4b53U /* "SK" */
-#define SMA_RAWTX_VERSION 1U
-#define SMA_RAWTX_HDR 16U
+#define SMA_RAWTX_VERSION 2U
+#define SMA_RAWTX_HDR 20U
 #define SMA_RAWTX_BLOB_MAX \
-    (SMA_RAWTX_HDR + sizeof(ctl_board_t) + sizeof(ctl_cfg_t) + sizeof(ctl_cmd_t))
+    (SMA_RAWTX_HDR + sizeof(ctl_board_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))
 /* A part every other tick: with tlm_raw every third tick the FD bus stays
  * below one 64-byte frame (170 us at 1/5 Mbit/s) per 200 us tick while a
  * blob goes out, so the controller's three TX buffers never fill. */
@@ -59,9 +65,11 @@ typedef struct {
     const ctl_raw_t *raw;     /* its samples */
     const ctl_cmd_t *cmd;     /* the command it ran (the generator's reference in) */
     uint32_t cfg_gen;         /* generation of the parameter set it ran */
-    /* The newest published parameter set: sent as a CONFIG blob when its
+    /* The newest published parameter set, compiled and as values (the
+     * live set it was compiled from): sent as a CONFIG blob when its
      * generation is not the last one sent. */
     const ctl_cfg_t *cfg_new;
+    const ctl_params_t *params_new;
     uint32_t cfg_new_gen;
 } sma_rawtx_tick_t;
 
@@ -95,7 +103,15 @@ void sma_rawtx_restart(sma_rawtx_t *t);
  * -1 while another blob is still going out (the caller tries again on a
  * later tick). */
 int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *cfg,
-                       uint32_t cfg_gen, const ctl_cmd_t *cmd);
+                       const ctl_params_t *params, uint32_t cfg_gen, const ctl_cmd_t *cmd);
+
+/* FNV-1a (32 bits) of a compiled set's bytes: the laptop's check that its
+ * own compile of the values is the set the board runs. */
+uint32_t sma_rawtx_cfg_hash(const ctl_cfg_t *cfg);
+
+/* The values as the board compiled them: the live set with ctl.rate_hz
+ * the running rate (a new rate takes effect at boot, ctl_cfgbuf.h). */
+void sma_rawtx_params_as_run(const ctl_params_t *live, const ctl_cfg_t *cfg, ctl_params_t *out);
 
 /* No blob is going out: a keyframe taken now would be accepted. */
 int sma_rawtx_idle(const sma_rawtx_t *t);

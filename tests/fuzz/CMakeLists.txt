@@ -52,7 +52,10 @@ add_custom_target(fz_oracle DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/fuzz_oracle.h)
 # ON: also check the invariants of reported bugs not fixed yet
 # (docs/fuzzing.md, Findings); the CI run leaves it OFF.
 option(FZ_STRICT "Check the invariants of known, unfixed bugs too" OFF)
-foreach(t can_rx param cfg_store)
+# The laptop's replay of the replay stream (host_sim/replay_rx.c).
+target_sources(fz_fw PRIVATE ${ROOT}/host_sim/replay_rx.c)
+target_include_directories(fz_fw PUBLIC ${ROOT}/host_sim)
+foreach(t can_rx param cfg_store replay_rx)
   add_executable(fuzz_${t} fuzz_${t}.c)
   add_dependencies(fuzz_${t} fz_oracle)
   target_link_libraries(fuzz_${t} PRIVATE fz_fw)

@@ -2,7 +2,7 @@
  * and store (no hand-written bytes): every command message the board takes,
  * in valid frames; parameter requests for every table key; flash images
  * written by cfg_save / cfg_write_record. Run at build time:
- *   gen_seeds OUTDIR    -> OUTDIR/{can_rx,param,cfg_store}/NAME
+ *   gen_seeds OUTDIR    -> OUTDIR/{can_rx,param,cfg_store,replay_rx}/NAME
  */
 #include <errno.h>
 #include <stdio.h>
@@ -15,6 +15,7 @@
 #include "fake_flash.h"
 #include "sma_board.h"
 #include "sma_proto.h"
+#include "sma_rawtx.h"
 #include "sma_stream.h"
 
 #define SEED_NODE 3U
@@ -219,6 +220,60 @@ static void s_cfg_seeds(void)
     s_cfg_write("other_table", 7U, snap);
 }
 
+/* replay_rx input: [kind][len][data] per frame (fuzz_replay_rx.c), the
+ * board's encoder on 60 ticks of a board at rest: the parameter set, a
+ * keyframe, the samples, a keepalive every tick and one command change. */
+static void s_replay_seeds(void)
+{
+    s_mkdir("replay_rx");
+    static ctl_board_t b;
+    static ctl_cfg_t cfg;
+    ctl_params_t p;
+    ctl_params_defaults(&p);
+    int bad = -1;
+    if (ctl_config_compile(&p, &cfg, &bad) != PRM_OK) {
+        fprintf(stderr, "gen_seeds: defaults do not compile\n");
+        exit(1);
+    }
+    ctl_board_init(&b, 0U);
+    static sma_rawtx_t tx;
+    sma_rawtx_init(&tx, 1U);
+    sma_rawtx_restart(&tx); /* the stream turned on: a keyframe is wanted */
+    ctl_cmd_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    ctl_raw_t raw;
+    memset(&raw, 0, sizeof raw);
+    static uint8_t out[16384];
+    size_t n = 0U;
+    for (uint32_t t = 0U; t < 60U; ++t) {
+        raw.lc_code[0] = (uint16_t)(32768U + (t & 1U));
+        raw.lc_code[1] = (uint16_t)(32768U + 3641U);
+        cmd.keepalive_seq++;
+        if (t == 40U) {
+            cmd.mode = 2U;
+        }
+        const sma_rawtx_tick_t in = {t, &raw, &cmd, 1U, &cfg, &p, 1U};
+        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        const int k = sma_rawtx_tick(&tx, &in, fr);
+        for (int i = 0; i < k && n + 66U <= sizeof out; ++i) {
+            const uint32_t func = (fr[i].id >> SMA_NODE_BITS) & 0x3fU;
+            out[n++] = func == SMA_FUNC_TLM_RAW ? 0U : (func == SMA_FUNC_REPLAY_CMD ? 1U : 2U);
+            out[n++] = fr[i].len;
+            memcpy(&out[n], fr[i].data, fr[i].len);
+            n += fr[i].len;
+        }
+        ctl_out_t o;
+        tlm_snapshot_t tlm;
+        ctl_cmd_t c = cmd;
+        isr_ctl_tick(&b, &cfg, &c, &raw, &o, &tlm);
+        /* the state before the next tick, with this tick's command */
+        if (sma_rawtx_wants_key(&tx) && sma_rawtx_idle(&tx)) {
+            (void)sma_rawtx_keyframe(&tx, &b, &cfg, &p, 1U, &cmd);
+        }
+    }
+    s_write("replay_rx", "stream_60_ticks", out, n);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -230,6 +285,7 @@ int main(int argc, char **argv)
     s_can_seeds();
     s_param_seeds();
     s_cfg_seeds();
+    s_replay_seeds();
     printf("gen_seeds: %d seed files in %s\n", s_count, s_out);
     return 0;
 }

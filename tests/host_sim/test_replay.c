@@ -206,11 +206,11 @@ static void test_lossless_exact(void **state)
     s_cmp_t cmp;
     const rrx_stats_t s = s_fig622(&run, &cmp, -1, 0, "fig6.22 (change at 1.5 s)");
     /* Every tick from the first keyframe on: it is taken once the first
-     * parameter set (6 parts, one every 2 ticks) is out. */
+     * parameter set (4 parts, one every 2 ticks) is out. */
     assert_int_equal(cmp.differ, 0);
     assert_int_equal(s.keys_mismatch, 0);
     assert_int_equal(s.seq_gaps, 0);
-    assert_true(s.unreplayed <= 2U * 6U + SMA_TLM_RAW_NSAMPLES);
+    assert_true(s.unreplayed <= 2U * 4U + SMA_TLM_RAW_NSAMPLES);
     assert_int_equal((long)s.ticks + (long)s.unreplayed, run.n - (run.n % 3));
     /* 4 s: keyframes at the start and then every second, all but the
      * first checked against the replay; two parameter sets (start, change). */
@@ -237,7 +237,7 @@ static void test_keyframe_ahead_of_samples(void **state)
     assert_int_equal(cmp.differ, 0);
     assert_int_equal(s.keys_mismatch, 0);
     assert_int_equal(s.keys_checked, s.keys - 1U);
-    assert_true(s.ticks >= (uint64_t)(run.n - 2 * 6 - 3 - 3));
+    assert_true(s.ticks >= (uint64_t)(run.n - 2 * 4 - 3 - 3));
     free(run.snap);
 }
 
@@ -253,7 +253,7 @@ static void test_lost_frame_resyncs(void **state)
     assert_int_equal(s.keys_mismatch, 0);
     /* Lost: the dropped 3 ticks and the rest of the second up to the next
      * keyframe (5000 ticks apart), at most. */
-    assert_true(s.unreplayed > 3U && s.unreplayed <= 5000U + 2U * 6U + 3U);
+    assert_true(s.unreplayed > 3U && s.unreplayed <= 5000U + 2U * 4U + 3U);
     assert_true(s.keys_loaded == 2U);
     free(run.snap);
 }
@@ -353,31 +353,35 @@ static void test_lost_records_resync_at_once(void **state)
     assert_int_equal(s.keys_mismatch, 0);
     assert_true(s.seq_gaps >= 1U);
     assert_int_equal(s.keys_loaded, 2U);
-    /* the first keyframe's 10 ticks, the batch cut short, the parameter
-     * set sent again (6 parts) and the keyframe (11 parts), 2 ticks each */
+    /* the ticks before the first keyframe (a 4-part set, 2 ticks each),
+     * the batch cut short, the parameter
+     * set sent again (4 parts) and the keyframe (10 parts), 2 ticks each */
     const long lost = (long)s.unreplayed;
     printf("unreplayed %ld ticks (7 never sent)\n", lost);
-    assert_true(lost <= 10 + 3 + 2 * (6 + 11) + 3);
+    assert_true(lost <= 2 * 4 + 3 + 2 * (4 + 10) + 3);
     remove(log);
     free(run.snap);
 }
 
 /* A keyframe from a build with another layout is refused, with the reason. */
-static void test_other_layout_refused(void **state)
+/* The first parameter set of a fresh stream, its part 0 changed by
+ * poke (blob byte k is frame byte 4 + k), fed to a replay. */
+typedef void (*s_poke_fn)(uint8_t *blob_part0);
+
+static int s_poked_stream(rrx_t *r, s_poke_fn poke)
 {
-    (void)state;
     sma_rawtx_t tx;
     sma_rawtx_init(&tx, 1U);
-    static ctl_board_t b;
     static ctl_cfg_t cfg;
+    static ctl_params_t params;
+    ctl_params_defaults(&params);
+    int bad = -1;
+    assert_int_equal(ctl_config_compile(&params, &cfg, &bad), PRM_OK);
     ctl_cmd_t cmd;
     memset(&cmd, 0, sizeof cmd);
-    ctl_board_init(&b, 0U);
     ctl_raw_t raw;
     memset(&raw, 0, sizeof raw);
-    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, 1U};
-    rrx_t *r = malloc(sizeof *r);
-    assert_non_null(r);
+    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
     rrx_init(r, 1U, NULL, NULL);
     int rc = 0;
     for (int t = 0; t < 20 && rc == 0; ++t) {
@@ -386,20 +390,56 @@ static void test_other_layout_refused(void **state)
         const int n = sma_rawtx_tick(&tx, &in, fr);
         for (int i = 0; i < n && rc == 0; ++i) {
             if (((fr[i].id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_BLOB && fr[i].data[1] == 0U) {
-                fr[i].data[4 + 6] ^= 0x01U; /* blob byte 6: sizeof(ctl_cfg_t) */
+                poke(&fr[i].data[4]);
             }
             rc = rrx_frame(r, &fr[i]);
         }
     }
+    return rc;
+}
+
+static void s_poke_size(uint8_t *b)
+{
+    b[6] ^= 0x01U; /* sizeof(ctl_params_t) */
+}
+
+static void s_poke_hash(uint8_t *b)
+{
+    b[16] ^= 0x01U; /* the hash of the board's compiled set */
+}
+
+static void s_poke_kp(uint8_t *b)
+{
+    const float v = 1e9f; /* force.kp: far outside its row */
+    memcpy(&b[SMA_RAWTX_HDR + 4U * (unsigned)CTL_P_FORCE_KP], &v, sizeof v);
+}
+
+/* What the laptop refuses: another build's layout (fatal), a set the
+ * board compiled differently from the laptop (fatal), and values its own
+ * table refuses (counted: the core never runs on them). */
+static void test_bad_blobs_refused(void **state)
+{
+    (void)state;
+    rrx_t *r = malloc(sizeof *r);
+    assert_non_null(r);
+    assert_int_equal(s_poked_stream(r, s_poke_size), -1);
     printf("refused: %s\n", r->err);
-    assert_int_equal(rc, -1);
     assert_non_null(strstr(r->err, "another layout"));
     assert_int_equal(r->stats.cfgs, 0U);
+    assert_int_equal(s_poked_stream(r, s_poke_hash), -1);
+    printf("refused: %s\n", r->err);
+    assert_non_null(strstr(r->err, "compiled parameter set 1 differently"));
+    assert_int_equal(r->stats.cfgs, 0U);
+    assert_true(CTL_P_FORCE_KP < (60U - SMA_RAWTX_HDR) / 4U); /* in part 0 */
+    assert_int_equal(s_poked_stream(r, s_poke_kp), 0);
+    assert_int_equal(r->stats.sets_refused, 1U);
+    assert_int_equal(r->stats.cfgs, 0U);
+    assert_int_equal(r->err[0], '\0');
     free(r);
 }
 
 /* The part counts tests/socketcan/busload.py's bus load assumes
- * (RAW_KEY_PARTS): a parameter set 6 parts, a keyframe 11. */
+ * (RAW_KEY_PARTS): a parameter set 4 parts, a keyframe 10. */
 static void test_blob_parts(void **state)
 {
     (void)state;
@@ -407,18 +447,22 @@ static void test_blob_parts(void **state)
     sma_rawtx_init(&tx, 1U);
     static ctl_board_t b;
     static ctl_cfg_t cfg;
+    static ctl_params_t params;
+    ctl_params_defaults(&params);
+    int bad = -1;
+    assert_int_equal(ctl_config_compile(&params, &cfg, &bad), PRM_OK);
     ctl_cmd_t cmd;
     memset(&cmd, 0, sizeof cmd);
     ctl_board_init(&b, 0U);
     ctl_raw_t raw;
     memset(&raw, 0, sizeof raw);
-    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, 1U};
+    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
     int parts[2] = {0, 0};
     int nparts[2] = {0, 0};
     for (int t = 0; t < 60; ++t) {
         if (t == 20) {
-            assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, 1U, &cmd), 0);
-            assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, 1U, &cmd), -1); /* busy */
+            assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, &params, 1U, &cmd), 0);
+            assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, &params, 1U, &cmd), -1); /* busy */
         }
         sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
         in.tick = (uint32_t)t;
@@ -434,10 +478,10 @@ static void test_blob_parts(void **state)
     }
     printf("parameter set %d parts, keyframe %d parts (%u bytes)\n", nparts[SMA_BLOB_KIND_CONFIG],
            nparts[SMA_BLOB_KIND_KEYFRAME], (unsigned)SMA_RAWTX_BLOB_MAX);
-    assert_int_equal(nparts[SMA_BLOB_KIND_CONFIG], 6);
-    assert_int_equal(parts[SMA_BLOB_KIND_CONFIG], 6);
-    assert_int_equal(nparts[SMA_BLOB_KIND_KEYFRAME], 11);
-    assert_int_equal(parts[SMA_BLOB_KIND_KEYFRAME], 11);
+    assert_int_equal(nparts[SMA_BLOB_KIND_CONFIG], 4);
+    assert_int_equal(parts[SMA_BLOB_KIND_CONFIG], 4);
+    assert_int_equal(nparts[SMA_BLOB_KIND_KEYFRAME], 10);
+    assert_int_equal(parts[SMA_BLOB_KIND_KEYFRAME], 10);
 }
 
 int main(void)
@@ -448,7 +492,7 @@ int main(void)
         cmocka_unit_test(test_lost_frame_resyncs),
         cmocka_unit_test(test_lost_records_resync_at_once),
         cmocka_unit_test(test_fault_and_generator),
-        cmocka_unit_test(test_other_layout_refused),
+        cmocka_unit_test(test_bad_blobs_refused),
         cmocka_unit_test(test_blob_parts),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -98,10 +98,10 @@ def stream_frames(proto, canfd, rate_hz=5000.0, classic_div=5):
     return out
 
 
-# Parts of a keyframe (replay_blob, 60 bytes each): its 16-byte header,
-# ctl_board_t 304, ctl_cfg_t 296 and ctl_cmd_t 16 bytes = 632 bytes, 11
+# Parts of a keyframe (replay_blob, 60 bytes each): its 20-byte header,
+# ctl_board_t 304, ctl_params_t 220 and ctl_cmd_t 16 bytes = 560 bytes, 10
 # parts; tests/host_sim/test_replay.c asserts the count the C build makes.
-RAW_KEY_PARTS = 11
+RAW_KEY_PARTS = 10
 
 
 def raw_stream_frames(proto, rate_hz=5000.0, key_hz=1.0, cmd_hz=10.0):

@@ -355,9 +355,9 @@ class RawStream(unittest.TestCase):
         sys.stderr.write("\nraw: %s" % self.rep_err)
         checked = re.search(r"(\d+) checked", self.rep_err)
         # the replay starts at the first keyframe (after the parameter set's
-        # 6 parts, one every 2 ticks) and then runs every tick to the end
+        # 4 parts, one every 2 ticks) and then runs every tick to the end
         n = int(capture.STREAM_S * RATE_HZ)
-        self.assertGreaterEqual(len(self.rep_rows), n - 2 * 6 - 3)
+        self.assertGreaterEqual(len(self.rep_rows), n - 2 * 4 - 3)
         self.assertIn(" 0 tlm_raw frames lost", self.rep_err)
         self.assertIn(" 0 differed", self.rep_err)
         self.assertIsNotNone(checked, self.rep_err)

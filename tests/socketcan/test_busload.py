@@ -137,14 +137,14 @@ class StreamLoad(unittest.TestCase):
     def test_replay_stream_within_30_percent(self):
         # Every controller signal of every tick, as the inputs the laptop
         # reruns the core on (docs/protocol.md "Replay stream"): 5000 / 3
-        # tlm_raw frames of 169.6 us, 11 keyframe parts and 11 heartbeat +
+        # tlm_raw frames of 169.6 us, 10 keyframe parts and 11 heartbeat +
         # status frames a second, a budget of 10 replay_cmd frames (12 bytes: 34
-        # nominal + 153 data bits = 64.6 us) = 28.67 % at 1/5 Mbit/s.
+        # nominal + 153 data bits = 64.6 us) = 28.65 % at 1/5 Mbit/s.
         raw = self.p.by_name["tlm_raw"]
         self.assertEqual(len(raw.samples), 3)
         self.assertEqual(raw.dlc, 64)
         self.assertEqual(busload.fd_frame_bits(12), (34, 153))
-        self.assertAlmostEqual(self.f["raw_5k_at_5M"], 0.28666327, places=6)
+        self.assertAlmostEqual(self.f["raw_5k_at_5M"], 0.28649367, places=6)
         self.assertLessEqual(self.f["raw_5k_at_5M"], LIMIT_FD)
         # The samples fill the frame: the 32-bit header and 3 x 160 bits.
         self.assertEqual(32 + 3 * sum(sig.bits for sig in raw.samples[0]), 512)

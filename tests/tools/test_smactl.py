@@ -228,7 +228,7 @@ class FromHostSim(unittest.TestCase):
         self.assertEqual(rc, 0, err)
         _, rep = read_csv(out)
         _, sim = read_csv(sim_csv)
-        self.assertGreaterEqual(len(rep), 5000 - 2 * 6 - 3)
+        self.assertGreaterEqual(len(rep), 5000 - 2 * 4 - 3)
         # CSV row k is tick k + the scenario's settle ticks (fig6.22: settle = 3 s)
         with open(os.path.join(REPO, "host_sim", "scenarios", "fig6.22.scn")) as f:
             settle = [float(l.split("=")[1]) for l in f if l.split("=")[0].strip() == "settle"]
