@@ -307,6 +307,9 @@ static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
     if (on && !c->raw_on) {
         sma_rawtx_restart(&c->rtx); /* and a keyframe as soon as it can */
     }
+    /* This runs before the bus's frames are handled (can_cli_sink): the
+     * live values are still those of the set this tick ran (tk->cfg),
+     * which the keyframe pairs them with. */
     c->raw_on = on;
     if (on) {
         sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];

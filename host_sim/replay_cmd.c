@@ -189,13 +189,14 @@ int replay_cmd_main(int argc, char **argv)
         fprintf(stderr,
                 "replay: node %ld: %llu frames, %llu ticks replayed, %llu not (before the first "
                 "keyframe or after a loss), %llu tlm_raw frames lost; keyframes %llu received, "
-                "%llu started from, %llu checked, %llu differed; %llu parameter sets (%llu refused); "
-                "%llu bad frames\n",
+                "%llu started from, %llu checked, %llu differed, %llu refused; %llu parameter sets "
+                "(%llu values refused); %llu bad frames\n",
                 node, (unsigned long long)s->frames, (unsigned long long)s->ticks,
                 (unsigned long long)s->unreplayed, (unsigned long long)s->seq_gaps,
                 (unsigned long long)s->keys, (unsigned long long)s->keys_loaded,
                 (unsigned long long)s->keys_checked, (unsigned long long)s->keys_mismatch,
-                (unsigned long long)s->cfgs, (unsigned long long)s->sets_refused,
+                (unsigned long long)s->keys_refused, (unsigned long long)s->cfgs,
+                (unsigned long long)s->sets_refused,
                 (unsigned long long)s->bad);
     }
     if (no_ticks) {

@@ -158,8 +158,15 @@ static int s_blob_done(rrx_t *r)
     if (c <= 0) {
         return c;
     }
-    k.u = s_unwrap(r, s_get32(h + 12) & 0xffffU, 16U);
     memcpy(&k.st, p, sizeof k.st);
+    /* The core's arithmetic is bounded only for states it produced: a
+     * state outside those bounds (a PID integrator beyond its limits, an
+     * enumeration out of range) is refused, not run. */
+    if (!ctl_board_state_valid(&k.st)) {
+        r->stats.keys_refused++;
+        return 0;
+    }
+    k.u = s_unwrap(r, s_get32(h + 12) & 0xffffU, 16U);
     memcpy(&k.cmd, p + sizeof k.st + sizeof(ctl_params_t), sizeof k.cmd);
     k.cfg_gen = h[10];
     s_add_cfg(r, k.cfg_gen, &k.cfg);

@@ -56,7 +56,8 @@ typedef struct {
     uint64_t keys_checked;  /* keyframes compared with the replay's own state */
     uint64_t keys_mismatch; /* of those, not byte-identical */
     uint64_t cfgs;          /* parameter sets received whole */
-    uint64_t sets_refused;  /* parameter values that do not compile here */
+    uint64_t sets_refused;  /* parameter values that do not compile here (sets and keyframes) */
+    uint64_t keys_refused;  /* keyframes whose state the core could not have produced */
     uint64_t bad;           /* frames that do not decode, or a blob out of order */
 } rrx_stats_t;
 

@@ -70,7 +70,7 @@ cmake --build "$dir" -j"$ncpu" >/dev/null
 # Longest input per target: a few CAN frames (an FD frame is 67 bytes); 20
 # parameter requests; two records of the whole table (58 pairs: 488 bytes
 # each) and room to grow; the replay stream's seed (60 ticks: a parameter
-# set, a keyframe, 20 sample frames, 2.8 kB) and room to grow.
+# set, a keyframe, 20 sample frames, 2.3 kB) and room to grow.
 declare -A maxlen=([can_rx]=512 [param]=160 [cfg_store]=1200 [replay_rx]=4096)
 
 run_one() {

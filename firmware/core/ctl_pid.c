@@ -41,6 +41,14 @@ int ctl_pid_design(ctl_pid_coef_t *c, double kp, double ti_s, double td_s,
     return 0;
 }
 
+int ctl_pid_state_valid(const ctl_pid_state_t *s)
+{
+    const int64_t i_max = INT64_C(576460752303423488); /* 2^59 */
+    const int64_t d_max = INT64_C(4294967296);        /* 2^32 */
+    return (s->i_acc >= -i_max) && (s->i_acc <= i_max) && (s->d_q22 >= -d_max) &&
+           (s->d_q22 <= d_max) && (s->primed <= 1U);
+}
+
 void ctl_pid_reset(ctl_pid_state_t *s)
 {
     s->i_acc = 0;

@@ -54,6 +54,12 @@ typedef struct {
 #define CTL_PID_E_KI (-3)  /* Kp Ts / Ti too large: Ti too small for Kp */
 #define CTL_PID_E_KD (-4)  /* Kp Td / (Tf + Ts) too large */
 
+/* A state this PID could have produced: the bounds its step relies on
+ * (ctl_pid.c) hold. |i_acc| <= 2^59 (it stays within int32 limits times
+ * 2^28), |d_q22| <= 2^32 (clamped each step), primed 0 or 1. For a state
+ * that did not come from ctl_pid_step (the replay's keyframes); 1 = valid. */
+int ctl_pid_state_valid(const ctl_pid_state_t *s);
+
 /* Compute coefficients from the thesis's parameters (configuration time).
  * ti_s == 0 disables I, td_s == 0 disables D. Returns 0 or a CTL_PID_E_*
  * code naming the coefficient that does not fit. */

@@ -10,6 +10,14 @@ void ctl_board_init(ctl_board_t *b, uint8_t boot_flags)
     sup_init(&b->sup, boot_flags);
 }
 
+int ctl_board_state_valid(const ctl_board_t *b)
+{
+    return (ctl_pid_state_valid(&b->ctl.force_pid) != 0) &&
+           (ctl_pid_state_valid(&b->ctl.pos_pid) != 0) &&
+           (b->ctl.mode <= (uint8_t)CTL_MODE_OPENLOOP) && (b->ctl.started <= 1U) &&
+           (b->sup.state <= (uint8_t)SUP_ESTOP) && (b->allowed <= 1U);
+}
+
 void isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                   const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm)
 {

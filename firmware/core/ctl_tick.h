@@ -28,6 +28,12 @@ typedef struct {
 /* boot_flags: SUP_BOOT_* (watchdog or hard-fault reset), from the HAL. */
 void ctl_board_init(ctl_board_t *b, uint8_t boot_flags);
 
+/* A state the tick could have produced, as far as its arithmetic relies
+ * on it: both PIDs' bounds (ctl_pid_state_valid), the enumerations in
+ * range. For states that arrive as bytes (the replay stream's keyframes,
+ * host_sim/replay_rx.c), not the 5 kHz path; 1 = valid. */
+int ctl_board_state_valid(const ctl_board_t *b);
+
 void isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                   const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm);
 

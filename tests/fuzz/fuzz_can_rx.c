@@ -441,8 +441,11 @@ static void s_one_frame(sma_board_t *b, const sma_frame_t *f)
         }
         case SMA_MSG_STREAM_RATE: {
             const sma_stream_rate_msg_t *sr = &rx.u.stream_rate;
-            if (sr->stream == SMA_STREAM_TLM_FD && !before.st.fd && sr->div != 0U) {
+            if ((sr->stream == SMA_STREAM_TLM_FD || sr->stream == SMA_STREAM_TLM_RAW) &&
+                !before.st.fd && sr->div != 0U) {
                 e = SMA_PROTO_ERR_ENUM; /* FD telemetry cannot go on a classic bus */
+            } else if (sr->stream == SMA_STREAM_TLM_RAW && sr->div > 1U) {
+                e = SMA_PROTO_ERR_RANGE; /* the replay needs every tick: on or off (sma_stream.h) */
             } else {
                 want.st.div[sr->stream] = sr->div;
                 want.st.cnt[sr->stream] = 0U;

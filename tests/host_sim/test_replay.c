@@ -363,7 +363,6 @@ static void test_lost_records_resync_at_once(void **state)
     free(run.snap);
 }
 
-/* A keyframe from a build with another layout is refused, with the reason. */
 /* The first parameter set of a fresh stream, its part 0 changed by
  * poke (blob byte k is frame byte 4 + k), fed to a replay. */
 typedef void (*s_poke_fn)(uint8_t *blob_part0);
@@ -438,6 +437,61 @@ static void test_bad_blobs_refused(void **state)
     free(r);
 }
 
+/* A keyframe whose state the core could not have produced (a review's
+ * crafted input: the force PID's integrator at INT64_MAX - 10, which
+ * overflowed ctl_pid.c's i_acc + di under UBSan) is refused; the next,
+ * valid one is taken and replayed. */
+static void test_impossible_state_refused(void **state)
+{
+    (void)state;
+    sma_rawtx_t tx;
+    sma_rawtx_init(&tx, 1U);
+    sma_rawtx_restart(&tx);
+    static ctl_board_t good, bad;
+    static ctl_cfg_t cfg;
+    static ctl_params_t params;
+    ctl_params_defaults(&params);
+    int e = -1;
+    assert_int_equal(ctl_config_compile(&params, &cfg, &e), PRM_OK);
+    ctl_board_init(&good, 0U);
+    bad = good;
+    bad.ctl.force_pid.i_acc = INT64_MAX - 10;
+    assert_true(ctl_board_state_valid(&good));
+    assert_false(ctl_board_state_valid(&bad));
+    ctl_cmd_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    ctl_raw_t raw;
+    memset(&raw, 0, sizeof raw);
+    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
+    rrx_t *r = malloc(sizeof *r);
+    assert_non_null(r);
+    rrx_init(r, 1U, NULL, NULL);
+    int keys = 0;
+    for (uint32_t t = 0U; t < 200U; ++t) {
+        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        in.tick = t;
+        const int n = sma_rawtx_tick(&tx, &in, fr);
+        for (int i = 0; i < n; ++i) {
+            assert_int_equal(rrx_frame(r, &fr[i]), 0);
+        }
+        if (sma_rawtx_idle(&tx) && keys < 2 && t >= 10U) {
+            ctl_board_t *k = (keys == 0) ? &bad : &good;
+            k->ctl.tick = t + 1U; /* the state before the next tick */
+            k->sup.state = SUP_BOOT;
+            assert_int_equal(sma_rawtx_keyframe(&tx, k, &cfg, &params, 1U, &cmd), 0);
+            keys++;
+        }
+    }
+    rrx_finish(r);
+    printf("keyframes %llu received, %llu refused, %llu started from; %llu ticks\n",
+           (unsigned long long)r->stats.keys, (unsigned long long)r->stats.keys_refused,
+           (unsigned long long)r->stats.keys_loaded, (unsigned long long)r->stats.ticks);
+    assert_int_equal(r->stats.keys_refused, 1U);
+    assert_int_equal(r->stats.keys_loaded, 1U);
+    assert_true(r->stats.ticks > 100U);
+    free(r);
+}
+
 /* The part counts tests/socketcan/busload.py's bus load assumes
  * (RAW_KEY_PARTS): a parameter set 4 parts, a keyframe 10. */
 static void test_blob_parts(void **state)
@@ -493,6 +547,7 @@ int main(void)
         cmocka_unit_test(test_lost_records_resync_at_once),
         cmocka_unit_test(test_fault_and_generator),
         cmocka_unit_test(test_bad_blobs_refused),
+        cmocka_unit_test(test_impossible_state_refused),
         cmocka_unit_test(test_blob_parts),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
