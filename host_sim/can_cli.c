@@ -298,18 +298,16 @@ static void s_tare_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
 
 /* The replay stream of this tick (sma_rawtx.h): its frames, then a
  * keyframe (the state before this tick, the command of the one before)
- * when the stream has just started
- * or a second has passed since the last one; a keyframe that finds a blob
- * still going out is taken on a later tick. */
+ * when one is due; a keyframe that finds a blob still going out is taken
+ * on a later tick. This runs before the bus's frames are handled
+ * (can_cli_sink): the live values are still those of the set this tick
+ * ran (tk->cfg), which the keyframe pairs them with. */
 static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
 {
     const int on = b->st.div[SMA_STREAM_TLM_RAW] != 0U;
     if (on && !c->raw_on) {
         sma_rawtx_restart(&c->rtx); /* and a keyframe as soon as it can */
     }
-    /* This runs before the bus's frames are handled (can_cli_sink): the
-     * live values are still those of the set this tick ran (tk->cfg),
-     * which the keyframe pairs them with. */
     c->raw_on = on;
     if (on) {
         sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
@@ -317,11 +315,9 @@ static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
         const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(b->cfgbuf, &gen);
         const sma_rawtx_tick_t in = {tk->tlm->tick, tk->raw, tk->cmd, tk->cfg_gen, cfg, &b->live, gen};
         s_emit(c, tk->t_s, fr, sma_rawtx_tick(&c->rtx, &in, fr));
-        const uint32_t tick = tk->tlm->tick;
-        if (c->have_prev &&
-            (sma_rawtx_wants_key(&c->rtx) || (int32_t)(tick - c->key_tick) >= (int32_t)b->rate_hz) &&
-            sma_rawtx_keyframe(&c->rtx, &c->prev, tk->cfg, &b->live, tk->cfg_gen, &c->prev_cmd) == 0) {
-            c->key_tick = tick;
+        if (c->have_prev && sma_rawtx_key_due(&c->rtx, tk->tlm->tick, b->rate_hz) != 0) {
+            (void)sma_rawtx_keyframe(&c->rtx, &c->prev, tk->cfg, &b->live, tk->cfg_gen,
+                                     &c->prev_cmd); /* busy: tried again next tick */
         }
     }
     c->prev = *tk->board;

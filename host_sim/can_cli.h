@@ -33,14 +33,12 @@ typedef struct {
     uint16_t stream_div[SMA_STREAM__COUNT];
     uint8_t stream_given[SMA_STREAM__COUNT];
     int streams_applied;
-    /* The replay stream (TLM_RAW): its encoder, the state before the
-     * current tick (the previous tick's state after it), and when the
-     * last keyframe was taken. */
+    /* The replay stream (TLM_RAW): its encoder, and the state and command
+     * before the current tick (the previous tick's) for its keyframes. */
     sma_rawtx_t rtx;
     ctl_board_t prev;
     ctl_cmd_t prev_cmd;
     int have_prev, raw_on;
-    uint32_t key_tick;
     can_dump_t dump;
     can_sock_t sock;
     int dump_open, sock_open;

@@ -25,12 +25,12 @@ int csv_open(csv_writer_t *w, const char *path, long every)
     return 0;
 }
 
-static double s_q22(int32_t v)
+double csv_q22(int32_t v)
 {
     return (double)v / 4194304.0;
 }
 
-static double s_r(int32_t r_q16)
+double csv_r_ohm(int32_t r_q16)
 {
     return r_q16 < 0 ? NAN : (double)r_q16 / 65536.0;
 }
@@ -49,14 +49,14 @@ void csv_sink(void *ctx, const sim_tick_t *tk)
         "%.4f,%u,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
         "%.6g,%u,%.7g,%.7g,%.5g,%.5g,%.6g,%.6g,%.6g,%u,%.6g,%.6g,%.6g,%u,%u,"
         "%.6g,%.6g,%.5g,%.5g\n",
-        tk->t_s, (unsigned)m->mode, s_q22(m->f_ref_q22), s_q22(m->theta_ref_q22),
-        p->f_n[0], p->f_n[1], s_q22(m->fm_q22[0]), s_q22(m->fm_q22[1]),
-        p->f_n[0] - p->f_n[1], s_q22(m->p_q22[0]), s_q22(m->p_q22[1]),
+        tk->t_s, (unsigned)m->mode, csv_q22(m->f_ref_q22), csv_q22(m->theta_ref_q22),
+        p->f_n[0], p->f_n[1], csv_q22(m->fm_q22[0]), csv_q22(m->fm_q22[1]),
+        p->f_n[0] - p->f_n[1], csv_q22(m->p_q22[0]), csv_q22(m->p_q22[1]),
         (double)m->i_q24[0] / 16777216.0, (double)m->i_q24[1] / 16777216.0,
-        s_r(m->r_q16[0]), s_r(m->r_q16[1]), p->theta_rad * rad2deg,
-        (unsigned)m->fault, s_q22(m->fraw_q22[0]), s_q22(m->fraw_q22[1]),
-        s_q22(m->pmax_q22[0]), s_q22(m->pmax_q22[1]), s_q22(m->p_diff_q22),
-        s_q22(m->p_as_q22), s_q22(m->p_ao_q22), (unsigned)m->limits,
+        csv_r_ohm(m->r_q16[0]), csv_r_ohm(m->r_q16[1]), p->theta_rad * rad2deg,
+        (unsigned)m->fault, csv_q22(m->fraw_q22[0]), csv_q22(m->fraw_q22[1]),
+        csv_q22(m->pmax_q22[0]), csv_q22(m->pmax_q22[1]), csv_q22(m->p_diff_q22),
+        csv_q22(m->p_as_q22), csv_q22(m->p_ao_q22), (unsigned)m->limits,
         tk->slide_m * 1e3, p->r_ohm[0], p->r_ohm[1],
         (unsigned)tk->out->dac_code[0], (unsigned)tk->out->dac_code[1],
         p->temp_c[0], p->temp_c[1], p->xi[0], p->xi[1]);

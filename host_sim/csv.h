@@ -22,4 +22,10 @@ void csv_sink(void *ctx, const sim_tick_t *tk);
 /* Flush and close; returns -1 if any write failed. */
 int csv_close(csv_writer_t *w);
 
+/* The units the CSV prints the snapshot in: Q22 (N, W, deg) as a double;
+ * a Q16 resistance in ohm, NaN for "none" (-1). Also sma_sim replay's
+ * (replay_cmd.c), whose rows compare with these as text. */
+double csv_q22(int32_t v);
+double csv_r_ohm(int32_t r_q16);
+
 #endif

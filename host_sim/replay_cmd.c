@@ -2,12 +2,12 @@
 #include "replay_cmd.h"
 
 #include <errno.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "can_dump.h"
+#include "csv.h"
 #include "replay_rx.h"
 
 #define S_BAD_INPUT 2
@@ -27,16 +27,6 @@ static const char s_header[] =
     "r_l_ohm,r_r_ohm,theta_meas_deg,fault,fraw_l_n,fraw_r_n,pmax_l_w,pmax_r_w,"
     "p_diff_w,p_as_w,p_ao_w,limits,dac_l,dac_r,sup_state,faults\n";
 
-static double s_q22(int32_t v)
-{
-    return (double)v / 4194304.0;
-}
-
-static double s_r(int32_t r_q16)
-{
-    return r_q16 < 0 ? (double)NAN : (double)r_q16 / 65536.0;
-}
-
 static void s_row(void *ctx, const tlm_snapshot_t *m, const ctl_out_t *o)
 {
     s_out_t *w = ctx;
@@ -50,12 +40,12 @@ static void s_row(void *ctx, const tlm_snapshot_t *m, const ctl_out_t *o)
         "%lu,%.4f,%u,%.7g,%.7g,%.7g,%.7g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.7g,%u,%.7g,%.7g,"
         "%.5g,%.5g,%.6g,%.6g,%.6g,%u,%u,%u,%u,%lu\n",
         (unsigned long)m->tick, (double)m->tick / rate, (unsigned)m->mode,
-        s_q22(m->f_ref_q22), s_q22(m->theta_ref_q22), s_q22(m->fm_q22[0]), s_q22(m->fm_q22[1]),
-        s_q22(m->p_q22[0]), s_q22(m->p_q22[1]), (double)m->i_q24[0] / 16777216.0,
-        (double)m->i_q24[1] / 16777216.0, s_r(m->r_q16[0]), s_r(m->r_q16[1]),
-        s_q22(m->theta_q22), (unsigned)m->fault, s_q22(m->fraw_q22[0]), s_q22(m->fraw_q22[1]),
-        s_q22(m->pmax_q22[0]), s_q22(m->pmax_q22[1]), s_q22(m->p_diff_q22), s_q22(m->p_as_q22),
-        s_q22(m->p_ao_q22), (unsigned)m->limits, (unsigned)o->dac_code[0],
+        csv_q22(m->f_ref_q22), csv_q22(m->theta_ref_q22), csv_q22(m->fm_q22[0]), csv_q22(m->fm_q22[1]),
+        csv_q22(m->p_q22[0]), csv_q22(m->p_q22[1]), (double)m->i_q24[0] / 16777216.0,
+        (double)m->i_q24[1] / 16777216.0, csv_r_ohm(m->r_q16[0]), csv_r_ohm(m->r_q16[1]),
+        csv_q22(m->theta_q22), (unsigned)m->fault, csv_q22(m->fraw_q22[0]), csv_q22(m->fraw_q22[1]),
+        csv_q22(m->pmax_q22[0]), csv_q22(m->pmax_q22[1]), csv_q22(m->p_diff_q22), csv_q22(m->p_as_q22),
+        csv_q22(m->p_ao_q22), (unsigned)m->limits, (unsigned)o->dac_code[0],
         (unsigned)o->dac_code[1], (unsigned)m->sup_state, (unsigned long)m->faults);
     if (n < 0) {
         w->error = 1;

@@ -80,7 +80,6 @@ static app_tlm_t s_rec;       /* the record being handled */
 static sma_rawtx_t s_rtx;
 static ctl_board_t s_key_state;
 static uint8_t s_raw_on;
-static uint32_t s_key_tick;
 static hal_can_frame_t s_hw;
 
 /* Queued frames into the controller while it takes them, in order. */
@@ -111,11 +110,11 @@ static int s_send(const sma_frame_t *f)
     return 0;
 }
 
-/* Field by field: struct padding is not part of a command. */
+/* Field by field (struct padding is not part of a command): the replay
+ * stream's comparison, and the reference. */
 static int s_cmd_differs(const ctl_cmd_t *a, const ctl_cmd_t *b)
 {
-    return a->mode != b->mode || a->ref_q22 != b->ref_q22 || a->req != b->req ||
-           a->req_seq != b->req_seq || a->link != b->link || a->keepalive_seq != b->keepalive_seq;
+    return a->ref_q22 != b->ref_q22 || sma_rawtx_cmd_same(a, b) == 0;
 }
 
 /* The heartbeat's and status stream's board fields for one record. ISR
@@ -248,9 +247,7 @@ static void s_keyframe(void)
     const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &gen);
     const ctl_cmd_t cmd = g_app.last_rec->cmd;
     hal_irq_restore(m);
-    if (sma_rawtx_keyframe(&s_rtx, &s_key_state, cfg, &s_bus.live, gen, &cmd) == 0) {
-        s_key_tick = s_key_state.ctl.tick;
-    }
+    (void)sma_rawtx_keyframe(&s_rtx, &s_key_state, cfg, &s_bus.live, gen, &cmd); /* idle: taken */
 }
 
 /* The replay stream's frames for one drained record, and a keyframe when
@@ -278,9 +275,7 @@ static void s_raw_stream(const app_tlm_t *r)
     if (lost != 0) {
         sma_rawtx_lost(&s_rtx); /* the laptop sees a gap and waits for a keyframe */
     }
-    /* Signed: the record being drained may be older than the last
-     * keyframe's tick (the main loop lags the ISR). */
-    if (sma_rawtx_wants_key(&s_rtx) || (int32_t)(r->tlm.tick - s_key_tick) >= (int32_t)s_bus.rate_hz) {
+    if (sma_rawtx_key_due(&s_rtx, r->tlm.tick, s_bus.rate_hz) != 0) {
         s_keyframe();
     }
 }

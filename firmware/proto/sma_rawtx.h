@@ -88,6 +88,7 @@ typedef struct {
     uint32_t last_tick;   /* the last tick handed to sma_rawtx_tick */
     uint8_t have_tick;
     uint8_t want_key;     /* the laptop needs a keyframe to go on */
+    uint32_t key_tick;    /* the tick the last keyframe preceded */
 } sma_rawtx_t;
 
 void sma_rawtx_init(sma_rawtx_t *t, uint8_t node);
@@ -115,6 +116,12 @@ void sma_rawtx_params_as_run(const ctl_params_t *live, const ctl_cfg_t *cfg, ctl
 
 /* No blob is going out: a keyframe taken now would be accepted. */
 int sma_rawtx_idle(const sma_rawtx_t *t);
+
+/* A keyframe is due at this tick: one is wanted (sma_rawtx_wants_key), or
+ * rate_hz ticks (a second) have passed since the last one's tick. Signed:
+ * on the board the record being drained may be older than that tick (the
+ * main loop lags the ISR). */
+int sma_rawtx_key_due(const sma_rawtx_t *t, uint32_t tick, uint32_t rate_hz);
 
 /* The laptop cannot go on without a keyframe: the stream has just
  * started, ticks were missing (records the main loop lost), a frame of the

@@ -219,7 +219,9 @@ static void test_lossless_exact(void **state)
     assert_int_equal(s.cfgs, 2U);
     /* The virtual operator's keepalive every tick rides in the samples'
      * keepalive bit: one replay_cmd, for the first command (the operator
-     * armed during the settle time), not 5000 a second. */
+     * armed during the settle time), not 5000 a second. The bound 3 is
+     * that one with room for the parameter change's neighbourhood, four
+     * orders below the 20 000 a per-keepalive frame would make in 4 s. */
     printf("replay_cmd frames: %ld\n", s_cmd_frames);
     assert_true(s_cmd_frames <= 3);
     free(run.snap);
@@ -281,13 +283,17 @@ static void test_fault_and_generator(void **state)
         s_print(cases[k].scn, &s, &cmp);
         assert_int_equal(cmp.differ, 0);
         assert_int_equal(s.keys_mismatch, 0);
+        /* 3 s at 5 kHz = 15 000 ticks, less those before the first
+         * keyframe (8: a 4-part set, 2 ticks a part) and after a keyframe
+         * the e-stop/clear may cost (resumed within a second): > 14 000. */
         assert_true(s.ticks > 14000U);
         if (k == 0U) {
             assert_int_not_equal(run.snap[run.n - 1].tlm.fault, 0);
         }
         if (k == 1U) {
             /* the requests reached the replay as replay_cmd frames: the
-             * board went DISARMED, ESTOP, DISARMED, RUNNING */
+             * board went DISARMED, ESTOP, DISARMED, RUNNING; at least one
+             * frame per request (4) and the first command: >= 5 */
             printf("replay_cmd frames: %ld\n", s_cmd_frames);
             assert_true(s_cmd_frames >= 5);
             int seen[6] = {0};
@@ -488,6 +494,8 @@ static void test_impossible_state_refused(void **state)
            (unsigned long long)r->stats.keys_loaded, (unsigned long long)r->stats.ticks);
     assert_int_equal(r->stats.keys_refused, 1U);
     assert_int_equal(r->stats.keys_loaded, 1U);
+    /* 200 ticks less the set (8 ticks), the refused keyframe and the good
+     * one (10 parts, 2 ticks each, twice): more than 100 remain. */
     assert_true(r->stats.ticks > 100U);
     free(r);
 }

@@ -406,8 +406,10 @@ class RawStream(unittest.TestCase):
                          % ("; ".join(lines), dur, 100 * load, 100 * computed))
         self.assertLessEqual(computed, test_busload.LIMIT_FD)
         # the computed budget allows 10 command changes a second and one
-        # keyframe; what the bus carried stays inside it (and near it:
-        # tlm_raw is 98.6 % of it)
+        # keyframe; what the bus carried stays inside it (upper bound: the
+        # rate tolerance) and near it: tlm_raw alone is 98.6 % of it, so
+        # twice the rate tolerance plus 1 % of the bus (the unused command
+        # budget and keyframe parts are 0.2 %) bounds it from below
         if TIMING:
             self.assertLessEqual(load, computed * (1 + RATE_TOL))
             self.assertGreater(load, computed * (1 - 2 * RATE_TOL) - 0.01)
