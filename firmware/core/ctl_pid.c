@@ -44,9 +44,7 @@ int ctl_pid_design(ctl_pid_coef_t *c, double kp, double ti_s, double td_s,
 int ctl_pid_state_valid(const ctl_pid_state_t *s)
 {
     const int64_t i_max = INT64_C(576460752303423488); /* 2^59 */
-    const int64_t d_max = INT64_C(4294967296);        /* 2^32 */
-    return (s->i_acc >= -i_max) && (s->i_acc <= i_max) && (s->d_q22 >= -d_max) &&
-           (s->d_q22 <= d_max) && (s->primed <= 1U);
+    return (s->i_acc >= -i_max) && (s->i_acc <= i_max) && (s->primed <= 1U);
 }
 
 void ctl_pid_reset(ctl_pid_state_t *s)
@@ -72,58 +70,57 @@ void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c,
                        int32_t e_q22, int32_t ed_q22, int32_t lo_q22,
                        int32_t hi_q22, ctl_pid_out_t *out)
 {
-    /* Every rounding shift below acts on a value below 2^62 in magnitude
-     * (bounds at each line), inside q_rshift64_sym_fast's precondition: the
-     * same values as q_rshift64, without its branches (docs/firmware.md). */
-    const int32_t p = q_sat32(q_rshift64_sym_fast(
-        (int64_t)c->kp_q16 * (int64_t)e_q22, CTL_PID_KP_Q)); /* < 2^62 */
+    /* Rounding is half up (q_rshift64_fast: one 64-bit add of a constant
+     * and the shift, no sign test), 0.5 LSB at most as before; every
+     * operand's bound below keeps it inside that function's precondition
+     * (docs/firmware.md, ISR cost round 4). */
+    /* P: |kp e| < 2^31 * 2^31 = 2^62. */
+    const int32_t p = q_sat32(q_rshift64_fast((int64_t)c->kp_q16 * e_q22, CTL_PID_KP_Q));
 
     if (s->primed == 0U) {
         s->e_prev_q22 = ed_q22;
         s->primed = 1U;
     }
-    const int64_t de = (int64_t)ed_q22 - (int64_t)s->e_prev_q22;
+    /* D[n] = ad D[n-1] + kd de, held in int32 (the output's own range):
+     * |D| <= 2^31 and ad < 2^30 (Q30 < 1), |de| <= 2^31 (saturated) and
+     * kd < 2^30 (ctl_pid_design): both products below 2^61. */
+    const int32_t de = q_sub(ed_q22, s->e_prev_q22);
     s->e_prev_q22 = ed_q22;
-    /* D[n] = ad D[n-1] + kd de; both products fit in int64 (< 2^62). */
-    const int64_t d_decay = q_rshift64_sym_fast(s->d_q22 * c->ad_q30, CTL_PID_AD_Q);
-    const int64_t d_new = q_rshift64_sym_fast(de * (int64_t)c->kd_q16, CTL_PID_KD_Q);
-    /* +-2^32 in Q22 is +-1024 output units, far beyond any limit, and keeps
-     * d * ad below 2^62 on the next tick. */
-    s->d_q22 = q_clamp64(d_decay + d_new, -((int64_t)1 << 32),
-                         (int64_t)1 << 32);
+    const int32_t d = q_sat32(q_rshift64_fast((int64_t)s->d_q22 * c->ad_q30, CTL_PID_AD_Q) +
+                              q_rshift64_fast((int64_t)de * c->kd_q16, CTL_PID_KD_Q));
+    s->d_q22 = d;
 
-    /* The shifts below cannot saturate, so they are plain products (the
-     * tick's cost, docs/firmware.md): an int32 limit times 2^28 is below
-     * 2^59, and |hi - pd| <= 2^31 + 2^31 + 2^32 = 2^33 times 2^28 is below
-     * 2^61 (|p| < 2^31, |d| <= 2^32). */
-    const int64_t lo_acc = (int64_t)lo_q22 * Q_ONE(CTL_PID_KI_Q);
-    const int64_t hi_acc = (int64_t)hi_q22 * Q_ONE(CTL_PID_KI_Q);
-
-    /* Conditional integration: an increment that would push the unclipped
-     * output beyond the limit it pushes towards is cut so the output lands
-     * exactly on the limit (never further), and never undoes integral
-     * already held. i_acc is within [lo_acc, hi_acc] (|.| < 2^59, also
-     * after ctl_pid_preload) and |di| < 2^31 * 2^31: the sum cannot
-     * overflow. */
-    const int64_t di = (int64_t)c->ki_q28 * (int64_t)e_q22; /* Q50 */
-    const int64_t i_try = s->i_acc + di;
-    const int64_t pd = (int64_t)p + s->d_q22;
-    const int64_t u_try = pd + q_rshift64_sym_fast(i_try, CTL_PID_KI_Q); /* < 2^63 - 2^27 */
+    /* Conditional integration (ctl_pid.h): with room = (limit - pd) in
+     * the integrator's Q50, an increment towards hi ends at
+     * min(i + di, max(room, i)) -- the whole increment if it fits, else
+     * exactly up to the limit, and never below what was held -- and one
+     * towards lo at max(i + di, min(room, i)). The same min/max values as
+     * testing whether the output would pass the limit, without the test.
+     * |i| <= 2^59 (clamped below), |di| < 2^62, |hi - pd| < 2^33 (so
+     * room < 2^61): no sum overflows. */
+    const int64_t di = (int64_t)c->ki_q28 * e_q22;
+    const int64_t i_held = s->i_acc;
+    const int64_t i_try = i_held + di;
+    const int64_t pd = (int64_t)p + d;
     int64_t i_acc = i_try;
-    if (di > 0 && u_try > hi_q22) {
-        const int64_t i_room = (hi_q22 - pd) * Q_ONE(CTL_PID_KI_Q);
-        i_acc = q_clamp64(i_room, s->i_acc, i_try);
-    } else if (di < 0 && u_try < lo_q22) {
-        const int64_t i_room = (lo_q22 - pd) * Q_ONE(CTL_PID_KI_Q);
-        i_acc = q_clamp64(i_room, i_try, s->i_acc);
+    if (di > 0) {
+        const int64_t room = ((int64_t)hi_q22 - pd) * Q_ONE(CTL_PID_KI_Q);
+        i_acc = q_min64(i_try, q_max64(room, i_held));
+    } else if (di < 0) {
+        const int64_t room = ((int64_t)lo_q22 - pd) * Q_ONE(CTL_PID_KI_Q);
+        i_acc = q_max64(i_try, q_min64(room, i_held));
+    } else {
+        /* no increment: i_acc = i_held */
     }
-    /* Moving limits: the integral alone never exceeds what can be output. */
-    i_acc = q_clamp64(i_acc, lo_acc, hi_acc);
+    /* Moving limits: the integral alone never exceeds what can be output
+     * (an int32 limit times 2^28 is below 2^59). */
+    i_acc = q_clamp64(i_acc, (int64_t)lo_q22 * Q_ONE(CTL_PID_KI_Q),
+                      (int64_t)hi_q22 * Q_ONE(CTL_PID_KI_Q));
     s->i_acc = i_acc;
 
     /* i_acc in [lo 2^28, hi 2^28] rounds into [lo, hi]: no saturation. */
-    const int32_t i = (int32_t)q_rshift64_sym_fast(i_acc, CTL_PID_KI_Q);
-    const int64_t u = (int64_t)p + (int64_t)i + s->d_q22;
+    const int32_t i = (int32_t)q_rshift64_fast(i_acc, CTL_PID_KI_Q);
+    const int64_t u = pd + i;
     int32_t u_out;
     uint8_t sat = 0U;
     if (u >= hi_q22) {
@@ -137,7 +134,7 @@ void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c,
     }
     out->p_q22 = p;
     out->i_q22 = i;
-    out->d_q22 = q_sat32(s->d_q22);
+    out->d_q22 = d;
     out->u_q22 = u_out;
     out->saturated = sat;
 }

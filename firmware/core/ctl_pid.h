@@ -7,6 +7,9 @@
  *   I[n] = I[n-1] + Kp Ts/Ti e[n]               (if not winding up)
  *   D[n] = Tf/(Tf+Ts) D[n-1] + Kp Td/(Tf+Ts) (e[n] - e[n-1])
  *   u[n] = clamp(P + I + D, lo[n], hi[n])
+ * Each product is rounded half up to Q22 (0.5 LSB); D and the difference
+ * e[n] - e[n-1] saturate to int32 (+-512 output / input units per tick,
+ * far beyond any limit the tick sets).
  * Anti-windup (thesis 6.2.2, dynamic saturation): the integrator moves
  * the output up to a limit but not beyond it,
  * and after every tick it is clipped into [lo[n], hi[n]], so when a limit
@@ -37,7 +40,7 @@ typedef struct {
 
 typedef struct {
     int64_t i_acc;  /* integrator, Q50 output units */
-    int64_t d_q22;  /* derivative term, Q22 output units (64-bit: no clip) */
+    int32_t d_q22;  /* derivative term, Q22 output units (saturated) */
     int32_t e_prev_q22;
     uint8_t primed; /* 0 until the first sample: no derivative kick at start */
 } ctl_pid_state_t;
@@ -56,7 +59,7 @@ typedef struct {
 
 /* A state this PID could have produced: the bounds its step relies on
  * (ctl_pid.c) hold. |i_acc| <= 2^59 (it stays within int32 limits times
- * 2^28), |d_q22| <= 2^32 (clamped each step), primed 0 or 1. For a state
+ * 2^28), primed 0 or 1 (d_q22 is any int32: saturated each step). For a state
  * that did not come from ctl_pid_step (the replay's keyframes); 1 = valid. */
 int ctl_pid_state_valid(const ctl_pid_state_t *s);
 

@@ -141,6 +141,16 @@ static inline int32_t q_clamp(int32_t x, int32_t lo, int32_t hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
+static inline int64_t q_min64(int64_t a, int64_t b)
+{
+    return (a < b) ? a : b;
+}
+
+static inline int64_t q_max64(int64_t a, int64_t b)
+{
+    return (a > b) ? a : b;
+}
+
 static inline int64_t q_clamp64(int64_t x, int64_t lo, int64_t hi)
 {
     return x < lo ? lo : (x > hi ? hi : x);

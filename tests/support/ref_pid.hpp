@@ -26,15 +26,12 @@
 // Conditional integration (ctl_pid.c): an increment that would push the
 // unclipped output beyond the limit it pushes towards is cut so that the
 // output lands on the limit, and integral already held is never undone:
-//   di > 0 and pd + I + di > hi:  I' = min(I + di, max(hi - pd, I))
-//   di < 0 and pd + I + di < lo:  I' = max(I + di, min(lo - pd, I))
-//   otherwise                     I' = I + di            (pd = p + D)
-// Each branch is a min/max composition, 1-Lipschitz in the max norm of
-// (I, I + di, hi - pd), and both branches agree on the switching surface,
-// so no discrete decision has to be matched. The core tests the branch on
-// pd + rnd(I + di) (0.5 LSB off the exact test); where the reference is
-// that close to the surface both candidates lie within 0.5 LSB of each
-// other, which adds 0.5 LSB on those ticks only.
+//   di > 0:  I' = min(I + di, max(hi - pd, I))
+//   di < 0:  I' = max(I + di, min(lo - pd, I))           (pd = p + D)
+// (equal to I + di wherever the increment fits). Each is a min/max
+// composition, 1-Lipschitz in the max norm of (I, I + di, hi - pd), and
+// the core evaluates the same expression without a test, so no discrete
+// decision has to be matched.
 #ifndef REF_PID_HPP
 #define REF_PID_HPP
 
@@ -110,12 +107,13 @@ struct pid_ref {
             e_prev = ed;
             primed = true;
         }
-        const double de = ed - e_prev;
+        // ctl_pid.c saturates the difference and D to int32 (both clamps
+        // are 1-Lipschitz: the bound below carries through them).
+        const double de = std::clamp(ed - e_prev, -2147483648.0, 2147483647.0);
         e_prev = ed;
-        const double lim_d = std::ldexp(1.0, 32);
         const double d_prev = D;
         const double d_raw = g.ad * D + g.kd * de;
-        D = std::clamp(d_raw, -lim_d, lim_d);
+        D = std::clamp(d_raw, -2147483648.0, 2147483647.0);
         bD = q.ad * bD + std::fabs(q.ad - g.ad) * std::fabs(d_prev) +
              std::fabs(q.kd - g.kd) * std::fabs(de) + q.kd * bde + 0.5 +
              (q.ad != 0.0 ? 0.5 : 0.0) +
@@ -130,22 +128,25 @@ struct pid_ref {
         const double u_try = pd + i_try;
         const double b_try = bI + dbI;                // |d(I + di)|
         const double b_room = o.bp + bD + dlim;       // |d(hi - pd)|, |d(lo - pd)|
-        const double band = b_room + b_try + 0.5;     // |d(u_try - limit)|
+        const double band = b_room + b_try;           // |d(u_try - limit)|
         // Wherever the result lies, it is between I and I + di, so
         // |dI'| <= bI + |di_core| + |di| always (used when the sign of di
         // itself is uncertain).
         const double b_any = bI + 2.0 * std::fabs(di) + dbI;
         double b_new;
+        // The core evaluates min(I + di, max(room, I)) (or its mirror)
+        // without a test, the same 1-Lipschitz function of (I, I + di,
+        // room) as here: no discrete decision to match, so the near-surface
+        // case costs nothing extra (the core of ISR cost round 4 no longer
+        // tests pd + rnd(I + di) against the limit).
         o.ambiguous = false;
         if (std::fabs(di) <= dbI) {
             b_new = b_any;
-        } else if (di > 0.0 ? u_try > hi + band : u_try < lo - band) {
-            b_new = std::max(b_try, b_room);          // both cut
         } else if (di > 0.0 ? u_try <= hi - band : u_try >= lo + band) {
             b_new = b_try;                            // neither cuts
         } else {
-            b_new = std::max(b_try, b_room) + 0.5;    // near the surface
-            o.ambiguous = true;
+            b_new = std::max(b_try, b_room);          // one or both cut
+            o.ambiguous = !(di > 0.0 ? u_try > hi + band : u_try < lo - band);
         }
         b_new = std::min(b_new, b_any);
         if (di > 0.0 && u_try > hi) {

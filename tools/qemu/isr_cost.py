@@ -297,6 +297,44 @@ def profile(funcs, prof):
     return sorted(per.items(), key=lambda kv: -kv[1][1])
 
 
+def line_profile(harness, insn, prof, top):
+    """Per source line: est. cycles in the worst tick (needs a harness with
+    debug info: -g does not change the code GCC generates). Each
+    instruction of a translation block is charged its weight times the
+    block's executions; the block's last instruction takes the rest of the
+    block's cycles (its branch, taken or not)."""
+    per_addr = {}
+    for pc, (addrs, n, c) in prof.items():
+        rest = c
+        for ad in addrs[:-1]:
+            w = weight(insn[ad][0], insn[ad][1], False) * n
+            per_addr[ad] = per_addr.get(ad, 0) + w
+            rest -= w
+        per_addr[addrs[-1]] = per_addr.get(addrs[-1], 0) + rest
+    addrs = sorted(per_addr)
+    # -a -i: each address, then its inline chain innermost first; the line
+    # is named as "inlined helper line < the caller's line".
+    out = subprocess.run(["arm-none-eabi-addr2line", "-a", "-i", "-e", harness] +
+                         [f"0x{a:x}" for a in addrs],
+                         check=True, capture_output=True, text=True).stdout.splitlines()
+    chains, cur = {}, None
+    for ln in out:
+        if ln.startswith("0x"):
+            cur = int(ln, 16)
+            chains[cur] = []
+        elif cur is not None:
+            loc = ln.split(" ")[0]
+            if loc.startswith("/"):
+                loc = os.path.relpath(loc)
+            chains[cur].append(loc.replace("firmware/", ""))
+    per_line = {}
+    for ad in addrs:
+        ch = chains.get(ad) or ["?"]
+        loc = ch[0] if len(ch) == 1 else f"{ch[0]} < {ch[-1]}"
+        per_line[loc] = per_line.get(loc, 0) + per_addr[ad]
+    return sorted(per_line.items(), key=lambda kv: -kv[1])[:top]
+
+
 def main():
     p = argparse.ArgumentParser()
     for k in ("qemu", "record", "harness", "firmware", "objdump", "nm", "scenarios", "work"):
@@ -308,6 +346,9 @@ def main():
                    help="comma-separated scenarios to run (default all four)")
     p.add_argument("--profile", action="store_true",
                    help="print the worst tick of each mode by function")
+    p.add_argument("--lines", type=int, default=0,
+                   help="with --profile: also the N most expensive source lines "
+                        "(a harness built with -g)")
     a = p.parse_args()
     for k in ("record", "harness", "firmware", "scenarios", "work"):
         setattr(a, k, os.path.abspath(getattr(a, k)))  # QEMU runs in the work dir
@@ -343,6 +384,10 @@ def main():
         if funcs is not None:
             for f, (n, c) in profile(funcs, prof):
                 print(f"isr_cost:   {scn} worst tick: {f:32s} {n:5d} instructions {c:6d} est. cycles")
+            if a.lines > 0:
+                insn = disasm(a.objdump, a.harness)[0]
+                for loc, c in line_profile(a.harness, insn, prof, a.lines):
+                    print(f"isr_cost:   {scn} worst tick line: {loc:60s} {c:6d} est. cycles")
         if worst is None or mc > worst[2]:
             worst = (scn, mi, mc, mode)
     if worst is None:
