@@ -28,8 +28,9 @@ static inline int32_t ctl_cal_force(const ctl_cal_coef_t *c, unsigned ch, uint16
 /* Wire voltage: code * gain -> Q16 V. */
 static inline int32_t ctl_cal_voltage(const ctl_cal_coef_t *c, unsigned ch, uint16_t code)
 {
-    /* code < 2^16, |gain| < 2^31: product < 2^47. */
-    return q_sat32(q_rshift64_sym_fast((int64_t)code * (int64_t)c->v_gain_q32[ch], 16U));
+    /* code < 2^16 and 0 < gain <= 0.01 V/code (cal.v_*_gain's range,
+     * Q32 < 2^26): a positive product below 2^42, result below 2^26. */
+    return q_mul_pos((int32_t)code, c->v_gain_q32[ch], 16U);
 }
 
 /* Encoder: (count - zero) * 360 / cpr -> Q22 degrees. */
@@ -67,8 +68,9 @@ static inline uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22)
 /* DAC code -> the current the amplifier delivers, Q24 A. */
 static inline int32_t ctl_cal_code_current(const ctl_cal_coef_t *c, uint16_t code)
 {
-    /* code < 2^12, |A/code| < 2^31: product < 2^43. */
-    return q_sat32(q_rshift64_sym_fast((int64_t)code * (int64_t)c->a_per_code_q32, 8U));
+    /* code < 2^12 and 0 < A/code <= 2 A / 4095 (cal.dac_fs_a's range,
+     * Q32 < 2^22): a positive product below 2^34, result below 2^26. */
+    return q_mul_pos((int32_t)code, c->a_per_code_q32, 8U);
 }
 
 #endif

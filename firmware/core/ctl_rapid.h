@@ -78,8 +78,10 @@ static inline int32_t ctl_rapid_pmax(const ctl_rapid_coef_t *c, int32_t r_q16)
     if (r_q16 >= c->rramp_q16) {
         return c->phi_q22;
     }
-    /* (R - Rt) in Q16 times slope in Q22 W/ohm -> Q22 W. */
-    const int32_t ramp = q_mul(r_q16 - c->rt_q16, c->slope_q22, 16U);
+    /* (R - Rt) in Q16 times slope in Q22 W/ohm -> Q22 W. Here
+     * 0 <= R - Rt < Rramp - Rt and slope >= 0 (Plo <= Phi, Rt < Rramp:
+     * ctl_config_compile), so ramp < Phi - Plo: q_mul_pos. */
+    const int32_t ramp = q_mul_pos(r_q16 - c->rt_q16, c->slope_q22, 16U);
     return q_min(q_add(c->plo_q22, ramp), c->phi_q22);
 }
 

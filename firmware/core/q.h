@@ -114,6 +114,17 @@ static inline int32_t q_mul(int32_t a, int32_t b, unsigned sh)
     return q_sat32(sh == 0U ? p : q_rshift64_sym_fast(p, sh));
 }
 
+/* q_mul's value for a >= 0, b >= 0 with a b < 2^62 and a result below
+ * 2^31, which the caller proves from its formats (sh in 1..31): for a
+ * non-negative product ties away from zero is half up, and nothing needs
+ * saturating, so this is one UMULL, one 64-bit add and the shift
+ * (docs/firmware.md, ISR cost round 4). */
+static inline int32_t q_mul_pos(int32_t a, int32_t b, unsigned sh)
+{
+    const uint64_t p = (uint64_t)(uint32_t)a * (uint64_t)(uint32_t)b;
+    return (int32_t)((p + ((uint64_t)1 << (sh - 1U))) >> sh);
+}
+
 /* 64-bit saturating add, for accumulators. */
 static inline int64_t q_add64(int64_t a, int64_t b)
 {
