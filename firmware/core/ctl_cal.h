@@ -19,10 +19,13 @@
 static inline int32_t ctl_cal_force(const ctl_cal_coef_t *c, unsigned ch, uint16_t code)
 {
     const int64_t d = (int64_t)code - (int64_t)c->lc_off[ch];
-    /* |d| < 2^17, |gain| < 2^31: product < 2^48; Q38 -> Q22. The bounds
+    /* |d| <= 65535 (code and offset are both in [0, 65535], the offset by
+     * cal.lc_*_offset's range) and |gain| < 2^31 (it fits Q38:
+     * ctl_config_compile): |product| <= 2^47 - 2^31 - 65535, so the rounded
+     * Q22 value is below 2^31 - 2^15 and needs no saturation. The bounds
      * here and below keep every product inside q_rshift64_sym_fast's
      * precondition (q_rshift64's values, branch-free). */
-    return q_sat32(q_rshift64_sym_fast(d * (int64_t)c->lc_gain_q38[ch], 16U));
+    return (int32_t)q_rshift64_sym_fast(d * (int64_t)c->lc_gain_q38[ch], 16U);
 }
 
 /* Wire voltage: code * gain -> Q16 V. */
@@ -59,8 +62,9 @@ static inline uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22)
      * / Rnom. Below full scale code^2 < 4095^2 < 2^24, so code^2 in Q8
      * fits 32 bits and a 32-bit square root gives the code in Q4:
      * P (Q22) * C (Q16) = Q38, >> 30 -> Q8; P_fs * C = 4095^2 * 2^38 < 2^63. */
+    /* A positive product: half up is ties away from zero. */
     const uint32_t code2_q8 =
-        (uint32_t)q_rshift64_sym_fast((int64_t)p_q22 * c->code2_per_w_q16, 30U);
+        (uint32_t)q_rshift64_fast((int64_t)p_q22 * c->code2_per_w_q16, 30U);
     const uint32_t code_q4 = q_isqrt32(code2_q8);
     return (uint16_t)q_min((int32_t)((code_q4 + 8U) >> 4), 4095);
 }
