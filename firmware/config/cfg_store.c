@@ -94,7 +94,9 @@ cfg_status_t cfg_write_record(const cfg_store_t *st, int slot, uint16_t layout,
     if (count > CFG_MAX_PAIRS) {
         return CFG_E_INVALID;
     }
-    uint32_t vbits[CFG_MAX_PAIRS] = {0};
+    /* Main loop only (never the ISR): the 1 KiB image is kept off the
+     * 4 KiB stack (docs/firmware.md, Reports: stack). */
+    static uint32_t vbits[CFG_MAX_PAIRS];
     for (uint16_t k = 0U; k < count; ++k) {
         vbits[k] = s_f2u(values[k]);
     }
@@ -208,9 +210,8 @@ static int s_decode(const s_record_t *r, ctl_params_t *p, cfg_info_t *info,
     for (int i = 0; i < (int)CTL_P_COUNT; ++i) {
         defaulted = (uint16_t)(defaulted + (seen[i] == 0U ? 1U : 0U));
     }
-    ctl_cfg_t scratch;
     int bad = -1;
-    if (ctl_config_compile(&q, &scratch, &bad) != PRM_OK) {
+    if (ctl_config_compile(&q, NULL, &bad) != PRM_OK) { /* validate only */
         strncpy(why, "stored set fails validation; refused", whylen - 1U);
         return -1;
     }
@@ -248,9 +249,8 @@ cfg_status_t cfg_load(const cfg_store_t *st, ctl_params_t *p, cfg_info_t *info)
 
 cfg_status_t cfg_save(const cfg_store_t *st, const ctl_params_t *p, cfg_info_t *info)
 {
-    ctl_cfg_t scratch;
     int bad = -1;
-    if (ctl_config_compile(p, &scratch, &bad) != PRM_OK) {
+    if (ctl_config_compile(p, NULL, &bad) != PRM_OK) { /* validate only */
         return CFG_E_INVALID;
     }
     uint32_t hashes[CTL_P_COUNT];
