@@ -21,11 +21,16 @@ int ctl_board_state_valid(const ctl_board_t *b)
 void isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                   const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm)
 {
-    ctl_cmd_t c = *cmd;
-    if (b->allowed == 0U) {
+    /* The law runs the command as it is while the supervisor allows
+     * output, else a copy with the mode off: the copy (16 bytes) is made
+     * only on the ticks that heat nothing (docs/firmware.md, ISR cost). */
+    if (b->allowed != 0U) {
+        ctl_step(&b->ctl, cfg, cmd, raw, out, tlm);
+    } else {
+        ctl_cmd_t c = *cmd;
         c.mode = (uint8_t)CTL_MODE_OFF;
+        ctl_step(&b->ctl, cfg, &c, raw, out, tlm);
     }
-    ctl_step(&b->ctl, cfg, &c, raw, out, tlm);
 
     /* The supervisor reads this tick's data where it lies (no copy). */
     const sup_in_t in = {raw, cmd, tlm, b->p_prev_q22, b->dac_prev};
