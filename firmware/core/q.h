@@ -121,8 +121,11 @@ static inline int32_t q_mul(int32_t a, int32_t b, unsigned sh)
  * (docs/firmware.md, ISR cost round 4). */
 static inline int32_t q_mul_pos(int32_t a, int32_t b, unsigned sh)
 {
-    const uint64_t p = (uint64_t)(uint32_t)a * (uint64_t)(uint32_t)b;
-    return (int32_t)((p + ((uint64_t)1 << (sh - 1U))) >> sh);
+    const uint64_t ua = (uint32_t)a;
+    const uint64_t ub = (uint32_t)b;
+    const uint64_t one = (uint64_t)1 << sh;
+    const uint64_t r = ((ua * ub) + (one >> 1U)) >> sh;
+    return (int32_t)r;
 }
 
 /* 64-bit saturating add, for accumulators. */

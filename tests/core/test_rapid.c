@@ -214,6 +214,179 @@ static void test_resistance_fast_division(void **state)
                      q_div_round((int64_t)tq(3.0, 16) * ((int64_t)1 << 24), 1 << 24));
 }
 
+/* ctl_rapid_recip, the reciprocal behind the tick's R = V / I: for every
+ * divisor d in [2^23, 2^24), x = 2^32 + m satisfies 0 < 2^56 / d - x < 1.15
+ * (the bound derived in ctl_rapid.h; the caller needs < 2). In integers:
+ * 0 < 2^56 - d x < 1.15 d. d x < 2^57, so it fits uint64. */
+static void test_resistance_recip_every_divisor(void **state)
+{
+    (void)state;
+    uint64_t worst = 0U; /* max (2^56 - d x) * 2^20 / d, for the message */
+    for (uint32_t d = 1U << 23; d < (1U << 24); ++d) {
+        const uint32_t m = ctl_rapid_recip(d);
+        const uint64_t dx = ((uint64_t)d << 32) + ((uint64_t)d * m);
+        if (dx >= ((uint64_t)1 << 56)) {
+            print_error("d=%u: x = 2^32 + %u >= 2^56 / d\n", (unsigned)d, (unsigned)m);
+            fail();
+        }
+        const uint64_t err = ((uint64_t)1 << 56) - dx;
+        if ((err * 20U) >= ((uint64_t)d * 23U)) {
+            print_error("d=%u: 2^56/d - x = %.4f >= 1.15\n", (unsigned)d, (double)err / d);
+            fail();
+        }
+        const uint64_t e = (err << 20) / d;
+        worst = (e > worst) ? e : worst;
+    }
+    print_message("ctl_rapid_recip: max 2^56/d - x = %.4f\n", (double)worst / 1048576.0);
+}
+
+/* One (V, I) against q_div_round; counts the calls for the message. */
+static unsigned long s_n_checked;
+
+static void s_check_r(const ctl_rapid_coef_t *c, int64_t v64, int32_t i)
+{
+    if ((v64 < 0) || (v64 > INT32_MAX)) {
+        return;
+    }
+    const int32_t v = (int32_t)v64;
+    const int32_t want = q_div_round((int64_t)v * ((int64_t)1 << 24), i);
+    const int32_t got = ctl_rapid_resistance(c, v, i);
+    ++s_n_checked;
+    if (got != want) {
+        print_error("ctl_rapid_resistance(v=%d, i=%d) = %d, q_div_round %d\n", (int)v, (int)i,
+                    (int)got, (int)want);
+        fail();
+    }
+}
+
+/* V just below and just above a tie for I: V 2^24 mod I nearest I / 2 from
+ * either side. An exact tie (2 V 2^24 = (2k + 1) I) is impossible for
+ * I < 2^24 (I has at most 23 factors of 2, V 2^25 at least 25), so these
+ * are the closest cases to one. With I = 2^t o (o odd, o > 1) the
+ * remainders are 2^t j for j = (o - 1)/2 and (o + 1)/2: V 2^(24-t) = j
+ * mod o, V = j 2^-(24-t) mod o, then V plus multiples of o: the smallest
+ * and the largest below 128 I (the saturation edge). */
+static void s_check_near_ties(const ctl_rapid_coef_t *c, int32_t i)
+{
+    unsigned t = 0U;
+    uint32_t o = (uint32_t)i;
+    while ((o & 1U) == 0U) {
+        o >>= 1;
+        ++t;
+    }
+    if (o == 1U) {
+        return; /* a power of two divides V 2^24: remainder 0 */
+    }
+    for (uint32_t j = (o - 1U) / 2U; j <= (o + 1U) / 2U; ++j) {
+        uint32_t x = j; /* x = j 2^-(24 - t) mod o, halving mod o */
+        for (unsigned k = t; k < 24U; ++k) {
+            x = ((x & 1U) == 0U) ? (x >> 1) : (uint32_t)(((uint64_t)x + o) >> 1);
+        }
+        const int64_t lim = (int64_t)128 * i; /* first saturated V */
+        const int64_t vs[] = {x, x + (int64_t)o, x + (lim - 1 - x) / (int64_t)o * (int64_t)o};
+        for (size_t n = 0; n < sizeof vs / sizeof vs[0]; ++n) {
+            const int64_t rem = (vs[n] * ((int64_t)1 << 24)) % i;
+            assert_int_equal(rem, (int64_t)j << t); /* the construction */
+            s_check_r(c, vs[n], i);
+        }
+    }
+}
+
+/* Every V class for one I: 0 and small, around I, the saturation edge
+ * 128 I (R crosses 2^31 there), INT32_MAX, near ties, two random V. */
+static void s_check_i(const ctl_rapid_coef_t *c, int32_t i, uint64_t *seed)
+{
+    const int64_t lim = (int64_t)128 * i;
+    const int64_t vs[] = {0, 1, 2, (int64_t)i - 1, i, (int64_t)i + 1, (int64_t)127 * i,
+                          lim - 2, lim - 1, lim, lim + 1, INT32_MAX};
+    for (size_t n = 0; n < sizeof vs / sizeof vs[0]; ++n) {
+        s_check_r(c, vs[n], i);
+    }
+    s_check_near_ties(c, i);
+    const uint64_t top = (lim < INT32_MAX) ? (uint64_t)lim : (uint64_t)INT32_MAX;
+    s_check_r(c, (int64_t)(tu_rand(seed) % top), i);
+    s_check_r(c, (int64_t)(tu_rand(seed) % top), i);
+}
+
+/* The reciprocal path of ctl_rapid_resistance against q_div_round: every
+ * I up to 4096, then I up to 2^24 with a stride of 37 (from below i_trust), all
+ * powers of two and +-1 around them (2^24 and above take the slow path),
+ * the seed table's bucket edges (d = (256 + j) 2^15 + {-1, 0, 1}) at
+ * several scales of I; and 3 million random pairs (V over [0, 128 I) and
+ * over the whole int32 range, I log-uniform in [1, 2^25)). i_trust 1. */
+static void test_resistance_reciprocal(void **state)
+{
+    (void)state;
+    ctl_rapid_coef_t c = s_coef();
+    c.i_trust_q24 = 1;
+    uint64_t seed = 0x0123456789abcdefULL;
+    s_n_checked = 0U;
+    for (int32_t i = 1; i <= 4096; ++i) {
+        s_check_i(&c, i, &seed);
+    }
+    for (int32_t i = 4097; i < 0x01000000; i += 37) {
+        s_check_i(&c, i, &seed);
+    }
+    for (unsigned k = 0U; k <= 25U; ++k) {
+        const int32_t p = (int32_t)1 << k;
+        s_check_i(&c, p, &seed);
+        s_check_i(&c, p + 1, &seed);
+        if (p > 1) {
+            s_check_i(&c, p - 1, &seed);
+        }
+    }
+    for (unsigned k = 0U; k <= 15U; k += 5U) {
+        for (int32_t j = 0; j <= 256; ++j) {
+            const int32_t e = (256 + j) << (15U - k);
+            s_check_i(&c, e - 1, &seed);
+            s_check_i(&c, e, &seed);
+            s_check_i(&c, e + 1, &seed);
+        }
+    }
+    const unsigned long structured = s_n_checked;
+    for (int n = 0; n < 3000000; ++n) {
+        const uint64_t a = tu_rand(&seed);
+        const int32_t i = 1 + (int32_t)((a >> 39) >> (a % 25U)); /* [1, 2^25) */
+        const uint64_t b = tu_rand(&seed);
+        int64_t v;
+        if ((b & 1U) != 0U) {
+            v = (int64_t)((b >> 1) % ((uint64_t)128 * (uint64_t)i));
+        } else {
+            v = (int64_t)(int32_t)(uint32_t)(b >> 32);
+        }
+        if (v < 0) {
+            const int32_t want = q_div_round(v * ((int64_t)1 << 24), i);
+            assert_int_equal(ctl_rapid_resistance(&c, (int32_t)v, i), want);
+        } else {
+            s_check_r(&c, v, i);
+        }
+    }
+    print_message("ctl_rapid_resistance: %lu structured + 3000000 random pairs equal to q_div_round\n",
+                  structured);
+}
+
+/* The slow path alone is q_div_round for any input, including the fast
+ * path's range (it is correct on its own, not only where it is called). */
+static void test_resistance_slow(void **state)
+{
+    (void)state;
+    const int32_t is[] = {INT32_MIN, -0x01000000, -1, 0, 1, 3, 0x7FFF, 0xFFFFFF, 0x01000000,
+                          0x01000001, INT32_MAX};
+    const int32_t vs[] = {INT32_MIN, -1, 0, 1, 0x10000, 0x7FFFFF, 0x7FFFFFFF};
+    for (size_t b = 0; b < sizeof is / sizeof is[0]; ++b) {
+        for (size_t a = 0; a < sizeof vs / sizeof vs[0]; ++a) {
+            const int32_t want = q_div_round((int64_t)vs[a] * ((int64_t)1 << 24), is[b]);
+            assert_int_equal(ctl_rapid_resistance_slow(vs[a], is[b]), want);
+            if ((is[b] > 0) && (is[b] < 0x00800000)) {
+                const int32_t v = 128 * is[b];
+                assert_int_equal(ctl_rapid_resistance_slow(v - 1, is[b]),
+                                 q_div_round((int64_t)(v - 1) * ((int64_t)1 << 24), is[b]));
+                assert_int_equal(ctl_rapid_resistance_slow(v, is[b]), INT32_MAX);
+            }
+        }
+    }
+}
+
 static void test_design_rejects(void **state)
 {
     (void)state;
@@ -260,6 +433,9 @@ int main(void)
         cmocka_unit_test(test_implausible_r_gives_plo),
         cmocka_unit_test(test_resistance_accuracy),
         cmocka_unit_test(test_resistance_fast_division),
+        cmocka_unit_test(test_resistance_recip_every_divisor),
+        cmocka_unit_test(test_resistance_reciprocal),
+        cmocka_unit_test(test_resistance_slow),
         cmocka_unit_test(test_design_rejects),
         cmocka_unit_test(test_design_steep_ramp),
     };
