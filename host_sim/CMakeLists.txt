@@ -32,7 +32,8 @@ add_library(sma_proto STATIC ${SMA_PROTO_SRC})
 target_include_directories(sma_proto PUBLIC ${CMAKE_SOURCE_DIR}/firmware/proto)
 target_link_libraries(sma_proto PUBLIC sma_core)
 target_compile_options(sma_proto PRIVATE ${SMA_WARNINGS})
-target_sources(sma_simlib PRIVATE can_dump.c can_sock.c can_cli.c replay_rx.c replay_cmd.c)
+target_sources(sma_simlib PRIVATE can_dump.c can_sock.c can_cli.c replay_rx.c replay_cmd.c
+  ${CMAKE_SOURCE_DIR}/firmware/config/cal_tare_bus.c) # TARE as the firmware takes it
 target_link_libraries(sma_simlib PUBLIC sma_proto)
 
 # The board's configuration store (issue 8): the firmware's store and

@@ -8,11 +8,9 @@
 #include <string.h>
 
 #include "cal_proc.h"
+#include "cal_tare_bus.h"
 #include "sup_supervisor.h"
 
-/* TARE's spread limit, codes: the same as sma_sim calibrate's default
- * (calibrate.c tare_std_codes, 10 codes = 2.7 mN of noise). */
-#define S_TARE_STD_CODES 10.0
 
 int can_cli_opt(can_cli_t *c, const char *a, const char *v)
 {
@@ -250,49 +248,21 @@ static void s_store_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
     }
 }
 
-/* TARE, as the firmware's main loop does it (firmware/app/main.c): refused
- * while armed or running (the wires may pull), else the load-cell codes of
- * SMA_TARE_TICKS ticks, cal_tare on each cell, the result published through
- * the configuration double buffer; the ACK only then, with the reason if
- * refused. */
+/* TARE with the firmware's own steps (cal_tare_bus.c); a refused sample
+ * set is also told on stderr, with the limits it missed. */
 static void s_tare_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
 {
     sma_frame_t out;
-    const uint8_t st = tk->tlm->sup_state;
-    if (st == SUP_ARMED || st == SUP_RUNNING) {
-        c->tare.n = 0U;
-        sma_board_answer_tare(b, (uint8_t)SMA_PROTO_ERR_STATE, 0U, &out);
-        s_emit(c, tk->t_s, &out, 1);
-        return;
-    }
     const uint16_t lc[2] = {tk->raw->lc_code[0], tk->raw->lc_code[1]};
-    if (sma_board_tare_feed(b, &c->tare, lc) == 0) {
+    cal_tare_refusal_t why;
+    if (cal_tare_bus_step(b, &c->tare, tk->tlm->sup_state, lc, &out, &why) == 0) {
         return;
     }
-    ctl_params_t p = b->live;
-    uint16_t detail = 0U;
-    uint8_t err = (uint8_t)SMA_PROTO_ERR_OK;
-    for (unsigned ch = 0U; ch < 2U && err == (uint8_t)SMA_PROTO_ERR_OK; ++ch) {
-        cal_stats_t cs;
-        const cal_err_t e = cal_tare(&p, ch, c->tare.code[ch], SMA_TARE_TICKS, S_TARE_STD_CODES, &cs);
-        if (e != CAL_OK) {
-            fprintf(stderr, "sma_sim: tare refused: load cell %u: mean %.1f code, std %.2f code "
-                    "(limits: within %.0f of %.0f, std <= %g)\n", ch, cs.mean, cs.std,
-                    CAL_TARE_MAX_DEV_CODES, CAL_LC_MID_CODE, S_TARE_STD_CODES);
-            err = (uint8_t)SMA_PROTO_ERR_RANGE;
-            detail = (uint16_t)(((unsigned)e << 8) | ch);
-        }
+    if (why.valid != 0U) {
+        fprintf(stderr, "sma_sim: tare refused: load cell %u: mean %.1f code, std %.2f code "
+                "(limits: within %.0f of %.0f, std <= %g)\n", why.ch, why.st.mean, why.st.std,
+                CAL_TARE_MAX_DEV_CODES, CAL_LC_MID_CODE, CAL_TARE_BUS_STD_CODES);
     }
-    int bad = -1;
-    if (err == (uint8_t)SMA_PROTO_ERR_OK && ctl_cfgbuf_apply(b->cfgbuf, &p, &bad) != PRM_OK) {
-        err = (uint8_t)SMA_PROTO_ERR_RANGE;
-        detail = (uint16_t)(bad >= 0 ? bad : 0xffff);
-    }
-    if (err == (uint8_t)SMA_PROTO_ERR_OK) {
-        b->live = p;
-    }
-    c->tare.n = 0U;
-    sma_board_answer_tare(b, err, detail, &out);
     s_emit(c, tk->t_s, &out, 1);
 }
 

@@ -23,7 +23,8 @@ target_compile_options(sma_app PRIVATE ${SMA_WARNINGS})
 target_compile_definitions(sma_app PRIVATE SMA_BOARD_STM32G4)
 
 add_executable(smadrive main.c app_isr_stm32.c ${SMA_HAL_DIR}/startup.c
-  ${CMAKE_SOURCE_DIR}/firmware/config/cfg_store.c ${CMAKE_SOURCE_DIR}/firmware/config/cal_proc.c)
+  ${CMAKE_SOURCE_DIR}/firmware/config/cfg_store.c ${CMAKE_SOURCE_DIR}/firmware/config/cal_proc.c
+  ${CMAKE_SOURCE_DIR}/firmware/config/cal_tare_bus.c)
 target_include_directories(smadrive PRIVATE ${CMAKE_SOURCE_DIR}/firmware/config)
 set_target_properties(smadrive PROPERTIES SUFFIX ".elf")
 target_link_libraries(smadrive PRIVATE sma_app sma_hal_stm32g4 sma_core m)

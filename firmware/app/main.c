@@ -28,6 +28,7 @@
 
 #include "app_tick.h"
 #include "cal_proc.h"
+#include "cal_tare_bus.h"
 #include "cfg_store.h"
 #include "ctl_params.h"
 #include "hal_adc.h"
@@ -46,9 +47,6 @@
 #define APP_WDG_MS 50U
 #define APP_CAN_NODE 1U  /* node id of this board (docs/protocol.md: 0..31) */
 #define RCC_CSR_IWDGRSTF_BIT (1UL << 29) /* RM0440 7.4.29 RCC_CSR */
-/* TARE's spread limit, codes: sma_sim calibrate's default (10 codes =
- * 2.7 mN of load-cell noise), so the bench and the bus accept alike. */
-#define APP_TARE_STD_CODES 10.0
 
 static ctl_params_t s_params;
 static hal_can_mode_t s_can_mode = HAL_CAN_FD_1M_5M;
@@ -192,44 +190,12 @@ static void s_store_work(uint8_t sup_state)
     }
 }
 
-/* TARE over the bus: refused while armed or running (the wires may pull),
- * else the codes of SMA_TARE_TICKS ticks, cal_tare on each cell, the result
- * published through the configuration double buffer, then the ACK (with
- * the reason when refused). */
+/* TARE over the bus (cal_tare_bus.c, shared with host_sim). */
 static void s_tare_work(const app_tlm_t *r)
 {
-    sma_frame_t *const out = &s_out;
-    if (r->tlm.sup_state == (uint8_t)SUP_ARMED || r->tlm.sup_state == (uint8_t)SUP_RUNNING) {
-        s_tare.n = 0U;
-        sma_board_answer_tare(&s_bus, (uint8_t)SMA_PROTO_ERR_STATE, 0U, out);
-        s_send(out);
-        return;
+    if (cal_tare_bus_step(&s_bus, &s_tare, r->tlm.sup_state, r->raw.lc_code, &s_out, NULL) != 0) {
+        s_send(&s_out);
     }
-    if (sma_board_tare_feed(&s_bus, &s_tare, r->raw.lc_code) == 0) {
-        return;
-    }
-    ctl_params_t p = s_bus.live;
-    uint8_t err = (uint8_t)SMA_PROTO_ERR_OK;
-    uint16_t detail = 0U;
-    for (unsigned ch = 0U; ch < 2U && err == (uint8_t)SMA_PROTO_ERR_OK; ++ch) {
-        cal_stats_t st;
-        const cal_err_t e = cal_tare(&p, ch, s_tare.code[ch], SMA_TARE_TICKS, APP_TARE_STD_CODES, &st);
-        if (e != CAL_OK) {
-            err = (uint8_t)SMA_PROTO_ERR_RANGE;
-            detail = (uint16_t)(((unsigned)e << 8) | ch);
-        }
-    }
-    int bad = -1;
-    if (err == (uint8_t)SMA_PROTO_ERR_OK && ctl_cfgbuf_apply(&g_app.cfg, &p, &bad) != PRM_OK) {
-        err = (uint8_t)SMA_PROTO_ERR_RANGE;
-        detail = (uint16_t)(bad >= 0 ? bad : 0xffff);
-    }
-    if (err == (uint8_t)SMA_PROTO_ERR_OK) {
-        s_bus.live = p;
-    }
-    s_tare.n = 0U;
-    sma_board_answer_tare(&s_bus, err, detail, out);
-    s_send(out);
 }
 
 /* A keyframe: between two ticks (the interrupt masked for the copy, about

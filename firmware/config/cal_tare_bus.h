@@ -1,0 +1,36 @@
+/* TARE over the bus, the main loop's part: one call per telemetry record
+ * while a TARE is pending (sma_board.h). The firmware's main loop
+ * (firmware/app/main.c) and host_sim's bus front end (host_sim/can_cli.c)
+ * both call this, so the simulated board takes and answers a TARE with the
+ * very same steps as the real one.
+ */
+#ifndef CAL_TARE_BUS_H
+#define CAL_TARE_BUS_H
+
+#include <stdint.h>
+
+#include "cal_proc.h"
+#include "sma_board.h"
+
+/* Noise limit of a tare's samples: 10 codes = 2.7 mN at the reference
+ * board's 18 N / 2^16 (calibrate.c's tare_std_codes). */
+#define CAL_TARE_BUS_STD_CODES 10.0
+
+/* Why a sample set was refused, for a log line (the ACK carries the code). */
+typedef struct {
+    uint8_t valid;     /* 1: cal_tare refused cell ch */
+    unsigned ch;
+    cal_err_t err;
+    cal_stats_t st;
+} cal_tare_refusal_t;
+
+/* Refused (STATE) while armed or running: the wires may pull. Else the
+ * record's load-cell codes are collected (sma_board_tare_feed) until
+ * SMA_TARE_TICKS are in, cal_tare runs on each cell, the new offsets are
+ * published through b->cfgbuf and only then become b->live. Returns 1
+ * with the ACK in *out (err OK, STATE or RANGE with the detail of
+ * sma_board_answer_tare), 0 while still collecting. why may be NULL. */
+int cal_tare_bus_step(sma_board_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
+                      const uint16_t lc[2], sma_frame_t *out, cal_tare_refusal_t *why);
+
+#endif
