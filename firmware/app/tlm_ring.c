@@ -34,21 +34,3 @@ int tlm_ring_take(tlm_ring_t *r, app_tlm_t *rec)
     return 1;
 }
 
-app_tlm_t *isr_tlm_ring_claim(tlm_ring_t *r)
-{
-    const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
-    const unsigned t = atomic_load_explicit(&r->tail, memory_order_acquire);
-    if (h - t >= TLM_RING_LEN) {
-        r->dropped++;
-        return NULL;
-    }
-    app_tlm_t *slot = &r->rec[h % TLM_RING_LEN];
-    slot->dropped = r->dropped;
-    return slot;
-}
-
-void isr_tlm_ring_commit(tlm_ring_t *r)
-{
-    const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
-    atomic_store_explicit(&r->head, h + 1U, memory_order_release);
-}

@@ -38,9 +38,26 @@ void tlm_ring_init(tlm_ring_t *r);
 /* Producer (ISR): 1 if posted, 0 if dropped. */
 int isr_tlm_ring_post(tlm_ring_t *r, const app_tlm_t *rec);
 /* Producer, without a copy: the slot to fill in place (NULL if the ring is
- * full; the drop is counted), then commit it. */
-app_tlm_t *isr_tlm_ring_claim(tlm_ring_t *r);
-void isr_tlm_ring_commit(tlm_ring_t *r);
+ * full; the drop is counted), then commit it. Inline: two calls a tick
+ * that cost more than their bodies (docs/firmware.md, ISR cost round 4). */
+static inline app_tlm_t *isr_tlm_ring_claim(tlm_ring_t *r)
+{
+    const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
+    const unsigned t = atomic_load_explicit(&r->tail, memory_order_acquire);
+    if ((h - t) >= TLM_RING_LEN) {
+        r->dropped++;
+        return NULL;
+    }
+    app_tlm_t *slot = &r->rec[h % TLM_RING_LEN];
+    slot->dropped = r->dropped;
+    return slot;
+}
+
+static inline void isr_tlm_ring_commit(tlm_ring_t *r)
+{
+    const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
+    atomic_store_explicit(&r->head, h + 1U, memory_order_release);
+}
 /* Consumer (main loop): 1 if a record was copied out, 0 if empty. */
 int tlm_ring_take(tlm_ring_t *r, app_tlm_t *rec);
 

@@ -47,14 +47,3 @@ prm_err_t ctl_cfgbuf_apply(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key)
     return e;
 }
 
-const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b)
-{
-    return &b->slot[atomic_load_explicit(&b->active, memory_order_acquire)];
-}
-
-const ctl_cfg_t *isr_ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint32_t *gen)
-{
-    const unsigned i = atomic_load_explicit(&b->active, memory_order_acquire);
-    *gen = b->slot_gen[i];
-    return &b->slot[i];
-}

@@ -35,12 +35,21 @@ prm_err_t ctl_cfgbuf_init(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key);
  * but the published set keeps the rate the ISR runs at. */
 prm_err_t ctl_cfgbuf_apply(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key);
 
-/* ISR, once per tick: the configuration to use for this tick. */
-const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b);
+/* ISR, once per tick: the configuration to use for this tick (inline: a
+ * call costs more than the body, docs/firmware.md ISR cost round 4). */
+static inline const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b)
+{
+    return &b->slot[atomic_load_explicit(&b->active, memory_order_acquire)];
+}
 
 /* The same, with the generation of that very set (one load of the index:
  * a publish between two separate reads would pair a set with another's
  * generation; the replay stream relies on the pair, sma_rawtx.h). */
-const ctl_cfg_t *isr_ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint32_t *gen);
+static inline const ctl_cfg_t *isr_ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint32_t *gen)
+{
+    const unsigned i = atomic_load_explicit(&b->active, memory_order_acquire);
+    *gen = b->slot_gen[i];
+    return &b->slot[i];
+}
 
 #endif

@@ -18,11 +18,6 @@ void ctl_init(ctl_state_t *s)
     ctl_pid_reset(&s->pos_pid);
 }
 
-void ctl_clear_fault(ctl_state_t *s)
-{
-    s->fault = CTL_FAULT_NONE;
-}
-
 void ctl_cut_output(ctl_state_t *s, ctl_out_t *out, tlm_snapshot_t *tlm)
 {
     out->dac_code[0] = 0U;
@@ -204,6 +199,11 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
         s_mode_change(s, cfg, mode, tlm);
     }
     s_power_pair_t p = {0, 0};
+    /* Both differential modes end in the one call of s_diff_force below
+     * (one call site: GCC inlines it, docs/firmware.md ISR cost round 4). */
+    uint8_t diff = 0U;
+    int32_t diff_ref_q22 = 0;
+    int32_t diff_dw_q16 = 0;
     switch (mode) {
     case CTL_MODE_SINGLE: {
         ctl_pid_out_t po;
@@ -222,7 +222,9 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     }
     case CTL_MODE_DIFF:
         tlm->f_ref_q22 = cmd->ref_q22;
-        p = s_diff_force(s, cfg, cmd->ref_q22, cfg->force_dw_q16, tlm);
+        diff = 1U;
+        diff_ref_q22 = cmd->ref_q22;
+        diff_dw_q16 = cfg->force_dw_q16;
         break;
     case CTL_MODE_POS: {
         /* Outer loop (fig. 7.3): angle error in degrees -> differential
@@ -245,7 +247,9 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
         s->pos_ref_q22 = q_sat32((int64_t)s->pos_ref_q22 +
                                  q_rshift64_sym_fast(dref * cfg->pos_ref_alpha_q30, 30U));
         tlm->f_ref_q22 = s->pos_ref_q22;
-        p = s_diff_force(s, cfg, s->pos_ref_q22, cfg->pos_force_dw_q16, tlm);
+        diff = 1U;
+        diff_ref_q22 = s->pos_ref_q22;
+        diff_dw_q16 = cfg->pos_force_dw_q16;
         break;
     }
     case CTL_MODE_OPENLOOP:
@@ -253,6 +257,9 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
         break;
     default:
         break;
+    }
+    if (diff != 0U) {
+        p = s_diff_force(s, cfg, diff_ref_q22, diff_dw_q16, tlm);
     }
 
     /* 5. Power -> current -> DAC code. The current actually delivered is

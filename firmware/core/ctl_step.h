@@ -55,7 +55,10 @@ typedef struct {
 void ctl_init(ctl_state_t *s);
 
 /* Clear a latched fault (the caller checks the cause has gone). */
-void ctl_clear_fault(ctl_state_t *s);
+static inline void ctl_clear_fault(ctl_state_t *s)
+{
+    s->fault = CTL_FAULT_NONE;
+}
 
 /* The control law for one tick. Its own 9 N trip (fault latched in s) is a
  * last line of defence under the supervisor (ctl_tick.h), which the

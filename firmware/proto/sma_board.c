@@ -211,14 +211,6 @@ void sma_board_pre_tick(sma_board_t *b)
     memmove(&b->req_q[0], &b->req_q[1], b->req_n);
 }
 
-uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
-{
-    uint8_t pt = 0U;
-    const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
-    const uint8_t sweep = isr_ctl_sweep_step(&b->sweep, ref_q22, &pt);
-    return ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
-}
-
 void sma_board_answer_save(sma_board_t *b, uint8_t err, sma_frame_t *out)
 {
     sma_param_rsp_msg_t rsp;

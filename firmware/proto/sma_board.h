@@ -97,8 +97,16 @@ void sma_board_pre_tick(sma_board_t *b);
 
 /* In the tick, before the control step: the reference of the generator or
  * the sweep, if one plays. Returns 1 when it wrote *ref_q22 this tick, 0
- * when the reference is untouched (the tick copies the command only then). */
-uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22);
+ * when the reference is untouched (the tick copies the command only then).
+ * Inline: the tick's call cost more than the two idle checks (docs/firmware.md,
+ * ISR cost round 4). */
+static inline uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
+{
+    uint8_t pt = 0U;
+    const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
+    const uint8_t sweep = isr_ctl_sweep_step(&b->sweep, ref_q22, &pt);
+    return ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
+}
 
 /* The application's answer to a pending SAVE (err: prm_err_t; PRM_OK when
  * the request was carried out; its result is in config_rsp's status). */
