@@ -24,12 +24,16 @@
 
 #include <stdint.h>
 
+#include "q.h"
+
 #define CTL_PID_KP_Q 16U
 #define CTL_PID_KI_Q 28U
 #define CTL_PID_KD_Q 16U
 #define CTL_PID_AD_Q 30U
 /* The integrator holds Q22 output units with 28 extra fractional bits. */
 #define CTL_PID_I_Q (22U + CTL_PID_KI_Q)
+/* 2^CTL_PID_KI_Q as a constant (no shift of a signed value in the tick). */
+#define CTL_PID_KI_ONE INT64_C(268435456)
 
 typedef struct {
     int32_t kp_q16;
@@ -74,17 +78,91 @@ void ctl_pid_reset(ctl_pid_state_t *s);
 /* Preload the integrator so that the output starts at u0 (bumpless start). */
 void ctl_pid_preload(ctl_pid_state_t *s, int32_t u0_q22);
 
-/* One tick. Requires lo <= hi (the caller guarantees it). */
-void ctl_pid_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e_q22,
-                  int32_t lo_q22, int32_t hi_q22, ctl_pid_out_t *out);
-
 /* Two-degree-of-freedom form: P and I act on e, D acts on ed, which is
  * w r - y for a derivative set-point weight w (w = 1 gives ed = e, the
  * thesis's D(s) on the error; w = 0 differentiates the measurement only,
  * so a reference that is itself a noisy controller output -- the position
- * loop's -- is not differentiated by the inner loop). */
-void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c,
+ * loop's -- is not differentiated by the inner loop). Inline: the tick
+ * runs it twice and the call's register saves cost more than a tenth of
+ * its body (docs/firmware.md, ISR cost round 4). */
+static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c,
                        int32_t e_q22, int32_t ed_q22, int32_t lo_q22,
-                       int32_t hi_q22, ctl_pid_out_t *out);
+                       int32_t hi_q22, ctl_pid_out_t *out)
+{
+    /* Rounding is half up (q_rshift64_fast: one 64-bit add of a constant
+     * and the shift, no sign test), 0.5 LSB at most as before; every
+     * operand's bound below keeps it inside that function's precondition
+     * (docs/firmware.md, ISR cost round 4). */
+    /* P: |kp e| < 2^31 * 2^31 = 2^62. */
+    const int32_t p = q_sat32(q_rshift64_fast((int64_t)c->kp_q16 * e_q22, CTL_PID_KP_Q));
+
+    if (s->primed == 0U) {
+        s->e_prev_q22 = ed_q22;
+        s->primed = 1U;
+    }
+    /* D[n] = ad D[n-1] + kd de, held in int32 (the output's own range):
+     * |D| <= 2^31 and ad <= 2^30 (Q30 of a value <= 1), |de| <= 2^31 (saturated) and
+     * kd < 2^30 (ctl_pid_design): both products at most 2^61. */
+    const int32_t de = q_sub(ed_q22, s->e_prev_q22);
+    s->e_prev_q22 = ed_q22;
+    const int32_t d = q_sat32(q_rshift64_fast((int64_t)s->d_q22 * c->ad_q30, CTL_PID_AD_Q) +
+                              q_rshift64_fast((int64_t)de * c->kd_q16, CTL_PID_KD_Q));
+    s->d_q22 = d;
+
+    /* Conditional integration (ctl_pid.h): with room = (limit - pd) in
+     * the integrator's Q50, an increment towards hi ends at
+     * min(i + di, max(room, i)) -- the whole increment if it fits, else
+     * exactly up to the limit, and never below what was held -- and one
+     * towards lo at max(i + di, min(room, i)). The same min/max values as
+     * testing whether the output would pass the limit, without the test.
+     * |i| <= 2^59 (clamped below), |di| < 2^62, |hi - pd| < 2^33 (so
+     * room < 2^61): no sum overflows. */
+    const int64_t di = (int64_t)c->ki_q28 * e_q22;
+    const int64_t i_held = s->i_acc;
+    const int64_t i_try = i_held + di;
+    const int64_t pd = (int64_t)p + d;
+    int64_t i_acc = i_try;
+    if (di > 0) {
+        const int64_t room = ((int64_t)hi_q22 - pd) * CTL_PID_KI_ONE;
+        i_acc = q_min64(i_try, q_max64(room, i_held));
+    } else if (di < 0) {
+        const int64_t room = ((int64_t)lo_q22 - pd) * CTL_PID_KI_ONE;
+        i_acc = q_max64(i_try, q_min64(room, i_held));
+    } else {
+        /* no increment: i_acc = i_held */
+    }
+    /* Moving limits: the integral alone never exceeds what can be output
+     * (an int32 limit times 2^28 is below 2^59). */
+    i_acc = q_clamp64(i_acc, (int64_t)lo_q22 * CTL_PID_KI_ONE,
+                      (int64_t)hi_q22 * CTL_PID_KI_ONE);
+    s->i_acc = i_acc;
+
+    /* i_acc in [lo 2^28, hi 2^28] rounds into [lo, hi]: no saturation. */
+    const int32_t i = (int32_t)q_rshift64_fast(i_acc, CTL_PID_KI_Q);
+    const int64_t u = pd + i;
+    int32_t u_out;
+    uint8_t sat = 0U;
+    if (u >= hi_q22) {
+        u_out = hi_q22;
+        sat = (u > hi_q22) ? 1U : 0U;
+    } else if (u <= lo_q22) {
+        u_out = lo_q22;
+        sat = (u < lo_q22) ? 2U : 0U;
+    } else {
+        u_out = (int32_t)u;
+    }
+    out->p_q22 = p;
+    out->i_q22 = i;
+    out->d_q22 = d;
+    out->u_q22 = u_out;
+    out->saturated = sat;
+}
+
+/* One tick. Requires lo <= hi (the caller guarantees it). */
+static inline void ctl_pid_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e_q22,
+                  int32_t lo_q22, int32_t hi_q22, ctl_pid_out_t *out)
+{
+    ctl_pid_step_2dof(s, c, e_q22, e_q22, lo_q22, hi_q22, out);
+}
 
 #endif

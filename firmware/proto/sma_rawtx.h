@@ -47,9 +47,12 @@
  * command travel as bytes: both ends are the same core built for Cortex-M4
  * and for the host, whose layouts the QEMU harness proves equal (it hands
  * the host's structs to the target build as bytes); the sizes in the
- * header let the laptop refuse another build's layout. */
+ * header let the laptop refuse another build's layout. A layout change
+ * that keeps the sizes must bump the version: 3 since ctl_pid_state_t's
+ * derivative became int32 (same 24 bytes, fields moved; docs/firmware.md
+ * ISR cost round 4), which the sizes alone would have let through. */
 #define SMA_RAWTX_MAGIC 0x4b53U /* "SK" */
-#define SMA_RAWTX_VERSION 2U
+#define SMA_RAWTX_VERSION 3U
 #define SMA_RAWTX_HDR 20U
 #define SMA_RAWTX_BLOB_MAX \
     (SMA_RAWTX_HDR + sizeof(ctl_board_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))
