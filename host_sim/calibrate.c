@@ -26,7 +26,7 @@ void sim_cal_defaults(sim_cal_opts_t *o)
     o->plant_kind = SIM_PLANT_THESIS;
     o->mass_kg = 0.2;
     o->r_known_ohm = 100.0;
-    o->tare_std_codes = 10.0;
+    o->tare_std_codes = CAL_TARE_STD_CODES;
     o->amp_dac = 1024U;
     o->r0_dac = 256U;
     o->samples = 500;

@@ -261,7 +261,7 @@ static void s_tare_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
     if (why.valid != 0U) {
         fprintf(stderr, "sma_sim: tare refused: load cell %u: mean %.1f code, std %.2f code "
                 "(limits: within %.0f of %.0f, std <= %g)\n", why.ch, why.st.mean, why.st.std,
-                CAL_TARE_MAX_DEV_CODES, CAL_LC_MID_CODE, CAL_TARE_BUS_STD_CODES);
+                CAL_TARE_MAX_DEV_CODES, CAL_LC_MID_CODE, CAL_TARE_STD_CODES);
     }
     s_emit(c, tk->t_s, &out, 1);
 }

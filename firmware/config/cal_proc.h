@@ -23,6 +23,7 @@
 #define CAL_MIN_SAMPLES 50U
 #define CAL_LC_MID_CODE 32768.0       /* zero force at mid-scale of +-9 N */
 #define CAL_TARE_MAX_DEV_CODES 4096.0 /* 1.1 N of offset */
+#define CAL_TARE_STD_CODES 10.0       /* default noise limit of a tare: 2.7 mN */
 #define CAL_LC_GAIN_NOMINAL (18.0 / 65536.0) /* N/code: +-9 N over 16 bits */
 #define CAL_GAIN_TOL 0.2              /* +-20 % of nominal, span and amplifier */
 #define CAL_SPAN_MIN_CODES 100.0      /* the known mass must move the reading */

@@ -25,7 +25,7 @@ int cal_tare_bus_step(sma_board_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
     for (unsigned ch = 0U; (ch < 2U) && (err == (uint8_t)SMA_PROTO_ERR_OK); ++ch) {
         cal_stats_t st;
         const cal_err_t e = cal_tare(&p, ch, buf->code[ch], SMA_TARE_TICKS,
-                                     CAL_TARE_BUS_STD_CODES, &st);
+                                     CAL_TARE_STD_CODES, &st);
         if (e != CAL_OK) {
             err = (uint8_t)SMA_PROTO_ERR_RANGE;
             detail = (uint16_t)(((unsigned)e << 8) | ch);

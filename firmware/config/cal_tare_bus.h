@@ -12,10 +12,6 @@
 #include "cal_proc.h"
 #include "sma_board.h"
 
-/* Noise limit of a tare's samples: 10 codes = 2.7 mN at the reference
- * board's 18 N / 2^16 (calibrate.c's tare_std_codes). */
-#define CAL_TARE_BUS_STD_CODES 10.0
-
 /* Why a sample set was refused, for a log line (the ACK carries the code). */
 typedef struct {
     uint8_t valid;     /* 1: cal_tare refused cell ch */

@@ -61,8 +61,8 @@ static inline uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22)
     /* code = sqrt(P / Rnom) * 4095 / I_fs, i.e. code^2 = P * (4095/I_fs)^2
      * / Rnom. Below full scale code^2 < 4095^2 < 2^24, so code^2 in Q8
      * fits 32 bits and a 32-bit square root gives the code in Q4:
-     * P (Q22) * C (Q16) = Q38, >> 30 -> Q8; P_fs * C = 4095^2 * 2^38 < 2^63. */
-    /* A positive product: half up is ties away from zero. */
+     * P (Q22) * C (Q16) = Q38, >> 30 -> Q8; P_fs * C = 4095^2 * 2^38 < 2^63,
+     * and positive, so q_rshift64_fast's half up is ties away from zero. */
     const uint32_t code2_q8 =
         (uint32_t)q_rshift64_fast((int64_t)p_q22 * c->code2_per_w_q16, 30U);
     const uint32_t code_q4 = q_isqrt32(code2_q8);

@@ -62,7 +62,7 @@ typedef struct {
 #define CTL_PID_E_KD (-4)  /* Kp Td / (Tf + Ts) too large */
 
 /* A state this PID could have produced: the bounds its step relies on
- * (ctl_pid.c) hold. |i_acc| <= 2^59 (it stays within int32 limits times
+ * (ctl_pid_step_2dof below) hold. |i_acc| <= 2^59 (it stays within int32 limits times
  * 2^28), primed 0 or 1 (d_q22 is any int32: saturated each step). For a state
  * that did not come from ctl_pid_step (the replay's keyframes); 1 = valid. */
 int ctl_pid_state_valid(const ctl_pid_state_t *s);
@@ -86,8 +86,8 @@ void ctl_pid_preload(ctl_pid_state_t *s, int32_t u0_q22);
  * runs it twice and the call's register saves cost more than a tenth of
  * its body (docs/firmware.md, ISR cost round 4). */
 static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c,
-                       int32_t e_q22, int32_t ed_q22, int32_t lo_q22,
-                       int32_t hi_q22, ctl_pid_out_t *out)
+                                     int32_t e_q22, int32_t ed_q22, int32_t lo_q22,
+                                     int32_t hi_q22, ctl_pid_out_t *out)
 {
     /* Rounding is half up (q_rshift64_fast: one 64-bit add of a constant
      * and the shift, no sign test), 0.5 LSB at most as before; every
@@ -160,7 +160,7 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
 
 /* One tick. Requires lo <= hi (the caller guarantees it). */
 static inline void ctl_pid_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e_q22,
-                  int32_t lo_q22, int32_t hi_q22, ctl_pid_out_t *out)
+                                int32_t lo_q22, int32_t hi_q22, ctl_pid_out_t *out)
 {
     ctl_pid_step_2dof(s, c, e_q22, e_q22, lo_q22, hi_q22, out);
 }

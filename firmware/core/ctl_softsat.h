@@ -30,11 +30,11 @@ static inline int32_t ctl_softsat(const ctl_softsat_coef_t *c, int32_t p_q22)
     if (p_q22 > c->four_a_q22) {
         return p_q22;
     }
-    /* t in (0, 8a]; t^2 in Q22 stays below 2^31 for a <= 2.5 W. */
+    /* t in (0, 8a]. Both products are of positive values below 2^62 with
+     * results below 2^31 (a <= 2.5 W: t^2 < 2^52.7, t2 < 2^30.7; 1/(16a)
+     * < 2^31 in Q30 for a >= 0.032 W, ctl_softsat_design; s <= 4a):
+     * q_mul_pos. */
     const int32_t t = p_q22 + c->four_a_q22;
-    /* Both products are of positive values below 2^62 with results below
-     * 2^31 (t^2 < 2^52.7, t2 < 2^30.7; 1/(16a) < 2^31 in Q30 for
-     * a >= 0.032 W, ctl_softsat_design; s <= 4a): q_mul_pos. */
     const int32_t t2 = q_mul_pos(t, t, 22U);
     const int32_t s = q_mul_pos(t2, c->inv_16a_q30, 30U);
     /* Rounding can put s a hair above p near p = 4a or below 0 near -4a;

@@ -183,11 +183,6 @@ static inline int64_t q_lshift64(int64_t x, unsigned sh)
     return x * ((int64_t)1 << sh);
 }
 
-/* The seed table, ceil(sqrt((i + 65) * 2^24)) for i = 0..191 (65535 for the last, the
- * largest possible root): a first root estimate, from above, for a 32-bit x
- * normalised to [2^30, 2^32) whose top 8 bits are i + 64. Generated with
- * Python's math.isqrt. A wrong entry could only cost time, never the
- * result: the correction below makes any positive seed exact. */
 /* Integer square root: table seed plus one integer Newton step, then an
  * exact correction. With x normalised to xn = x * 4^k in [2^30, 2^32), the
  * seed y0 exceeds sqrt(xn) by at most 2^12 / (2 sqrt(64)) = 256 (the root's
@@ -196,9 +191,15 @@ static inline int64_t q_lshift64(int64_t x, unsigned sh)
  * (an integer Newton step never goes below the floor root): at most two
  * decrements make it exact (the loop is the proof, not the bound: any
  * positive seed ends exact). floor(sqrt(x)) = floor(sqrt(xn)) >> k.
- * Cost: one UDIV instead of 16 passes of the bit-by-bit method. */
+ * Cost: one UDIV instead of 16 passes of the bit-by-bit method; inline,
+ * as the tick takes two (docs/firmware.md, ISR cost round 4). */
 static inline uint32_t q_isqrt32(uint32_t x)
 {
+    /* ceil(sqrt((i + 65) * 2^24)) for i = 0..191 (65535 for the last, the
+     * largest possible root): a first root estimate, from above, for xn
+     * whose top 8 bits are i + 64. Generated with Python's math.isqrt. A
+     * wrong entry could only cost time, never the result: the correction
+     * makes any positive seed exact. */
     static const uint16_t seed[192] = {
         33024, 33277, 33528, 33777, 34024, 34270, 34514, 34756, 34997, 35236, 35473, 35709,
         35943, 36175, 36407, 36636, 36864, 37091, 37317, 37541, 37764, 37985, 38205, 38424,

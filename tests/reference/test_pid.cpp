@@ -1,4 +1,4 @@
-// Reference test of the fixed-point PID (firmware/core/ctl_pid.c) against a
+// Reference test of the fixed-point PID (firmware/core/ctl_pid.h) against a
 // double PID with the same discretisation (tests/support/ref_pid.hpp:
 // backward-Euler filtered derivative, conditional integration that cuts an
 // increment so the output lands on the limit, integral clamped into

@@ -23,7 +23,7 @@
 //                                    (dlim only where a clamp can act)
 // plus the double evaluation of the reference (2^-53 relative per operation,
 // accumulated in I and D like the quantisation terms).
-// Conditional integration (ctl_pid.c): an increment that would push the
+// Conditional integration (ctl_pid.h, ctl_pid_step_2dof): an increment that would push the
 // unclipped output beyond the limit it pushes towards is cut so that the
 // output lands on the limit, and integral already held is never undone:
 //   di > 0:  I' = min(I + di, max(hi - pd, I))
@@ -107,7 +107,7 @@ struct pid_ref {
             e_prev = ed;
             primed = true;
         }
-        // ctl_pid.c saturates the difference and D to int32 (both clamps
+        // ctl_pid_step_2dof saturates the difference and D to int32 (both clamps
         // are 1-Lipschitz: the bound below carries through them).
         const double de = std::clamp(ed - e_prev, -2147483648.0, 2147483647.0);
         e_prev = ed;

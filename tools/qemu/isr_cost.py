@@ -297,7 +297,7 @@ def profile(funcs, prof):
     return sorted(per.items(), key=lambda kv: -kv[1][1])
 
 
-def line_profile(harness, insn, prof, top):
+def line_profile(objdump, harness, insn, prof, top):
     """Per source line: est. cycles in the worst tick (needs a harness with
     debug info: -g does not change the code GCC generates). Each
     instruction of a translation block is charged its weight times the
@@ -314,7 +314,8 @@ def line_profile(harness, insn, prof, top):
     addrs = sorted(per_addr)
     # -a -i: each address, then its inline chain innermost first; the line
     # is named as "inlined helper line < the caller's line".
-    out = subprocess.run(["arm-none-eabi-addr2line", "-a", "-i", "-e", harness] +
+    addr2line = objdump[:-len("objdump")] + "addr2line"  # the same toolchain
+    out = subprocess.run([addr2line, "-a", "-i", "-e", harness] +
                          [f"0x{a:x}" for a in addrs],
                          check=True, capture_output=True, text=True).stdout.splitlines()
     chains, cur = {}, None
@@ -386,7 +387,7 @@ def main():
                 print(f"isr_cost:   {scn} worst tick: {f:32s} {n:5d} instructions {c:6d} est. cycles")
             if a.lines > 0:
                 insn = disasm(a.objdump, a.harness)[0]
-                for loc, c in line_profile(a.harness, insn, prof, a.lines):
+                for loc, c in line_profile(a.objdump, a.harness, insn, prof, a.lines):
                     print(f"isr_cost:   {scn} worst tick line: {loc:60s} {c:6d} est. cycles")
         if worst is None or mc > worst[2]:
             worst = (scn, mi, mc, mode)
