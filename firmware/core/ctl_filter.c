@@ -60,12 +60,16 @@ void ctl_filter_reset(ctl_filter_state_t *s, int32_t x_q22)
     }
 }
 
-/* round(a e / 2^30) (half up) for a residual kept as e4 = 4 e: the high
- * word of a e4 + 2^31, which is one SMLAL (the bias 2^63 + 2^31 keeps the
- * shift on an unsigned value). Equal to q_rshift64_fast(a e, 30). */
-static int32_t s_fb(int32_t a_q30, int32_t e4)
+/* round((a1 e1 + a2 e2) / 2^30) (half up) for residuals kept as e4 = 4 e:
+ * the high word of a1 e4_1 + a2 e4_2 + 2^31, one SMULL and one SMLAL (the
+ * bias 2^63 + 2^31 keeps the shift on an unsigned value). |a1| < 2^31,
+ * |a2| < 2^30 (Q30 of |a1| < 2, |a2| < 1) and |e4| <= 2^31, so the sum is
+ * inside (-2^63 + 2^31, 2^63 - 2^31): one rounding of the sum, at most 0.5
+ * accumulator units (ctl_filter.h). */
+static int32_t s_fb2(int32_t a1_q30, int32_t e4_1, int32_t a2_q30, int32_t e4_2)
 {
-    const uint64_t u = (uint64_t)((int64_t)a_q30 * e4) + 0x8000000080000000ULL;
+    const uint64_t u = (uint64_t)((int64_t)a1_q30 * e4_1 + (int64_t)a2_q30 * e4_2) +
+                       0x8000000080000000ULL;
     return (int32_t)((int64_t)(u >> 32) - 0x80000000LL);
 }
 
@@ -85,11 +89,11 @@ static int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0,
                   (int64_t)c->a2 * yh[1];
     /* Error feedback: the residuals are the parts of y[n-1], y[n-2] below
      * one LSB (acc units); feeding them through the same a-coefficients
-     * makes the recursion act on the unrounded outputs. Each term is
-     * rounded on its own (|a| |e| < 2^31 * 2^29 = 2^60, so each is below
-     * 2^30 and their sum fits int32); |acc| < 2^62 + 2^61 even for
-     * saturated Q22 histories: inside q_rshift64_fast's precondition. */
-    acc -= (int64_t)s_fb(c->a1, e4h[0]) + (int64_t)s_fb(c->a2, e4h[1]);
+     * makes the recursion act on the unrounded outputs. Their sum is
+     * rounded once (s_fb2: below 1.5 * 2^30, fits int32); |acc| < 2^62 +
+     * 2^61 even for saturated Q22 histories: inside q_rshift64_fast's
+     * precondition. */
+    acc -= (int64_t)s_fb2(c->a1, e4h[0], c->a2, e4h[1]);
 
     const int64_t y = q_rshift64_fast(acc, CTL_BIQUAD_Q);
     const int32_t y32 = q_sat32(y);

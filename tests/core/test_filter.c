@@ -14,7 +14,7 @@
  *   B(n) = e2 r2^n + C2 r2^n [e1 / (1 - r1/r2) + 0.5 r2 (r2^-N1 - 1)/(1 - r2)]
  * (e2: section 2's own tail), and the output is exactly c once B(n) < 0.5.
  * The error feedback keeps each section's unrounded state within a few
- * 2^-30 LSB of the ideal recursion (ctl_filter.h); MARGIN = 0.01 LSB
+ * 2^-31 LSB of the ideal recursion (ctl_filter.h); MARGIN = 0.01 LSB
  * covers that. */
 #include <stdarg.h>
 #include <stddef.h>

@@ -4,17 +4,17 @@
 // bilinear transform with pre-warping, at 5 kHz.
 //
 // Error model of the core (derived from ctl_filter.c, used for every bound):
-// each biquad computes acc = sum(b x) - a1 y1 - a2 y2 - rnd(a1 e1) - rnd(a2 e2)
+// each biquad computes acc = sum(b x) - a1 y1 - a2 y2 - rnd(a1 e1 + a2 e2)
 // where y = rnd(acc / 2^30) and e = acc - y 2^30 is the residual. With
 // v = acc / 2^30 (Q22 LSB, real) this is exactly
-//     v[n] = b'x[n] - a1' v[n-1] - a2' v[n-2] + rho[n],   |rho| <= 2^-30
-// (a' = quantised coefficient / 2^30; rho from the two rounded residual
-// products, 0.5 acc-unit each), and y = v + r with |r| <= 0.5 LSB. So the
+//     v[n] = b'x[n] - a1' v[n-1] - a2' v[n-2] + rho[n],   |rho| <= 2^-31
+// (a' = quantised coefficient / 2^30; rho from the one rounding of the
+// residual products' sum, 0.5 acc-unit), and y = v + r with |r| <= 0.5 LSB. So the
 // recursion is the exact quantised-coefficient filter, the output rounding
 // is NOT fed back (error feedback), and section 1's rounding reaches the
 // output through section 2 only:
 //     |y_core - Hq x| <= 0.5 ||h2q||_1 + 0.5
-//                        + 2^-30 (||g1q||_1 ||h2q||_1 + ||g2q||_1)   (B_round)
+//                        + 2^-31 (||g1q||_1 ||h2q||_1 + ||g2q||_1)   (B_round)
 // with h2q the impulse response of quantised section 2 and g the impulse
 // response of 1/A(z) of each section (the rho injection path). Against the
 // exact (unquantised) design H, add ||hq - h||_1 max|x| (coefficient

@@ -220,7 +220,7 @@ inline std::size_t settle_len(const state_space &m, double tol)
 
 // Norms that the fixed-point filter's error bound is made of (see
 // tests/reference/test_filter.cpp for the derivation):
-//   B_round = 0.5 ||h2q||_1 + 0.5 + 2^-30 (||g1q||_1 ||h2q||_1 + ||g2q||_1)
+//   B_round = 0.5 ||h2q||_1 + 0.5 + 2^-31 (||g1q||_1 ||h2q||_1 + ||g2q||_1)
 // is the bound on |y_core - Hq x| in output LSB for the two-section
 // error-feedback cascade, and ||hq - h||_1 the coefficient-quantisation
 // gain (times max|x|).
@@ -253,7 +253,7 @@ inline filter_norms compute_norms(const std::array<biquad, 2> &quant,
     }
     f.l1_dh = dh;
     f.b_round = 0.5 * f.l1_h2q + 0.5 +
-                (f.l1_g1q * f.l1_h2q + f.l1_g2q) * std::ldexp(1.0, -30);
+                (f.l1_g1q * f.l1_h2q + f.l1_g2q) * std::ldexp(1.0, -31);
     return f;
 }
 
