@@ -39,6 +39,9 @@ target_link_libraries(sma_core PUBLIC m)
 if(SMA_FIRMWARE)
   # Target preset (cmake/arm-none-eabi.cmake): firmware, its reports and the
   # QEMU cost harness; docs/firmware.md.
+  # One core: the interrupt and the main loop hand data over with compiler
+  # barriers, no DMB (firmware/core/ctl_sync.h).
+  target_compile_definitions(sma_core PUBLIC SMA_SINGLE_CORE)
   enable_testing()
   add_subdirectory(firmware/app)
   return()

@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+#include "ctl_sync.h"
+
 /* The ISR's data sits in CCM SRAM on the board (linker .ccm_bss). */
 #if defined(SMA_BOARD_STM32G4)
 #define S_CCM __attribute__((section(".ccm_bss")))
@@ -36,14 +38,14 @@ void app_set_cmd(const ctl_cmd_t *cmd)
      * (the older one). */
     const unsigned cur = atomic_load_explicit(&g_app.cmd_active, memory_order_relaxed);
     g_app.cmd_slot[cur ^ 1U] = *cmd;
-    atomic_store_explicit(&g_app.cmd_active, cur ^ 1U, memory_order_release);
+    ctl_sync_store_release(&g_app.cmd_active, cur ^ 1U);
 }
 
 void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
 {
     uint32_t cfg_gen;
     const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &cfg_gen);
-    const unsigned ci = atomic_load_explicit(&g_app.cmd_active, memory_order_acquire);
+    const unsigned ci = ctl_sync_load_acquire(&g_app.cmd_active);
     /* The core writes its snapshot straight into the ring slot (no copy in
      * the 5 kHz path); slots are zeroed at init, so padding stays zero. */
     app_tlm_t *slot = isr_tlm_ring_claim(&g_app.ring);

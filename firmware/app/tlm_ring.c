@@ -1,6 +1,8 @@
 /* Telemetry ring; see tlm_ring.h. */
 #include "tlm_ring.h"
 
+#include "ctl_sync.h"
+
 void tlm_ring_init(tlm_ring_t *r)
 {
     atomic_init(&r->head, 0U);
@@ -11,26 +13,26 @@ void tlm_ring_init(tlm_ring_t *r)
 int isr_tlm_ring_post(tlm_ring_t *r, const app_tlm_t *rec)
 {
     const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
-    const unsigned t = atomic_load_explicit(&r->tail, memory_order_acquire);
+    const unsigned t = ctl_sync_load_acquire(&r->tail);
     if (h - t >= TLM_RING_LEN) {
         r->dropped++;
         return 0;
     }
     r->rec[h % TLM_RING_LEN] = *rec;
     r->rec[h % TLM_RING_LEN].dropped = r->dropped;
-    atomic_store_explicit(&r->head, h + 1U, memory_order_release);
+    ctl_sync_store_release(&r->head, h + 1U);
     return 1;
 }
 
 int tlm_ring_take(tlm_ring_t *r, app_tlm_t *rec)
 {
     const unsigned t = atomic_load_explicit(&r->tail, memory_order_relaxed);
-    const unsigned h = atomic_load_explicit(&r->head, memory_order_acquire);
+    const unsigned h = ctl_sync_load_acquire(&r->head);
     if (h == t) {
         return 0;
     }
     *rec = r->rec[t % TLM_RING_LEN];
-    atomic_store_explicit(&r->tail, t + 1U, memory_order_release);
+    ctl_sync_store_release(&r->tail, t + 1U);
     return 1;
 }
 

@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include "ctl_step.h"
+#include "ctl_sync.h"
 
 /* One tick's record: the core's snapshot, unchanged, plus the board's own
  * fields alongside it. */
@@ -43,7 +44,7 @@ int isr_tlm_ring_post(tlm_ring_t *r, const app_tlm_t *rec);
 static inline app_tlm_t *isr_tlm_ring_claim(tlm_ring_t *r)
 {
     const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
-    const unsigned t = atomic_load_explicit(&r->tail, memory_order_acquire);
+    const unsigned t = ctl_sync_load_acquire(&r->tail);
     if ((h - t) >= TLM_RING_LEN) {
         r->dropped++;
         return NULL;
@@ -56,7 +57,7 @@ static inline app_tlm_t *isr_tlm_ring_claim(tlm_ring_t *r)
 static inline void isr_tlm_ring_commit(tlm_ring_t *r)
 {
     const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
-    atomic_store_explicit(&r->head, h + 1U, memory_order_release);
+    ctl_sync_store_release(&r->head, h + 1U);
 }
 /* Consumer (main loop): 1 if a record was copied out, 0 if empty. */
 int tlm_ring_take(tlm_ring_t *r, app_tlm_t *rec);

@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+#include "ctl_sync.h"
+
 prm_err_t ctl_cfgbuf_init(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key)
 {
     const prm_err_t e = ctl_config_compile(p, &b->slot[0], bad_key);
@@ -41,7 +43,7 @@ prm_err_t ctl_cfgbuf_apply(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key)
         b->slot_gen[next] = b->generation + 1U;
         /* Release: every store into slot[next] (and its generation) is
          * visible before the index. */
-        atomic_store_explicit(&b->active, next, memory_order_release);
+        ctl_sync_store_release(&b->active, next);
         b->generation++;
     }
     return e;

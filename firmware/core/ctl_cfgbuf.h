@@ -17,6 +17,7 @@
 
 #include "ctl_config.h"
 #include "ctl_params.h"
+#include "ctl_sync.h"
 
 typedef struct {
     ctl_cfg_t slot[2];
@@ -39,7 +40,7 @@ prm_err_t ctl_cfgbuf_apply(ctl_cfgbuf_t *b, const ctl_params_t *p, int *bad_key)
  * call costs more than the body, docs/firmware.md ISR cost round 4). */
 static inline const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b)
 {
-    return &b->slot[atomic_load_explicit(&b->active, memory_order_acquire)];
+    return &b->slot[ctl_sync_load_acquire(&b->active)];
 }
 
 /* The same, with the generation of that very set (one load of the index:
@@ -47,7 +48,7 @@ static inline const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b)
  * generation; the replay stream relies on the pair, sma_rawtx.h). */
 static inline const ctl_cfg_t *isr_ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint32_t *gen)
 {
-    const unsigned i = atomic_load_explicit(&b->active, memory_order_acquire);
+    const unsigned i = ctl_sync_load_acquire(&b->active);
     *gen = b->slot_gen[i];
     return &b->slot[i];
 }

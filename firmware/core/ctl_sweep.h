@@ -28,6 +28,7 @@
 #include <stdatomic.h>
 #include <stdint.h>
 
+#include "ctl_sync.h"
 #include "ctl_wave.h"
 
 #define CTL_SWEEP_POINTS 16U
@@ -109,7 +110,7 @@ uint8_t isr_ctl_sweep_run(ctl_sweep_t *s, unsigned pub, int32_t *ref_q22, uint8_
  * pairs with ctl_sweep_publish's release store. */
 static inline uint8_t isr_ctl_sweep_step(ctl_sweep_t *s, int32_t *ref_q22, uint8_t *point)
 {
-    const unsigned pub = atomic_load_explicit(&s->published, memory_order_acquire);
+    const unsigned pub = ctl_sync_load_acquire(&s->published);
     uint8_t r = (uint8_t)CTL_SWEEP_IDLE;
     if ((pub != s->seen) || (s->state != CTL_SWEEP_IDLE)) {
         r = isr_ctl_sweep_run(s, pub, ref_q22, point);

@@ -23,6 +23,8 @@
 #include <stdatomic.h>
 #include <stdint.h>
 
+#include "ctl_sync.h"
+
 #define CTL_WAVE_SEGS 16U
 
 typedef enum {
@@ -74,7 +76,7 @@ static inline unsigned ctl_pub_idle_slot(const atomic_uint *published)
 static inline void ctl_pub_commit(atomic_uint *published, unsigned slot)
 {
     const unsigned pub = atomic_load_explicit(published, memory_order_relaxed);
-    atomic_store_explicit(published, ((pub + 2U) & ~1U) | slot, memory_order_release);
+    ctl_sync_store_release(published, ((pub + 2U) & ~1U) | slot);
 }
 
 typedef enum {
@@ -116,7 +118,7 @@ uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22);
  * store: the program is whole before its index is seen. */
 static inline uint8_t isr_ctl_wave_step(ctl_wave_t *w, int32_t *ref_q22)
 {
-    const unsigned pub = atomic_load_explicit(&w->published, memory_order_acquire);
+    const unsigned pub = ctl_sync_load_acquire(&w->published);
     uint8_t r = 0U;
     if ((pub != w->seen) || (w->prog[pub & 1U].nseg != 0U)) {
         r = isr_ctl_wave_run(w, pub, ref_q22);
