@@ -42,4 +42,20 @@ static inline int32_t ctl_softsat(const ctl_softsat_coef_t *c, int32_t p_q22)
     return q_clamp(s, 0, q_max(p_q22, c->four_a_q22));
 }
 
+/* S(p) for one wire and S(-p) for the other (fig. 6.3's split of the
+ * differential power). The two halves of the spline are mirror images:
+ * (4a + p)^2 - (4a - p)^2 = 16 a p, so S(p) - S(-p) = p for every p (and
+ * outside (-4a, 4a] one side is p or -p, the other 0), and S(-p) =
+ * S(p) - p carries exactly S(p)'s rounding: one spline evaluation instead
+ * of two (docs/firmware.md, ISR cost round 5). The clamp at 0 keeps a
+ * rounding of S(p) just below p (near p = 4a) from giving a negative
+ * power. */
+static inline int32_t ctl_softsat_pair(const ctl_softsat_coef_t *c, int32_t p_q22,
+                                       int32_t *s_neg_q22)
+{
+    const int32_t s_pos = ctl_softsat(c, p_q22);
+    *s_neg_q22 = q_max(q_sub(s_pos, p_q22), 0);
+    return s_pos;
+}
+
 #endif

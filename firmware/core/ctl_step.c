@@ -73,8 +73,10 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
     ctl_pid_step_2dof(&s->force_pid, &cfg->force_pid, q_sub(f_ref, f_diff), ed,
                       lo, hi, &po);
 
-    int32_t p_l = q_add(ctl_softsat(&cfg->softsat, po.u_q22), p_as);
-    int32_t p_r = q_add(ctl_softsat(&cfg->softsat, q_neg(po.u_q22)), p_as);
+    int32_t s_r;
+    const int32_t s_l = ctl_softsat_pair(&cfg->softsat, po.u_q22, &s_r);
+    int32_t p_l = q_add(s_l, p_as);
+    int32_t p_r = q_add(s_r, p_as);
     if (cfg->ao_mode == 1U) {
         p_l = q_add(p_l, p_ao);
         p_r = q_add(p_r, p_ao);
