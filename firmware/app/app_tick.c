@@ -50,23 +50,19 @@ void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
      * the 5 kHz path); slots are zeroed at init, so padding stays zero. */
     app_tlm_t *slot = isr_tlm_ring_claim(&g_app.ring);
     app_tlm_t *rec = (slot != NULL) ? slot : &g_app.scratch;
-    /* The waveform generator's reference replaces the published one in a
-     * copy of the command (the published slot is the main loop's). */
-    const ctl_cmd_t *cmd = &g_app.cmd_slot[ci];
-    ctl_cmd_t wcmd;
-    int32_t ref_q22 = cmd->ref_q22;
-    if ((g_app.bus != NULL) && (isr_sma_board_ref_q22(g_app.bus, &ref_q22) != 0U)) {
-        wcmd = *cmd;
-        wcmd.ref_q22 = ref_q22;
-        cmd = &wcmd;
+    /* The tick runs the command as its record keeps it: the published one
+     * copied once into the record, the waveform generator's reference
+     * written over the copy's (the published slot is the main loop's). */
+    rec->cmd = g_app.cmd_slot[ci];
+    if (g_app.bus != NULL) {
+        (void)isr_sma_board_ref_q22(g_app.bus, &rec->cmd.ref_q22);
     }
-    isr_ctl_tick(&g_app.board, cfg, cmd, raw, out, &rec->tlm);
+    isr_ctl_tick(&g_app.board, cfg, &rec->cmd, raw, out, &rec->tlm);
     rec->isr_cycles_last = g_app.cycles_last;
     rec->isr_cycles_max = g_app.cycles_max;
     rec->cfg_generation = cfg_gen;
     rec->dropped = g_app.ring.dropped;
     rec->raw = *raw;
-    rec->cmd = *cmd;
     g_app.last_rec = rec;
     if (slot != NULL) {
         isr_tlm_ring_commit(&g_app.ring);

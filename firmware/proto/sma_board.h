@@ -97,7 +97,7 @@ void sma_board_pre_tick(sma_board_t *b);
 
 /* In the tick, before the control step: the reference of the generator or
  * the sweep, if one plays. Returns 1 when it wrote *ref_q22 this tick, 0
- * when the reference is untouched (the tick copies the command only then).
+ * when the reference is untouched.
  * Inline: the tick's call cost more than the two idle checks (docs/firmware.md,
  * ISR cost round 4). */
 static inline uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
