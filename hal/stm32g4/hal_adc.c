@@ -6,6 +6,7 @@
 
 #include "board.h"
 #include "hal_clock.h"
+#include "hal_isr_stm32g4.h"
 #include "stm32g4_regs.h"
 
 #define S_TIMEOUT 200000UL
@@ -101,21 +102,5 @@ void hal_adc_stop(void)
 
 uint8_t isr_hal_adc_read(uint16_t lc_code[2], uint16_t v_code[2])
 {
-    /* ADC2 runs the same sequence from the same trigger; it is done when
-     * ADC1 is, a bounded wait covers a clock of skew. */
-    for (uint32_t n = 0; n < 64U && (ADC2->ISR & ADC_ISR_JEOS) == 0U; ++n) {
-        SMA_HAL_POLL();
-    }
-    /* Fresh only if both converters finished this tick's sequence (RM0440
-     * 21.7.2, JEOS): otherwise the JDRs hold the previous tick's codes and
-     * the supervisor's stale check (SUP_ST_ADC_STALE) must see it. */
-    const uint8_t fresh = (((ADC1->ISR & ADC_ISR_JEOS) != 0U) &&
-                           ((ADC2->ISR & ADC_ISR_JEOS) != 0U)) ? 1U : 0U;
-    lc_code[0] = (uint16_t)ADC1->JDR[0];
-    v_code[0] = (uint16_t)ADC1->JDR[1];
-    lc_code[1] = (uint16_t)ADC2->JDR[0];
-    v_code[1] = (uint16_t)ADC2->JDR[1];
-    ADC1->ISR = ADC_ISR_JEOC | ADC_ISR_JEOS;
-    ADC2->ISR = ADC_ISR_JEOC | ADC_ISR_JEOS;
-    return fresh;
+    return isr_hal_adc_read_inline(lc_code, v_code); /* hal_isr_stm32g4.h */
 }

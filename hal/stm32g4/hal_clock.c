@@ -1,6 +1,7 @@
 /* Clock tree to 170 MHz (RM0440 7.2, 6.1.5 boost mode, 3.3.3 wait states). */
 #include "hal_clock.h"
 
+#include "hal_isr_stm32g4.h"
 #include "stm32g4_regs.h"
 
 #define S_TIMEOUT 200000UL
@@ -74,7 +75,7 @@ void hal_cycles_init(void)
 
 uint32_t isr_hal_cycles(void)
 {
-    return DWT->CYCCNT;
+    return isr_hal_cycles_inline(); /* hal_isr_stm32g4.h */
 }
 
 uint32_t hal_reset_cause(void)

@@ -2,6 +2,7 @@
 #include "hal_dac.h"
 
 #include "board.h"
+#include "hal_isr_stm32g4.h"
 #include "stm32g4_regs.h"
 
 void hal_dac_init(void)
@@ -16,7 +17,5 @@ void hal_dac_init(void)
 
 void isr_hal_dac_write(uint16_t left, uint16_t right)
 {
-    const uint32_t l = (left > 4095U) ? 4095U : left;
-    const uint32_t r = (right > 4095U) ? 4095U : right;
-    DAC1->DHR12RD = l | (r << 16);
+    isr_hal_dac_write_inline(left, right); /* hal_isr_stm32g4.h */
 }

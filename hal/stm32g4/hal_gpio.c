@@ -2,6 +2,7 @@
 #include "hal_gpio.h"
 
 #include "board.h"
+#include "hal_isr_stm32g4.h"
 #include "stm32g4_regs.h"
 
 static void s_mode(gpio_regs_t *g, uint32_t pin, uint32_t mode)
@@ -34,8 +35,7 @@ void hal_gpio_init(void)
 
 void isr_hal_amp_enable(uint8_t on)
 {
-    GPIOB->BSRR = (on != 0U) ? (1UL << BOARD_AMP_EN_PIN)
-                             : (1UL << (BOARD_AMP_EN_PIN + 16U));
+    isr_hal_amp_enable_inline(on); /* hal_isr_stm32g4.h */
 }
 
 uint8_t hal_amp_enabled(void)
@@ -50,16 +50,5 @@ void hal_led(uint8_t on)
 
 uint8_t isr_hal_inputs(void)
 {
-    const uint32_t idr = GPIOC->IDR;
-    uint8_t in = 0U;
-    if (((idr >> BOARD_LIM_LO_PIN) & 1U) == 0U) {
-        in |= HAL_IN_LIMIT_LO;
-    }
-    if (((idr >> BOARD_LIM_HI_PIN) & 1U) == 0U) {
-        in |= HAL_IN_LIMIT_HI;
-    }
-    if (((idr >> BOARD_ESTOP_PIN) & 1U) != 0U) {
-        in |= HAL_IN_ESTOP;
-    }
-    return in;
+    return isr_hal_inputs_inline(); /* hal_isr_stm32g4.h */
 }

@@ -13,7 +13,9 @@ Reference Manual, DDI 0439B, section 3.3.1 table 3-1; worst case of each
 range). The board-specific glue of the interrupt (register reads and writes
 of ADC, encoder, DAC, GPIO, DWT) is not runnable on QEMU's machine; it is
 costed statically from the firmware image (every instruction once, every
-branch taken, +2 cycles per load/store for peripheral bus wait states), and
+branch taken, +2 cycles per load/store for peripheral bus wait states: in
+the handler, whose register accesses are inline, every one not on the
+stack), and
 exception entry and return add 12 cycles each (TRM 3.3.1 and 5.5.1).
 """
 import argparse
@@ -166,17 +168,26 @@ def nm_addr(nm, elf, names):
 
 def glue_cost(objdump, fw_elf):
     insn, funcs = disasm(objdump, fw_elf)
+    # The handler with the register accesses it inlines (hal_isr_stm32g4.h),
+    # and the HAL functions it may still call (listed once per call).
     parts = ["ADC1_2_IRQHandler", "isr_hal_adc_read", "isr_hal_enc_read", "isr_hal_inputs",
              "isr_hal_dac_write", "isr_hal_amp_enable", "isr_hal_cycles", "isr_hal_cycles"]
     n = cyc = 0
     for f in parts:
-        periph = f != "ADC1_2_IRQHandler"
+        hal = f != "ADC1_2_IRQHandler"
         for a in funcs.get(f, []):
             mnem, ops, _ = insn[a]
             n += 1
             cyc += weight(mnem, ops, True)
             m, _ = split_mnem(mnem)
-            if periph and m.startswith(("ldr", "str")) and "pc" not in ops:
+            if not m.startswith(("ldr", "str")) or "pc" in ops:
+                continue
+            # Peripheral bus wait states: every load/store of a HAL function,
+            # and in the handler every one not on the stack (its inlined
+            # register accesses; its few RAM accesses are charged too, an
+            # upper bound like the rest of the weights).
+            base = ops[ops.find("[") + 1:].split(",")[0].split("]")[0].strip() if "[" in ops else ""
+            if hal or base != "sp":
                 cyc += PERIPH_WAIT
     return n, cyc + EXC_ENTRY + EXC_EXIT
 
