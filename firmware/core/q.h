@@ -183,49 +183,65 @@ static inline int64_t q_lshift64(int64_t x, unsigned sh)
     return x * ((int64_t)1 << sh);
 }
 
-/* Integer square root: table seed plus one integer Newton step, then an
- * exact correction. With x normalised to xn = x * 4^k in [2^30, 2^32), the
- * seed y0 exceeds sqrt(xn) by at most 2^12 / (2 sqrt(64)) = 256 (the root's
- * slope over one table interval), so one step y1 = (y0 + xn / y0) / 2
- * leaves y1 - sqrt(xn) <= 256^2 / (2 * 2^15) = 1, and y1 >= floor(sqrt(xn))
- * (an integer Newton step never goes below the floor root): at most two
- * decrements make it exact (the loop is the proof, not the bound: any
- * positive seed ends exact). floor(sqrt(x)) = floor(sqrt(xn)) >> k.
- * Cost: one UDIV instead of 16 passes of the bit-by-bit method; inline,
- * as the tick takes two (docs/firmware.md, ISR cost round 4). */
+/* Integer square root without a division: floor(sqrt(x)). With x
+ * normalised to xn = x * 4^k in [2^30, 2^32) (floor(sqrt(x)) =
+ * floor(sqrt(xn)) >> k), u = xn / 2^24 lies in [64, 256) and sqrt(xn) =
+ * 2^12 sqrt(u). A 193-entry table of 2^16 sqrt(i + 64) (the root in Q4,
+ * rounded) is interpolated linearly at u, and one exact correction makes
+ * the result exact:
+ *  - the chord of the concave sqrt lies below it by at most
+ *    h^2 max|f''| / 8 = 2^16 / (4 * 64^1.5) / 8 = 4 Q4 units (h = 1 in u);
+ *    the rounded entries move it by at most 0.5; the fraction cut to 16
+ *    bits and the product's floor take up to 0.06 + 1 more; minus the 1
+ *    below: v in [16 sqrt(xn) - 6.6, 16 sqrt(xn) - 0.5], so
+ *    y = v / 16 rounded down is floor(sqrt(xn)) or one less;
+ *  - y + 1 when (y + 1)^2 <= xn: exact.
+ * y is non-decreasing in xn (d >= 0 inside an interval, and the last value
+ * of interval i is at most T[i + 1] - 1, the first of the next), so
+ * checking y at xn = m^2 and (m + 1)^2 - 1 for every root m checks every
+ * xn (tests/core/test_q.c, every perfect square and its neighbours). d <
+ * 2^12 and the fraction < 2^16: the product fits 32 bits. Cost: two table
+ * loads, a multiply and a 64-bit compare instead of a UDIV (12 cycles at
+ * the cost model's bound) and a loop; inline, as the tick takes two
+ * (docs/firmware.md, ISR cost rounds 4 and 5). */
 static inline uint32_t q_isqrt32(uint32_t x)
 {
-    /* ceil(sqrt((i + 65) * 2^24)) for i = 0..191 (65535 for the last, the
-     * largest possible root): a first root estimate, from above, for xn
-     * whose top 8 bits are i + 64. Generated with Python's math.isqrt. A
-     * wrong entry could only cost time, never the result: the correction
-     * makes any positive seed exact. */
-    static const uint16_t seed[192] = {
-        33024, 33277, 33528, 33777, 34024, 34270, 34514, 34756, 34997, 35236, 35473, 35709,
-        35943, 36175, 36407, 36636, 36864, 37091, 37317, 37541, 37764, 37985, 38205, 38424,
-        38642, 38859, 39074, 39288, 39501, 39713, 39923, 40133, 40341, 40549, 40755, 40960,
-        41165, 41368, 41570, 41772, 41972, 42171, 42370, 42567, 42764, 42960, 43155, 43348,
-        43542, 43734, 43925, 44116, 44306, 44494, 44683, 44870, 45056, 45242, 45427, 45612,
-        45795, 45978, 46160, 46341, 46522, 46702, 46881, 47060, 47238, 47415, 47592, 47768,
-        47943, 48118, 48292, 48465, 48638, 48810, 48982, 49152, 49323, 49493, 49662, 49830,
-        49999, 50166, 50333, 50499, 50665, 50831, 50995, 51160, 51323, 51486, 51649, 51811,
-        51973, 52134, 52295, 52455, 52615, 52774, 52932, 53091, 53248, 53406, 53563, 53719,
-        53875, 54030, 54185, 54340, 54494, 54648, 54801, 54954, 55107, 55259, 55410, 55561,
-        55712, 55862, 56012, 56162, 56311, 56460, 56608, 56756, 56904, 57051, 57198, 57344,
-        57491, 57636, 57782, 57927, 58071, 58216, 58360, 58503, 58646, 58789, 58932, 59074,
-        59216, 59357, 59498, 59639, 59780, 59920, 60060, 60199, 60338, 60477, 60616, 60754,
-        60892, 61030, 61167, 61304, 61440, 61577, 61713, 61849, 61984, 62119, 62254, 62389,
-        62523, 62657, 62791, 62924, 63058, 63191, 63323, 63455, 63588, 63719, 63851, 63982,
-        64113, 64244, 64374, 64504, 64634, 64764, 64893, 65022, 65151, 65280, 65408, 65535};
+    /* round(2^16 sqrt(i + 64)) for i = 0..192 (2^20 at the end), generated
+     * with Python's decimal module at 50 digits. */
+    static const uint32_t root_q4[193] = {
+        524288, 528368, 532417, 536435, 540424, 544383, 548314, 552216, 556091, 559940,
+        563762, 567558, 571330, 575076, 578798, 582497, 586172, 589824, 593454, 597061,
+        600647, 604212, 607756, 611279, 614782, 618265, 621729, 625174, 628599, 632006,
+        635395, 638766, 642119, 645455, 648773, 652075, 655360, 658629, 661881, 665118,
+        668339, 671544, 674734, 677910, 681070, 684216, 687347, 690465, 693568, 696657,
+        699733, 702795, 705844, 708880, 711903, 714913, 717911, 720896, 723869, 726829,
+        729778, 732715, 735640, 738553, 741455, 744346, 747225, 750094, 752951, 755798,
+        758634, 761460, 764275, 767079, 769874, 772658, 775432, 778197, 780952, 783697,
+        786432, 789158, 791875, 794582, 797280, 799969, 802649, 805320, 807982, 810636,
+        813280, 815917, 818544, 821164, 823775, 826378, 828972, 831559, 834137, 836708,
+        839270, 841825, 844372, 846912, 849444, 851968, 854485, 856994, 859497, 861991,
+        864479, 866960, 869433, 871900, 874359, 876812, 879258, 881697, 884129, 886555,
+        888974, 891386, 893792, 896191, 898584, 900971, 903351, 905726, 908093, 910455,
+        912811, 915160, 917504, 919842, 922173, 924499, 926819, 929133, 931442, 933744,
+        936041, 938333, 940619, 942899, 945174, 947443, 949707, 951965, 954219, 956466,
+        958709, 960946, 963179, 965406, 967627, 969844, 972056, 974263, 976464, 978661,
+        980853, 983040, 985222, 987399, 989572, 991740, 993903, 996061, 998215, 1000364,
+        1002508, 1004648, 1006783, 1008914, 1011040, 1013162, 1015279, 1017392, 1019501, 1021605,
+        1023705, 1025801, 1027892, 1029979, 1032062, 1034141, 1036215, 1038286, 1040352, 1042414,
+        1044472, 1046526, 1048576
+    };
 
     uint32_t r = 0U;
     if (x != 0U) {
         const unsigned k = (unsigned)__builtin_clz(x) >> 1; /* xn >= 2^30 */
         const uint32_t xn = x << (2U * k);
-        uint32_t y = seed[(xn >> 24) - 64U];
-        y = (y + (xn / y)) >> 1;
-        while (((uint64_t)y * y) > xn) {
-            --y;
+        const uint32_t i = (xn >> 24) - 64U;
+        const uint32_t d = root_q4[i + 1U] - root_q4[i];
+        const uint32_t v = (root_q4[i] + ((d * ((xn & 0x00FFFFFFU) >> 8)) >> 16)) - 1U;
+        uint32_t y = v >> 4;
+        const uint64_t y1 = (uint64_t)y + 1U;
+        if ((y1 * y1) <= xn) {
+            ++y;
         }
         r = y >> k;
     }

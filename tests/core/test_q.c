@@ -290,7 +290,9 @@ static void test_isqrt_edges(void **state)
     assert_int_equal(q_isqrt32(1U << 30), 1U << 15);
     assert_int_equal(q_isqrt32((1U << 30) - 1U), (1U << 15) - 1U);
     assert_int_equal(q_isqrt32(1U << 31), 46340U);
-    /* Every perfect square k^2 and its neighbours. */
+    /* Every perfect square k^2 and its neighbours: for k >= 2^15 these are
+     * both ends of every root's range of normalised x, and q_isqrt32's
+     * estimate is non-decreasing (q.h), so they check every x. */
     for (uint32_t k = 1U; k <= 65535U; ++k) {
         const uint32_t sq = k * k;
         assert_int_equal(q_isqrt32(sq), k);
@@ -316,8 +318,8 @@ static void test_isqrt_random_floor(void **state)
     }
 }
 
-/* q_isqrt32 seeds from a 192-entry table indexed by the top 8 bits of x
- * normalised to [2^30, 2^32) (q.c): both ends of every table interval, at
+/* q_isqrt32 interpolates a 193-entry table indexed by the top 8 bits of x
+ * normalised to [2^30, 2^32) (q.h): both ends of every table interval, at
  * every even normalisation shift, and the values next to them. */
 static void test_isqrt_seed_intervals(void **state)
 {
