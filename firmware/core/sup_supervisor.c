@@ -128,12 +128,15 @@ static void s_detect(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
      * the last for that many ticks while the DAC output changed at least
      * once in the meantime (a live channel moves when the current does: a
      * one-code DAC step changes the wire voltage by ~11 ADC codes). */
-    const uint16_t codes[6] = {raw->lc_code[0], raw->lc_code[1], raw->v_code[0],
-                               raw->v_code[1], in->dac_prev[0], in->dac_prev[1]};
+    /* Two codes a word (GCC merges each pair into one word load), so the
+     * frozen test is two compares and the moving test one. */
+    const uint32_t codes[3] = {
+        (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16),
+        (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16),
+        (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16)};
     if (s->primed != 0U && c->stuck_ticks != 0U) {
-        const int frozen = codes[0] == s->prev_codes[0] && codes[1] == s->prev_codes[1] &&
-                           codes[2] == s->prev_codes[2] && codes[3] == s->prev_codes[3];
-        const int moving = codes[4] != s->prev_codes[4] || codes[5] != s->prev_codes[5];
+        const int frozen = codes[0] == s->prev_codes[0] && codes[1] == s->prev_codes[1];
+        const int moving = codes[2] != s->prev_codes[2];
         if (!frozen) {
             s->stuck_n = 0U;
             s->stuck_moved = 0U;
@@ -147,7 +150,9 @@ static void s_detect(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
             s_cause(s, SUP_F_ADC_STUCK);
         }
     }
-    memcpy(s->prev_codes, codes, sizeof codes);
+    s->prev_codes[0] = codes[0];
+    s->prev_codes[1] = codes[1];
+    s->prev_codes[2] = codes[2];
     /* Encoder, bound 1 tick: a step beyond sup.enc_max_step counts. */
     if (s->primed != 0U) {
         const int64_t d = (int64_t)raw->enc_count - (int64_t)s->enc_prev;

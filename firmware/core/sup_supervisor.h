@@ -136,8 +136,10 @@ typedef struct {
     uint16_t stale_n;
     uint16_t stuck_n;         /* consecutive ticks of frozen codes */
     uint8_t stuck_moved;      /* the DAC changed during those ticks */
-    uint16_t prev_codes[6];
     uint8_t primed;
+    /* Last tick's codes, two 16-bit codes a word (load cells, wire
+     * voltages, DAC), compared a word at a time. */
+    uint32_t prev_codes[3];
     uint16_t wire_open_n[2], wire_short_n[2];
     uint32_t hot_n[2], resp_n[2];
     uint16_t vsup_n;

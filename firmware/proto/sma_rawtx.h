@@ -50,9 +50,11 @@
  * header let the laptop refuse another build's layout. A layout change
  * that keeps the sizes must bump the version: 3 since ctl_pid_state_t's
  * derivative became int32 (same 24 bytes, fields moved; docs/firmware.md
- * ISR cost round 4), which the sizes alone would have let through. */
+ * ISR cost round 4), which the sizes alone would have let through; 4 since
+ * sup_t keeps its last codes as three words (same 124 bytes, fields moved;
+ * round 5). */
 #define SMA_RAWTX_MAGIC 0x4b53U /* "SK" */
-#define SMA_RAWTX_VERSION 3U
+#define SMA_RAWTX_VERSION 4U
 #define SMA_RAWTX_HDR 20U
 #define SMA_RAWTX_BLOB_MAX \
     (SMA_RAWTX_HDR + sizeof(ctl_board_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))
