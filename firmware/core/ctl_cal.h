@@ -39,12 +39,12 @@ static inline int32_t ctl_cal_voltage(const ctl_cal_coef_t *c, unsigned ch, uint
 /* Encoder: (count - zero) * 360 / cpr -> Q22 degrees. */
 static inline int32_t ctl_cal_angle(const ctl_cal_coef_t *c, int32_t count)
 {
+    /* Both int32: |d| < 2^32. 0 < deg/count <= 360/256 (cal.enc_cpr's
+     * range, Q30 < 2^31): |product| < 2^63 - 2^32, inside
+     * q_rshift64_sym_fast's precondition. (Where |d| >= 2^31 the result
+     * saturates: deg/count >= 360/1e6, Q30 > 2^18, puts it above 2^41.) */
     const int64_t d = (int64_t)count - (int64_t)c->enc_zero;
-    /* |d| < 2^33, deg/count < 2 (Q30 < 2^31): product < 2^64 only if the
-     * count runs 2^32 beyond zero; clip d first to keep it defined. */
-    const int64_t dc = q_clamp64(d, -((int64_t)1 << 31), (int64_t)1 << 31);
-    /* |dc| <= 2^31, |deg/count| < 2^31: product <= 2^62. */
-    return q_sat32(q_rshift64_sym_fast(dc * (int64_t)c->deg_per_count_q30, 8U));
+    return q_sat32(q_rshift64_sym_fast(d * (int64_t)c->deg_per_count_q30, 8U));
 }
 
 /* Power (Q22 W, >= 0) -> DAC code for I = sqrt(P / Rnom), rounded (the

@@ -19,7 +19,9 @@ typedef struct {
     int32_t rt_q16, rramp_q16;   /* ohm */
     int32_t slope_q22;           /* (Phi - Plo)/(Rramp - Rt), W/ohm */
     int32_t i_trust_q24;         /* smallest current for a valid R, A */
-    int32_t r_lo_q16, r_hi_q16;  /* physically plausible R window, ohm */
+    /* R below r_floor (the larger of Rt and the plausible window's low
+     * end) or above r_hi (its high end) gives Plo, ohm */
+    int32_t r_floor_q16, r_hi_q16;
 } ctl_rapid_coef_t;
 
 int ctl_rapid_design(ctl_rapid_coef_t *c, double plo_w, double phi_w,
@@ -147,7 +149,7 @@ static inline int32_t ctl_rapid_resistance(const ctl_rapid_coef_t *c, int32_t v_
 /* Ceiling in Q22 W for a resistance (Q16 ohm, or -1 = untrusted). */
 static inline int32_t ctl_rapid_pmax(const ctl_rapid_coef_t *c, int32_t r_q16)
 {
-    if (r_q16 < c->r_lo_q16 || r_q16 > c->r_hi_q16 || r_q16 < c->rt_q16) {
+    if (r_q16 < c->r_floor_q16 || r_q16 > c->r_hi_q16) {
         return c->plo_q22;
     }
     if (r_q16 >= c->rramp_q16) {

@@ -116,6 +116,23 @@ static void test_angle(void **state)
     s_cfg_with(&cfg, "cal.enc_zero", 1.0e6f);
     assert_int_equal(ctl_cal_angle(&cfg.cal, INT32_MIN), INT32_MIN);
 
+    /* The ends of cal.enc_cpr's range with |count - zero| above 2^31 (no
+     * clamp in ctl_cal_angle: the product stays below 2^63 at the largest
+     * deg/count, 360/256, and saturates at the smallest, 360/1e6). */
+    const float cprs[2] = {256.0f, 1.0e6f};
+    for (unsigned k = 0U; k < 2U; ++k) {
+        for (int sg = -1; sg <= 1; sg += 2) {
+            ctl_params_t p;
+            int bad = -1;
+            ctl_params_defaults(&p);
+            assert_int_equal(ctl_params_set(&p, "cal.enc_cpr", cprs[k]), PRM_OK);
+            assert_int_equal(ctl_params_set(&p, "cal.enc_zero", (float)sg * -1.0e6f), PRM_OK);
+            assert_int_equal(ctl_config_compile(&p, &cfg, &bad), PRM_OK);
+            assert_int_equal(ctl_cal_angle(&cfg.cal, sg > 0 ? INT32_MAX : INT32_MIN),
+                             sg > 0 ? INT32_MAX : INT32_MIN);
+        }
+    }
+
     s_cfg_with(&cfg, "cal.enc_cpr", 10000.0f);
     const int32_t counts[] = {1, -1, 555, -5555, 10000, -10000};
     for (size_t i = 0; i < sizeof counts / sizeof counts[0]; ++i) {
