@@ -109,6 +109,17 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
     return out;
 }
 
+/* The snapshot's references and control-law terms in the modes that run
+ * no force law (open loop, off). */
+static void s_zero_law_terms(tlm_snapshot_t *tlm)
+{
+    tlm->f_ref_q22 = 0;
+    tlm->theta_ref_q22 = 0;
+    tlm->p_diff_q22 = 0;
+    tlm->p_as_q22 = 0;
+    tlm->p_ao_q22 = 0;
+}
+
 static void s_mode_change(ctl_state_t *s, const ctl_cfg_t *cfg, uint8_t mode,
                           const tlm_snapshot_t *tlm)
 {
@@ -129,17 +140,14 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
 {
     const ctl_cal_coef_t *cal = &cfg->cal;
     /* Every field of the snapshot is written in every tick (no memset of
-     * the whole struct in the 5 kHz path): these are the ones only some
-     * modes set; sup_state and faults belong to ctl_tick. */
+     * the whole struct in the 5 kHz path); sup_state and faults belong to
+     * ctl_tick. The references and the law's terms are written by the
+     * mode that sets them and zeroed by the others (section 4), once
+     * each. */
     tlm->tick = s->tick;
     tlm->limits = 0U;
     tlm->sup_state = 0U;
     tlm->faults = 0U;
-    tlm->f_ref_q22 = 0;
-    tlm->theta_ref_q22 = 0;
-    tlm->p_diff_q22 = 0;
-    tlm->p_as_q22 = 0;
-    tlm->p_ao_q22 = 0;
 
     /* 1. Calibrate and filter. */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
@@ -210,6 +218,9 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     case CTL_MODE_SINGLE: {
         ctl_pid_out_t po;
         tlm->f_ref_q22 = cmd->ref_q22;
+        tlm->theta_ref_q22 = 0;
+        tlm->p_as_q22 = 0;
+        tlm->p_ao_q22 = 0;
         /* Constant saturation [0, single.pmax] as in fig. 5.2: 5 W is
          * below what damages the wire (5.1.3 footnote), so no R rule. */
         const int32_t hi = cfg->single_pmax_q22;
@@ -224,6 +235,7 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     }
     case CTL_MODE_DIFF:
         tlm->f_ref_q22 = cmd->ref_q22;
+        tlm->theta_ref_q22 = 0;
         diff = 1U;
         diff_ref_q22 = cmd->ref_q22;
         diff_dw_q16 = cfg->force_dw_q16;
@@ -256,8 +268,10 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     }
     case CTL_MODE_OPENLOOP:
         p.p_l = q_clamp(cmd->ref_q22, 0, tlm->pmax_q22[0]);
+        s_zero_law_terms(tlm);
         break;
     default:
+        s_zero_law_terms(tlm);
         break;
     }
     if (diff != 0U) {
