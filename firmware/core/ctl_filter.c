@@ -103,8 +103,8 @@ static int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0,
     return y32;
 }
 
-int32_t ctl_filter_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
-                        int32_t x_q22)
+static inline int32_t s_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
+                             int32_t x_q22)
 {
     /* Section i reads section i - 1's history before it is shifted, so
      * each history is shifted right after the next section has used it. */
@@ -129,4 +129,21 @@ int32_t ctl_filter_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
     s->y[CTL_FILTER_SECTIONS - 1U][1] = s->y[CTL_FILTER_SECTIONS - 1U][0];
     s->y[CTL_FILTER_SECTIONS - 1U][0] = v;
     return v;
+}
+
+int32_t ctl_filter_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
+                        int32_t x_q22)
+{
+    return s_step(s, c, x_q22);
+}
+
+void ctl_filter_step2(ctl_filter_state_t s[2], const ctl_filter_coef_t *c,
+                      const int32_t x_q22[2], int32_t y_q22[2])
+{
+    /* ctl_filter_step's body for each channel, in one call from the tick
+     * instead of two (docs/firmware.md, ISR cost round 5). */
+    const int32_t x0 = x_q22[0];
+    const int32_t x1 = x_q22[1];
+    y_q22[0] = s_step(&s[0], c, x0);
+    y_q22[1] = s_step(&s[1], c, x1);
 }

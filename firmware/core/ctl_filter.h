@@ -57,6 +57,11 @@ void ctl_filter_reset(ctl_filter_state_t *s, int32_t x_q22);
 int32_t ctl_filter_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
                         int32_t x_q22);
 
+/* Both channels of the tick at once, bit-identical to ctl_filter_step on
+ * each (s[ch] with x_q22[ch] -> y_q22[ch]; x and y may be the same array). */
+void ctl_filter_step2(ctl_filter_state_t s[2], const ctl_filter_coef_t *c,
+                      const int32_t x_q22[2], int32_t y_q22[2]);
+
 /* Design helper exposed for tests and for other filters of the same shape. */
 int ctl_biquad_design_lowpass(ctl_biquad_coef_t *c, double wc_rad_s,
                               double rate_hz, double q_factor);

@@ -149,15 +149,15 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     tlm->sup_state = 0U;
     tlm->faults = 0U;
 
-    /* 1. Calibrate and filter. */
+    /* 1. Calibrate and filter (both channels in one call). */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
         const int32_t f = ctl_cal_force(cal, ch, raw->lc_code[ch]);
         tlm->fraw_q22[ch] = f;
         if (s->started == 0U) {
             ctl_filter_reset(&s->filt[ch], f);
         }
-        tlm->fm_q22[ch] = ctl_filter_step(&s->filt[ch], &cfg->filter, f);
     }
+    ctl_filter_step2(s->filt, &cfg->filter, tlm->fraw_q22, tlm->fm_q22);
     s->started = 1U;
     tlm->theta_q22 = ctl_cal_angle(cal, raw->enc_count);
 

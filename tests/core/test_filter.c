@@ -307,6 +307,46 @@ static void test_design_rejects_nyquist(void **state)
     assert_int_equal(ctl_biquad_design_lowpass(&b, PI * FS, FS, 0.7), -1);
 }
 
+/* A uniform int32 scaled down by 2^sh (division: no shift of a negative). */
+static int32_t s_rand_i32(uint64_t *seed, unsigned sh)
+{
+    const int64_t v = (int64_t)(tu_rand(seed) >> 32) - 2147483648LL;
+    return (int32_t)(v / ((int64_t)1 << sh));
+}
+
+/* The tick's two-channel step is the single-channel step on each channel,
+ * bit for bit (ctl_filter.h): random inputs over the whole Q22 range
+ * (saturation included), steps and holds, from different start states. */
+static void test_step2_equals_step(void **state)
+{
+    (void)state;
+    const ctl_filter_coef_t c = s_design();
+    uint64_t seed = 7U;
+    for (int run = 0; run < 20; ++run) {
+        ctl_filter_state_t a[2], b[2];
+        for (unsigned ch = 0U; ch < 2U; ++ch) {
+            ctl_filter_reset(&a[ch], s_rand_i32(&seed, (unsigned)(run % 12)));
+            b[ch] = a[ch];
+        }
+        int32_t x[2] = {0, 0};
+        for (int n = 0; n < 5000; ++n) {
+            for (unsigned ch = 0U; ch < 2U; ++ch) {
+                if ((tu_rand(&seed) % 8U) == 0U || n == 0) {
+                    /* a new level, at any scale up to the full int32 range */
+                    x[ch] = s_rand_i32(&seed, (unsigned)(tu_rand(&seed) % 24U));
+                }
+            }
+            int32_t y2[2];
+            ctl_filter_step2(a, &c, x, y2);
+            for (unsigned ch = 0U; ch < 2U; ++ch) {
+                const int32_t y1 = ctl_filter_step(&b[ch], &c, x[ch]);
+                assert_int_equal(y2[ch], y1);
+            }
+            assert_memory_equal(a, b, sizeof a);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -317,6 +357,7 @@ int main(void)
         cmocka_unit_test(test_noise_burst_decays_to_exact_zero),
         cmocka_unit_test(test_minus_3db_at_wc),
         cmocka_unit_test(test_design_rejects_nyquist),
+        cmocka_unit_test(test_step2_equals_step),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
