@@ -61,7 +61,8 @@ void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
     rec->isr_cycles_last = g_app.cycles_last;
     rec->isr_cycles_max = g_app.cycles_max;
     rec->cfg_generation = cfg_gen;
-    rec->dropped = g_app.ring.dropped;
+    /* rec->dropped was set by the claim; the scratch record's is never read
+     * (the main loop takes only its command, for a keyframe). */
     rec->raw = *raw;
     g_app.last_rec = rec;
     if (slot != NULL) {

@@ -12,15 +12,13 @@ void tlm_ring_init(tlm_ring_t *r)
 
 int isr_tlm_ring_post(tlm_ring_t *r, const app_tlm_t *rec)
 {
-    const unsigned h = atomic_load_explicit(&r->head, memory_order_relaxed);
-    const unsigned t = ctl_sync_load_acquire(&r->tail);
-    if (h - t >= TLM_RING_LEN) {
-        r->dropped++;
+    app_tlm_t *slot = isr_tlm_ring_claim(r);
+    if (slot == NULL) {
         return 0;
     }
-    r->rec[h % TLM_RING_LEN] = *rec;
-    r->rec[h % TLM_RING_LEN].dropped = r->dropped;
-    ctl_sync_store_release(&r->head, h + 1U);
+    *slot = *rec;
+    slot->dropped = r->dropped;
+    isr_tlm_ring_commit(r);
     return 1;
 }
 

@@ -169,9 +169,14 @@ def nm_addr(nm, elf, names):
 def glue_cost(objdump, fw_elf):
     insn, funcs = disasm(objdump, fw_elf)
     # The handler with the register accesses it inlines (hal_isr_stm32g4.h),
-    # and the HAL functions it may still call (listed once per call).
-    parts = ["ADC1_2_IRQHandler", "isr_hal_adc_read", "isr_hal_enc_read", "isr_hal_inputs",
-             "isr_hal_dac_write", "isr_hal_amp_enable", "isr_hal_cycles", "isr_hal_cycles"]
+    # and every function it calls other than the measured tick body, once
+    # per call site (today the encoder read).
+    parts = ["ADC1_2_IRQHandler"]
+    for a in funcs.get("ADC1_2_IRQHandler", []):
+        mnem, ops, _ = insn[a]
+        callee = re.search(r"<([^>+]+)>", ops)
+        if split_mnem(mnem)[0] in ("bl", "blx") and callee and callee.group(1) != "isr_app_tick":
+            parts.append(callee.group(1))
     n = cyc = 0
     for f in parts:
         hal = f != "ADC1_2_IRQHandler"
