@@ -25,15 +25,23 @@
 #define Q_HAVE_QADD 1
 #endif
 
+/* x clipped to int32. x fits iff its high word is the sign extension of
+ * its low word; otherwise the sign of x (its high word's top bit) picks
+ * INT32_MAX or INT32_MIN (0x7FFFFFFF ^ 0xFFFFFFFF). Branch-free: a compare
+ * with a shifted operand and two conditional instructions, where the two
+ * 64-bit range tests took two compare pairs and a branch (docs/firmware.md,
+ * ISR cost round 6). Unsigned words throughout: no shift of a negative
+ * value. */
 static inline int32_t q_sat32(int64_t x)
 {
-    if (x > INT32_MAX) {
-        return INT32_MAX;
+    const uint64_t ux = (uint64_t)x;
+    const uint32_t lo = (uint32_t)ux;
+    const uint32_t hi = (uint32_t)(ux >> 32U);
+    const uint32_t lo_sign = 0U - (lo >> 31U);
+    if (hi != lo_sign) {
+        return (int32_t)(0x7FFFFFFFU ^ (0U - (hi >> 31U)));
     }
-    if (x < INT32_MIN) {
-        return INT32_MIN;
-    }
-    return (int32_t)x;
+    return (int32_t)lo;
 }
 
 static inline int32_t q_add(int32_t a, int32_t b)
@@ -150,9 +158,14 @@ static inline int32_t q_max(int32_t a, int32_t b)
     return a > b ? a : b;
 }
 
+/* x clipped to [lo, hi]; requires lo <= hi (every caller's bounds are
+ * ordered: a ceiling >= 0 = Plo's lower limit, ctl_rapid_design). As
+ * max-then-min it is two compares with conditional moves and no branch
+ * (docs/firmware.md, ISR cost round 6); with lo > hi it would give hi. */
 static inline int32_t q_clamp(int32_t x, int32_t lo, int32_t hi)
 {
-    return x < lo ? lo : (x > hi ? hi : x);
+    const int32_t above_lo = (x > lo) ? x : lo;
+    return (above_lo < hi) ? above_lo : hi;
 }
 
 static inline int64_t q_min64(int64_t a, int64_t b)

@@ -42,6 +42,66 @@ static void test_add_sub_neg_saturate(void **state)
     assert_int_equal(q_sat32(INT64_MIN), INT32_MIN);
 }
 
+/* q_sat32 (branch-free, by words) against the definition, clip to
+ * [INT32_MIN, INT32_MAX]: every value within 2^12 of both int32 edges, of
+ * zero and of the int64 ends, and random values of every magnitude. */
+static int32_t s_ref_sat32(int64_t x)
+{
+    return x > INT32_MAX ? INT32_MAX : (x < INT32_MIN ? INT32_MIN : (int32_t)x);
+}
+
+static void test_sat32_matches_definition(void **state)
+{
+    (void)state;
+    const int64_t centres[] = {(int64_t)INT32_MAX, (int64_t)INT32_MIN, 0,
+                               (int64_t)1 << 32, -((int64_t)1 << 32),
+                               INT64_MAX - 4096, INT64_MIN + 4096};
+    for (size_t c = 0U; c < sizeof centres / sizeof centres[0]; ++c) {
+        for (int64_t d = -4096; d <= 4096; ++d) {
+            const int64_t x = centres[c] + d;
+            assert_int_equal(q_sat32(x), s_ref_sat32(x));
+        }
+    }
+    uint64_t seed = 0x5a7325a7325a7325ULL;
+    for (int i = 0; i < 200000; ++i) {
+        /* Magnitudes below 2^63 of either sign: the negation cannot
+         * overflow. */
+        const unsigned bits = 1U + (unsigned)(tu_rand(&seed) % 63U);
+        int64_t x = (int64_t)(tu_rand(&seed) >> (64U - bits));
+        if ((tu_rand(&seed) & 1U) != 0U) {
+            x = -x;
+        }
+        assert_int_equal(q_sat32(x), s_ref_sat32(x));
+    }
+}
+
+/* q_clamp / q_clamp64 (max then min) are the clip to [lo, hi] for every
+ * ordered pair lo <= hi: random triples of every magnitude, and x at and
+ * next to both bounds. */
+static void test_clamp_ordered(void **state)
+{
+    (void)state;
+    uint64_t seed = 0xc1a3bc1a3bc1a3b1ULL;
+    for (int i = 0; i < 200000; ++i) {
+        int32_t a = (int32_t)(uint32_t)tu_rand(&seed);
+        int32_t b = (int32_t)(uint32_t)tu_rand(&seed);
+        const int32_t lo = a < b ? a : b;
+        const int32_t hi = a < b ? b : a;
+        const int32_t xs[5] = {(int32_t)(uint32_t)tu_rand(&seed), lo, hi,
+                               lo > INT32_MIN ? lo - 1 : lo, hi < INT32_MAX ? hi + 1 : hi};
+        for (unsigned k = 0U; k < 5U; ++k) {
+            const int32_t x = xs[k];
+            const int32_t want = x < lo ? lo : (x > hi ? hi : x);
+            assert_int_equal(q_clamp(x, lo, hi), want);
+            const int64_t x64 = (int64_t)x * 4096 + (int64_t)(tu_rand(&seed) % 4096U);
+            const int64_t lo64 = (int64_t)lo * 4096;
+            const int64_t hi64 = (int64_t)hi * 4096;
+            const int64_t want64 = x64 < lo64 ? lo64 : (x64 > hi64 ? hi64 : x64);
+            ASSERT_I64_EQ(q_clamp64(x64, lo64, hi64), want64);
+        }
+    }
+}
+
 static void test_mul_saturate_and_round(void **state)
 {
     (void)state;
@@ -477,6 +537,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_add_sub_neg_saturate),
+        cmocka_unit_test(test_sat32_matches_definition),
+        cmocka_unit_test(test_clamp_ordered),
         cmocka_unit_test(test_mul_saturate_and_round),
         cmocka_unit_test(test_add64_saturate),
         cmocka_unit_test(test_lshift64_saturate),
