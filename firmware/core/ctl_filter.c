@@ -2,6 +2,7 @@
 #include "ctl_filter.h"
 
 #include <math.h>
+#include <string.h>
 
 #include "q.h"
 
@@ -60,74 +61,102 @@ void ctl_filter_reset(ctl_filter_state_t *s, int32_t x_q22)
     }
 }
 
-/* round((a1 e1 + a2 e2) / 2^30) (half up) for residuals kept as e4 = 4 e:
- * the high word of a1 e4_1 + a2 e4_2 + 2^31, one SMULL and one SMLAL (the
- * bias 2^63 + 2^31 keeps the shift on an unsigned value). |a1| < 2^31,
- * |a2| < 2^30 (Q30 of |a1| < 2, |a2| < 1) and |e4| <= 2^31, so the sum is
- * inside (-2^63 + 2^31, 2^63 - 2^31): one rounding of the sum, at most 0.5
- * accumulator units (ctl_filter.h). */
-static int32_t s_fb2(int32_t a1_q30, int32_t e4_1, int32_t a2_q30, int32_t e4_2)
+/* Two's complement bits as int32 (C11 7.20.1.1: int32_t has no padding and
+ * is two's complement, so this is exact for every value; GCC keeps it in
+ * the register). */
+static inline int32_t s_bits_i32(uint32_t u)
 {
-    const uint64_t u = (uint64_t)((int64_t)a1_q30 * e4_1 + (int64_t)a2_q30 * e4_2) +
-                       0x8000000080000000ULL;
-    return (int32_t)((int64_t)(u >> 32) - 0x80000000LL);
+    int32_t v;
+    (void)memcpy(&v, &u, sizeof v);
+    return v;
 }
 
-/* One section: input x0 with history xh, own output history yh and
- * residuals (times 4) e4h; returns the output and its residual in *e4_out.
- * The caller shifts the histories (xh may be the previous section's yh,
- * still needed unshifted here). */
-static int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0,
-                        const int32_t xh[2], const int32_t yh[2],
-                        const int32_t e4h[2], int32_t *e4_out)
+/* One section, x0 the input, x1 x2 its history, y1 y2 the section's own
+ * output history and e1 e2 the residuals times 4 (ctl_filter.h); returns
+ * the output and its residual times 4 in *e_out. All Q30 coefficient
+ * ranges below are those of ctl_biquad_coef_t (|a1| <= 2^31, |a2| <= 2^30,
+ * any int32 b) and every state and input value is any int32.
+ *
+ * What is computed, in exact integers (the recursion the header describes,
+ * tests/core/test_filter.c keeps it as its reference):
+ *   S   = a1 e1 + a2 e2,  fb = floor((S + 2^31) / 2^32)   (the error
+ *         feedback, rounded once: at most 0.5 accumulator units)
+ *   acc = b0 x0 + b1 x1 + b2 x2 - a1 y1 - a2 y2 - fb       (Q52 for Q22)
+ *   y   = floor((acc + 2^29) / 2^30), saturated to int32; the residual
+ *         acc - y 2^30 is in [-2^29, 2^29) (times 4 fits int32), 0 while
+ *         y saturates.
+ * How, for the Cortex-M4 (docs/firmware.md, ISR cost): three SMULL/SMLAL
+ * chains (fb, the feedback part m, the feed-forward part b), one 64-bit
+ * subtraction, and the result read off w = acc + 2^29 modulo 2^64:
+ *  - fb: |S| <= 2^62 + 2^61, so S + 3 * 2^61 is in [0, 2^64): its high
+ *    word is floor(S / 2^32) + 3 * 2^29 exactly, and rounding half up adds
+ *    bit 31 of the low word. g = fb - 2^29 (the rounding bias of y folded
+ *    in) is in [-2^31, 2^30] as |fb| <= 3 * 2^29.
+ *  - m = g + a1 y1 + a2 y2: |m| <= 2^31 + 2^62 + 2^61 < 2^63, int64 for
+ *    every value.
+ *  - b in uint64 (modulo 2^64: with b0 + b1 + b2 up to 4 in Q30 near
+ *    Nyquist b may exceed int64), w = b - m = acc + 2^29 modulo 2^64.
+ *  - y fits int32 iff acc + 2^29 is in [-2^61, 2^61), i.e. iff the high
+ *    word of w plus 2^29 is below 2^30 (modulo 2^32); then y is bits 30..61
+ *    of w and the residual times 4 is (low word << 2) - 2^31. Otherwise y
+ *    saturates with the sign of acc + 2^29, bit 63 of w.
+ * This equals the formula whenever acc + 2^29 lies in [-2^63, 2^63), which
+ * is what the formula itself needs in 64 bits; for the sections of
+ * ctl_filter_design below the quarter sampling rate (a1 < 0, b >= 0) |acc|
+ * <= (b0 + b1 + b2 + |a1| + |a2|) 2^61 + |fb| = (1 + 2 a2) 2^61 + |fb| <
+ * 3 * 2^61 + 2^31 for every state and input; ctl_config admits wc <= 5000
+ * rad/s, below that for every rate >= 3.2 kHz. */
+static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x1,
+                               int32_t x2, int32_t y1, int32_t y2, int32_t e1,
+                               int32_t e2, int32_t *e_out)
 {
-    /* Worst case |acc| ~ (|b| sum + |a1| + |a2|) * 2^31 * 2^30 < 2^63 since
-     * |a1| < 2, |a2| < 1 and sum(b) < 1 for a low-pass section: one SMLAL
-     * per tap, no intermediate saturation. */
-    int64_t acc = (int64_t)c->b0 * x0 + (int64_t)c->b1 * xh[0] +
-                  (int64_t)c->b2 * xh[1] - (int64_t)c->a1 * yh[0] -
-                  (int64_t)c->a2 * yh[1];
-    /* Error feedback: the residuals are the parts of y[n-1], y[n-2] below
-     * one LSB (acc units); feeding them through the same a-coefficients
-     * makes the recursion act on the unrounded outputs. Their sum is
-     * rounded once (s_fb2: below 1.5 * 2^30, fits int32); |acc| < 2^62 +
-     * 2^61 even for saturated Q22 histories: inside q_rshift64_fast's
-     * precondition. */
-    acc -= (int64_t)s_fb2(c->a1, e4h[0], c->a2, e4h[1]);
-
-    const int64_t y = q_rshift64_fast(acc, CTL_BIQUAD_Q);
-    const int32_t y32 = q_sat32(y);
-    /* acc - y 2^30 is in [-2^29, 2^29) by the rounding (ctl_filter.h), so
-     * 4 times it fits int32. */
-    *e4_out = (y32 == y) ? (int32_t)(acc - y * (int64_t)Q_ONE(CTL_BIQUAD_Q)) * 4 : 0;
-    return y32;
+    const uint64_t s_biased = 0x6000000000000000ULL + (uint64_t)((int64_t)c->a1 * e1) +
+                              (uint64_t)((int64_t)c->a2 * e2);
+    const int32_t g = (int32_t)((int64_t)(s_biased >> 32) - 0x80000000LL) +
+                      (int32_t)((uint32_t)s_biased >> 31);
+    const int64_t m = (int64_t)g + (int64_t)c->a1 * y1 + (int64_t)c->a2 * y2;
+    const uint64_t b = (uint64_t)((int64_t)c->b0 * x0) + (uint64_t)((int64_t)c->b1 * x1) +
+                       (uint64_t)((int64_t)c->b2 * x2);
+    const uint64_t w = b - (uint64_t)m;
+    const uint32_t w_hi = (uint32_t)(w >> 32);
+    uint32_t y_bits = (uint32_t)(w >> 30);
+    uint32_t e_bits = ((uint32_t)w << 2) ^ 0x80000000U;
+    /* Saturation is rare (a full-scale step): keep the in-range case the
+     * straight path. The saturated value is computed, not a constant, so
+     * GCC keeps the next section's product a 32 x 32 SMLAL. */
+    if (__builtin_expect(((w_hi + 0x20000000U) >= 0x40000000U) ? 1 : 0, 0) != 0) {
+        y_bits = ((w_hi >> 31) - 1U) ^ 0x80000000U; /* INT32_MAX, or INT32_MIN if negative */
+        e_bits = 0U;
+    }
+    *e_out = s_bits_i32(e_bits);
+    return s_bits_i32(y_bits);
 }
 
+/* One channel: section 1's output history is section 2's input history
+ * (ctl_filter.h), each history loaded once and stored shifted. */
 static inline int32_t s_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
                              int32_t x_q22)
 {
-    /* Section i reads section i - 1's history before it is shifted, so
-     * each history is shifted right after the next section has used it. */
-    int32_t v = x_q22;
-    int32_t e = 0;
-    const int32_t *xh = s->x;
-    int32_t v_prev = x_q22;
-    for (unsigned i = 0U; i < CTL_FILTER_SECTIONS; ++i) {
-        v = s_biquad(&c->sec[i], v_prev, xh, s->y[i], s->e[i], &e);
-        if (i == 0U) {
-            s->x[1] = s->x[0];
-            s->x[0] = x_q22;
-        } else {
-            s->y[i - 1U][1] = s->y[i - 1U][0];
-            s->y[i - 1U][0] = v_prev;
-        }
-        s->e[i][1] = s->e[i][0];
-        s->e[i][0] = e;
-        xh = s->y[i];
-        v_prev = v;
-    }
-    s->y[CTL_FILTER_SECTIONS - 1U][1] = s->y[CTL_FILTER_SECTIONS - 1U][0];
-    s->y[CTL_FILTER_SECTIONS - 1U][0] = v;
+    const int32_t x1 = s->x[0];
+    const int32_t x2 = s->x[1];
+    const int32_t u1 = s->y[0][0];
+    const int32_t u2 = s->y[0][1];
+    const int32_t v1 = s->y[1][0];
+    const int32_t v2 = s->y[1][1];
+    int32_t eu = 0;
+    int32_t ev = 0;
+    const int32_t u = s_biquad(&c->sec[0], x_q22, x1, x2, u1, u2, s->e[0][0], s->e[0][1], &eu);
+    s->e[0][1] = s->e[0][0];
+    s->e[0][0] = eu;
+    s->x[0] = x_q22;
+    s->x[1] = x1;
+    const int32_t v = s_biquad(&c->sec[1], u, u1, u2, v1, v2, s->e[1][0], s->e[1][1], &ev);
+    s->e[1][1] = s->e[1][0];
+    s->e[1][0] = ev;
+    s->y[0][0] = u;
+    s->y[0][1] = u1;
+    s->y[1][0] = v;
+    s->y[1][1] = v1;
     return v;
 }
 

@@ -24,6 +24,7 @@
 
 #include "core_test_util.h"
 #include "ctl_filter.h"
+#include "q.h"
 
 #define WC 600.0
 #define FS 5000.0
@@ -314,19 +315,62 @@ static int32_t s_rand_i32(uint64_t *seed, unsigned sh)
     return (int32_t)(v / ((int64_t)1 << sh));
 }
 
+/* The filter's recursion written out in 64-bit integers (ctl_filter.h,
+ * ctl_filter.c's s_biquad comment), the form the core used before its tick
+ * path was arranged for the Cortex-M4 (docs/firmware.md, ISR cost round 6):
+ * the core must equal it bit for bit, outputs and state. Defined (no int64
+ * overflow) for every state and input when the section's b are >= 0 and
+ * a1 <= 0 (below the quarter sampling rate): |acc| < 3 * 2^61 + 2^31. */
+static int32_t s_ref_biquad(const ctl_biquad_coef_t *c, int32_t x0, const int32_t xh[2],
+                            const int32_t yh[2], const int32_t e4h[2], int32_t *e4_out)
+{
+    /* fb = floor((a1 e1 + a2 e2 + 2^31) / 2^32), via the 2^63 bias so that
+     * only an unsigned value is shifted. */
+    const uint64_t u = (uint64_t)((int64_t)c->a1 * e4h[0] + (int64_t)c->a2 * e4h[1]) +
+                       0x8000000080000000ULL;
+    const int64_t fb = (int64_t)(u >> 32) - 0x80000000LL;
+    const int64_t acc = (int64_t)c->b0 * x0 + (int64_t)c->b1 * xh[0] +
+                        (int64_t)c->b2 * xh[1] - (int64_t)c->a1 * yh[0] -
+                        (int64_t)c->a2 * yh[1] - fb;
+    const int64_t y = q_rshift64_fast(acc, 30U);
+    const int32_t y32 = q_sat32(y);
+    *e4_out = (y32 == y) ? (int32_t)(acc - y * ((int64_t)1 << 30)) * 4 : 0;
+    return y32;
+}
+
+static int32_t s_ref_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c, int32_t x)
+{
+    int32_t eu, ev;
+    const int32_t u = s_ref_biquad(&c->sec[0], x, s->x, s->y[0], s->e[0], &eu);
+    const int32_t v = s_ref_biquad(&c->sec[1], u, s->y[0], s->y[1], s->e[1], &ev);
+    s->x[1] = s->x[0];
+    s->x[0] = x;
+    s->y[1][1] = s->y[1][0];
+    s->y[1][0] = v;
+    s->y[0][1] = s->y[0][0];
+    s->y[0][0] = u;
+    s->e[0][1] = s->e[0][0];
+    s->e[0][0] = eu;
+    s->e[1][1] = s->e[1][0];
+    s->e[1][0] = ev;
+    return v;
+}
+
 /* The tick's two-channel step is the single-channel step on each channel,
- * bit for bit (ctl_filter.h): random inputs over the whole Q22 range
- * (saturation included), steps and holds, from different start states. */
+ * and both are the reference recursion, bit for bit (ctl_filter.h): random
+ * inputs over the whole Q22 range (saturation included), steps and holds,
+ * from different start states. */
 static void test_step2_equals_step(void **state)
 {
     (void)state;
     const ctl_filter_coef_t c = s_design();
     uint64_t seed = 7U;
     for (int run = 0; run < 20; ++run) {
-        ctl_filter_state_t a[2], b[2];
+        ctl_filter_state_t a[2], b[2], r[2];
         for (unsigned ch = 0U; ch < 2U; ++ch) {
             ctl_filter_reset(&a[ch], s_rand_i32(&seed, (unsigned)(run % 12)));
             b[ch] = a[ch];
+            r[ch] = a[ch];
         }
         int32_t x[2] = {0, 0};
         for (int n = 0; n < 5000; ++n) {
@@ -341,10 +385,98 @@ static void test_step2_equals_step(void **state)
             for (unsigned ch = 0U; ch < 2U; ++ch) {
                 const int32_t y1 = ctl_filter_step(&b[ch], &c, x[ch]);
                 assert_int_equal(y2[ch], y1);
+                assert_int_equal(y1, s_ref_step(&r[ch], &c, x[ch]));
             }
             assert_memory_equal(a, b, sizeof a);
+            assert_memory_equal(a, r, sizeof a);
         }
     }
+}
+
+/* A value for the state test: any int32, often one of the edges. */
+static int32_t s_rand_edge(uint64_t *seed)
+{
+    static const int32_t edge[] = {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX - 1, INT32_MAX};
+    const uint64_t k = tu_rand(seed) % 16U;
+    if (k < sizeof edge / sizeof edge[0]) {
+        return edge[k];
+    }
+    return s_rand_i32(seed, (unsigned)(tu_rand(seed) % 32U));
+}
+
+/* One step from arbitrary states, not only reachable ones: histories and
+ * residuals anywhere in int32 (a residual times 4 stored by the filter is
+ * a multiple of 4 in [-2^31, 2^31); any int32 is a superset), for designs
+ * across the range ctl_config admits below the quarter sampling rate (the
+ * reference's defined range, above). Every other case puts section 1 at its
+ * saturation threshold: y1 solved so that acc + 2^29 lies within |a1| of
+ * +-2^61 (the output's 2^31 boundary), then x0 swept so that acc + 2^29
+ * covers +-1.2 output LSB (2^30) around it: y = INT32_MAX - 1, INT32_MAX,
+ * INT32_MAX + 1 (saturated) and the negative counterparts all occur. */
+static void test_step_equals_reference_any_state(void **state)
+{
+    (void)state;
+    static const double designs[][2] = {
+        {WC, FS}, {10.0, 20000.0}, {10.0, 1000.0}, {5000.0, 5000.0}, {5000.0, 3300.0}, {1500.0, 1000.0},
+    };
+    uint64_t seed = 11U;
+    long at_max = 0;
+    long below_max = 0;
+    for (size_t d = 0; d < sizeof designs / sizeof designs[0]; ++d) {
+        ctl_filter_coef_t c;
+        assert_int_equal(ctl_filter_design(&c, designs[d][0], designs[d][1]), 0);
+        for (unsigned i = 0U; i < 2U; ++i) {
+            assert_true(c.sec[i].a1 < 0 && c.sec[i].b0 > 0 && c.sec[i].b1 > 0);
+        }
+        const ctl_biquad_coef_t *k = &c.sec[0];
+        for (int n = 0; n < 40000; ++n) {
+            ctl_filter_state_t s;
+            s.x[0] = s_rand_edge(&seed);
+            s.x[1] = s_rand_edge(&seed);
+            for (unsigned i = 0U; i < 2U; ++i) {
+                for (unsigned j = 0U; j < 2U; ++j) {
+                    s.y[i][j] = s_rand_edge(&seed);
+                    s.e[i][j] = s_rand_edge(&seed);
+                }
+            }
+            int32_t xs[27];
+            int nx = 0;
+            if (n % 2 == 0) {
+                xs[nx++] = s_rand_edge(&seed);
+            } else {
+                /* s_ref_biquad's acc without the a1 y1 and b0 x0 terms */
+                const uint64_t u = (uint64_t)((int64_t)k->a1 * s.e[0][0] +
+                                              (int64_t)k->a2 * s.e[0][1]) +
+                                   0x8000000080000000ULL;
+                const int64_t rest = (int64_t)k->b1 * s.x[0] + (int64_t)k->b2 * s.x[1] -
+                                     (int64_t)k->a2 * s.y[0][1] -
+                                     ((int64_t)(u >> 32) - 0x80000000LL);
+                const int64_t target =
+                    ((n % 4 == 1) ? 1 : -1) * ((int64_t)1 << 61) - ((int64_t)1 << 29);
+                const int64_t y1 = (rest - target) / k->a1;
+                if (y1 < INT32_MIN || y1 > INT32_MAX) {
+                    continue;
+                }
+                s.y[0][0] = (int32_t)y1;
+                const int64_t x_c = (target - (rest - (int64_t)k->a1 * y1)) / k->b0;
+                for (int j = -12; j <= 12; ++j) {
+                    xs[nx++] = (int32_t)(x_c + (int64_t)lround(0.1 * j * 1073741824.0 / k->b0));
+                }
+                xs[nx++] = (int32_t)(x_c + 1);
+            }
+            for (int j = 0; j < nx; ++j) {
+                ctl_filter_state_t a = s;
+                ctl_filter_state_t r = s;
+                const int32_t y = ctl_filter_step(&a, &c, xs[j]);
+                assert_int_equal(y, s_ref_step(&r, &c, xs[j]));
+                assert_memory_equal(&a, &r, sizeof a);
+                at_max += (a.y[0][0] == INT32_MAX || a.y[0][0] == INT32_MIN) ? 1 : 0;
+                below_max += (a.y[0][0] == INT32_MAX - 1 || a.y[0][0] == INT32_MIN + 1) ? 1 : 0;
+            }
+        }
+    }
+    /* the sweep did reach both sides of the threshold */
+    assert_true(at_max > 10000 && below_max > 1000);
 }
 
 int main(void)
@@ -358,6 +490,7 @@ int main(void)
         cmocka_unit_test(test_minus_3db_at_wc),
         cmocka_unit_test(test_design_rejects_nyquist),
         cmocka_unit_test(test_step2_equals_step),
+        cmocka_unit_test(test_step_equals_reference_any_state),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
