@@ -133,7 +133,10 @@ static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x
 }
 
 /* One channel: section 1's output history is section 2's input history
- * (ctl_filter.h), each history loaded once and stored shifted. */
+ * (ctl_filter.h), each history loaded once and stored shifted. The order
+ * (every load first, each store once its value exists) is the one GCC
+ * schedules with the fewest spills and the most LDRD/STRD pairs
+ * (docs/firmware.md, ISR cost round 6). */
 static inline int32_t s_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
                              int32_t x_q22)
 {
@@ -141,20 +144,24 @@ static inline int32_t s_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
     const int32_t x2 = s->x[1];
     const int32_t u1 = s->y[0][0];
     const int32_t u2 = s->y[0][1];
+    const int32_t eu1 = s->e[0][0];
+    const int32_t eu2 = s->e[0][1];
     const int32_t v1 = s->y[1][0];
     const int32_t v2 = s->y[1][1];
-    int32_t eu = 0;
-    int32_t ev = 0;
-    const int32_t u = s_biquad(&c->sec[0], x_q22, x1, x2, u1, u2, s->e[0][0], s->e[0][1], &eu);
-    s->e[0][1] = s->e[0][0];
-    s->e[0][0] = eu;
+    const int32_t ev1 = s->e[1][0];
+    const int32_t ev2 = s->e[1][1];
     s->x[0] = x_q22;
     s->x[1] = x1;
-    const int32_t v = s_biquad(&c->sec[1], u, u1, u2, v1, v2, s->e[1][0], s->e[1][1], &ev);
-    s->e[1][1] = s->e[1][0];
-    s->e[1][0] = ev;
+    int32_t eu = 0;
+    int32_t ev = 0;
+    const int32_t u = s_biquad(&c->sec[0], x_q22, x1, x2, u1, u2, eu1, eu2, &eu);
+    s->e[0][1] = eu1;
+    s->e[0][0] = eu;
     s->y[0][0] = u;
     s->y[0][1] = u1;
+    const int32_t v = s_biquad(&c->sec[1], u, u1, u2, v1, v2, ev1, ev2, &ev);
+    s->e[1][1] = ev1;
+    s->e[1][0] = ev;
     s->y[1][0] = v;
     s->y[1][1] = v1;
     return v;
