@@ -101,22 +101,32 @@ static inline int32_t s_bits_i32(uint32_t u)
  *    of w and the residual times 4 is (low word << 2) - 2^31. Otherwise y
  *    saturates with the sign of acc + 2^29, bit 63 of w.
  * This equals the formula whenever acc + 2^29 lies in [-2^63, 2^63), which
- * is what the formula itself needs in 64 bits; for the sections of
- * ctl_filter_design below the quarter sampling rate (a1 < 0, b >= 0) |acc|
- * <= (b0 + b1 + b2 + |a1| + |a2|) 2^61 + |fb| = (1 + 2 a2) 2^61 + |fb| <
- * 3 * 2^61 + 2^31 for every state and input; ctl_config admits wc <= 5000
- * rad/s, below that for every rate >= 3.2 kHz. */
+ * is what the formula itself needs in 64 bits. Below the quarter sampling
+ * rate (a1 < 0; b >= 0 for these low-pass designs) that holds for every
+ * state and input: b0 + b1 + b2 = 1 + a1 + a2 (real values), so |acc| <=
+ * (1 + a2 + |a2|) 2^61 + |fb| <= 3 * 2^61 + 3 * 2^29. ctl_config admits
+ * wc <= 5000 rad/s, below the quarter rate for every rate >= 3.2 kHz
+ * (5 kHz: the default 600 rad/s). Above it (lower rates) the sum
+ * b0 + b1 + b2 + |a1| + |a2| reaches 4.9 at 0.8 of Nyquist, and an arbitrary
+ * state (not shown reachable) could take acc beyond 64 bits: the
+ * result here stays defined (w modulo 2^64, no int64 overflow), it is the
+ * formula wherever the formula fits. */
 static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x1,
                                int32_t x2, int32_t y1, int32_t y2, int32_t e1,
                                int32_t e2, int32_t *e_out)
 {
-    const uint64_t s_biased = 0x6000000000000000ULL + (uint64_t)((int64_t)c->a1 * e1) +
-                              (uint64_t)((int64_t)c->a2 * e2);
+    /* The products as int64 (each fits), summed modulo 2^64 where a sum
+     * may not fit (s_biased, b). */
+    const int64_t p_e1 = (int64_t)c->a1 * e1;
+    const int64_t p_e2 = (int64_t)c->a2 * e2;
+    const int64_t p_x0 = (int64_t)c->b0 * x0;
+    const int64_t p_x1 = (int64_t)c->b1 * x1;
+    const int64_t p_x2 = (int64_t)c->b2 * x2;
+    const uint64_t s_biased = 0x6000000000000000ULL + (uint64_t)p_e1 + (uint64_t)p_e2;
     const int32_t g = (int32_t)((int64_t)(s_biased >> 32) - 0x80000000LL) +
                       (int32_t)((uint32_t)s_biased >> 31);
     const int64_t m = (int64_t)g + (int64_t)c->a1 * y1 + (int64_t)c->a2 * y2;
-    const uint64_t b = (uint64_t)((int64_t)c->b0 * x0) + (uint64_t)((int64_t)c->b1 * x1) +
-                       (uint64_t)((int64_t)c->b2 * x2);
+    const uint64_t b = (uint64_t)p_x0 + (uint64_t)p_x1 + (uint64_t)p_x2;
     const uint64_t w = b - (uint64_t)m;
     const uint32_t w_hi = (uint32_t)(w >> 32);
     uint32_t y_bits = (uint32_t)(w >> 30);
@@ -136,7 +146,7 @@ static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x
  * (ctl_filter.h), each history loaded once and stored shifted. The order
  * (every load first, each store once its value exists) is the one GCC
  * schedules with the fewest spills and the most LDRD/STRD pairs
- * (docs/firmware.md, ISR cost round 6). */
+ * (docs/firmware.md, ISR cost). */
 static inline int32_t s_step(ctl_filter_state_t *s, const ctl_filter_coef_t *c,
                              int32_t x_q22)
 {

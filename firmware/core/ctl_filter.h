@@ -21,6 +21,9 @@
 #define CTL_BIQUAD_Q 30U
 #define CTL_FILTER_SECTIONS 2U
 
+/* The step's arithmetic relies on |a1| <= 2 and |a2| <= 1 (Q30: at most
+ * 2^31 and 2^30), true of every stable section and so of every design
+ * below (ctl_filter.c, s_biquad). */
 typedef struct {
     int32_t b0, b1, b2; /* Q30 */
     int32_t a1, a2;     /* Q30, sign as in y = b.x - a1 y1 - a2 y2 */

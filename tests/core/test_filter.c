@@ -317,7 +317,7 @@ static int32_t s_rand_i32(uint64_t *seed, unsigned sh)
 
 /* The filter's recursion written out in 64-bit integers (ctl_filter.h,
  * ctl_filter.c's s_biquad comment), the form the core used before its tick
- * path was arranged for the Cortex-M4 (docs/firmware.md, ISR cost round 6):
+ * path was arranged for the Cortex-M4 (docs/firmware.md, ISR cost):
  * the core must equal it bit for bit, outputs and state. Defined (no int64
  * overflow) for every state and input when the section's b are >= 0 and
  * a1 <= 0 (below the quarter sampling rate): |acc| < 3 * 2^61 + 2^31. */
