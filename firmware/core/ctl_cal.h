@@ -18,14 +18,15 @@
 /* Load cell: (code - offset) * gain -> Q22 N. */
 static inline int32_t ctl_cal_force(const ctl_cal_coef_t *c, unsigned ch, uint16_t code)
 {
-    const int64_t d = (int64_t)code - (int64_t)c->lc_off[ch];
+    const int32_t d = (int32_t)code - (int32_t)c->lc_off[ch];
     /* |d| <= 65535 (code and offset are both in [0, 65535], the offset by
      * cal.lc_*_offset's range) and |gain| < 2^31 (it fits Q38:
      * ctl_config_compile): |product| <= 2^47 - 2^31 - 65535, so the rounded
      * Q22 value is below 2^31 - 2^15 and needs no saturation. The bounds
      * here and below keep every product inside q_rshift64_sym_fast's
-     * precondition (q_rshift64's values, branch-free). */
-    return (int32_t)q_rshift64_sym_fast(d * (int64_t)c->lc_gain_q38[ch], 16U);
+     * precondition (q_rshift64's values, branch-free); q_mul64_sym is that
+     * rounding for two int32 factors, one SMLAL. */
+    return (int32_t)q_mul64_sym(d, c->lc_gain_q38[ch], 16U);
 }
 
 /* Wire voltage: code * gain -> Q16 V. */

@@ -113,13 +113,31 @@ static inline int64_t q_rshift64_sym_fast(int64_t x, unsigned sh)
     return (int64_t)floor_biased - (int64_t)bias_out;
 }
 
-/* a (Qa) * b (Qb) -> Q(a+b-sh), rounded (ties away from zero), saturated.
- * |a b| <= 2^62 <= INT64_MAX - 2^(sh-1): inside q_rshift64_sym_fast's
- * precondition for every int32 pair. */
+/* q_rshift64_sym_fast(a b, sh) for int32 a, b (sh in 1..32), unsaturated.
+ * The same floor((x + h - [x < 0]) / 2^sh) on x + 2^63, with [x < 0] read
+ * off the factors' signs, (a ^ b) < 0: for a product of zero that may be
+ * 1, and floor((h - 1) / 2^sh) is 0 all the same. So the whole offset
+ * 2^63 + h - [x < 0] (its low word h - [x < 0] >= 0, no borrow) is the
+ * accumulator's start and the product is formed once, by one SMLAL (the
+ * form through q_rshift64_sym_fast multiplies twice to learn the sign:
+ * docs/firmware.md, ISR cost round 6). |a b| <= 2^62: the biased sum
+ * cannot wrap. */
+static inline int64_t q_mul64_sym(int32_t a, int32_t b, unsigned sh)
+{
+    const uint32_t neg = ((uint32_t)a ^ (uint32_t)b) >> 31U;
+    const uint32_t lo_init = ((uint32_t)1 << (sh - 1U)) - neg;
+    const uint64_t bias = (uint64_t)1 << 63U; /* a multiple of 2^sh */
+    const uint64_t init = bias | (uint64_t)lo_init;
+    const uint64_t u = init + (uint64_t)((int64_t)a * (int64_t)b);
+    return (int64_t)(u >> sh) - (int64_t)(bias >> sh);
+}
+
+/* a (Qa) * b (Qb) -> Q(a+b-sh), rounded (ties away from zero), saturated
+ * (sh in 0..62; q_mul64_sym up to 32, where its half-LSB is a word). */
 static inline int32_t q_mul(int32_t a, int32_t b, unsigned sh)
 {
     const int64_t p = (int64_t)a * (int64_t)b;
-    return q_sat32(sh == 0U ? p : q_rshift64_sym_fast(p, sh));
+    return q_sat32((sh == 0U) ? p : ((sh <= 32U) ? q_mul64_sym(a, b, sh) : q_rshift64_sym_fast(p, sh)));
 }
 
 /* q_mul's value for a >= 0, b >= 0 with a b < 2^62 and a result below

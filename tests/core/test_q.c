@@ -256,6 +256,40 @@ static void test_rshift64_sym_fast(void **state)
     }
 }
 
+/* q_mul64_sym (the sign from the factors, one SMLAL) is
+ * q_rshift64_sym_fast of the product for every int32 pair and sh <= 32:
+ * random
+ * factors of every magnitude and sign (zero against negatives among them),
+ * and the corners INT32_MIN / INT32_MAX / 0 / +-1 for every sh. */
+static void test_mul64_sym(void **state)
+{
+    (void)state;
+    uint64_t seed = 0x6d756c363473796dULL;
+    for (int i = 0; i < 400000; ++i) {
+        const unsigned sh = 1U + (unsigned)(tu_rand(&seed) % 32U);
+        const unsigned ba = 1U + (unsigned)(tu_rand(&seed) % 32U);
+        const unsigned bb = 1U + (unsigned)(tu_rand(&seed) % 32U);
+        /* ba = 32 gives any int32 bit pattern, negatives included. */
+        int32_t a = (int32_t)((uint32_t)tu_rand(&seed) >> (32U - ba));
+        if ((tu_rand(&seed) & 1U) != 0U && a != INT32_MIN) {
+            a = -a;
+        }
+        const int32_t b = (i % 11 == 0) ? 0 : (int32_t)(uint32_t)(tu_rand(&seed) >> (64U - bb));
+        ASSERT_I64_EQ(q_mul64_sym(a, b, sh), q_rshift64_sym_fast((int64_t)a * b, sh));
+        ASSERT_I64_EQ(q_mul64_sym(b, a, sh), q_rshift64_sym_fast((int64_t)a * b, sh));
+    }
+    const int32_t corner[] = {INT32_MIN, INT32_MIN + 1, -2, -1, 0, 1, 2, INT32_MAX - 1, INT32_MAX};
+    for (unsigned sh = 1U; sh <= 32U; ++sh) {
+        for (size_t i = 0U; i < sizeof corner / sizeof corner[0]; ++i) {
+            for (size_t j = 0U; j < sizeof corner / sizeof corner[0]; ++j) {
+                const int32_t a = corner[i];
+                const int32_t b = corner[j];
+                ASSERT_I64_EQ(q_mul64_sym(a, b, sh), ref_rshift((int64_t)a * b, sh));
+            }
+        }
+    }
+}
+
 /* Regression test for a bug found and fixed (was: q.h q_rshift64, the magnitude clip "x = INT64_MAX - half"): for
  * |x| within half an output LSB of 2^63 the clip changes the result, so
  * the error reaches 1 LSB instead of <= 0.5 LSB, e.g.
@@ -547,6 +581,7 @@ int main(void)
         cmocka_unit_test(test_rshift64_int64_edges),
         cmocka_unit_test(test_rshift64_fast),
         cmocka_unit_test(test_rshift64_sym_fast),
+        cmocka_unit_test(test_mul64_sym),
         cmocka_unit_test(test_isqrt_edges),
         cmocka_unit_test(test_isqrt_random_floor),
         cmocka_unit_test(test_isqrt_seed_intervals),
