@@ -129,7 +129,7 @@ static void s_cycle_done(ctl_sweep_t *s, const ctl_sweep_prog_t *p)
 uint8_t isr_ctl_sweep_run(ctl_sweep_t *s, unsigned pub, int32_t *ref_q22, uint8_t *point)
 {
     const ctl_sweep_prog_t *p = &s->prog[pub & 1U];
-    if (pub != s->seen) {
+    if ((pub | CTL_PUB_LIVE) != s->seen) {
         /* A new schedule (or a stop): start it from its first point. */
         s->seen = pub;
         s->pt = 0U;
@@ -137,15 +137,18 @@ uint8_t isr_ctl_sweep_run(ctl_sweep_t *s, unsigned pub, int32_t *ref_q22, uint8_
         if ((p->npt == 0U) || (s_start_point(s, p) == 0)) {
             s->state = CTL_SWEEP_IDLE;
             ctl_wave_stop(&s->gen);
+        } else {
+            s->seen = pub | CTL_PUB_LIVE;
         }
     }
     const ctl_sweep_state_t st = s->state;
-    if (st == CTL_SWEEP_DONE) {
+    if ((st != CTL_SWEEP_IDLE) && (point != NULL)) {
         *point = s->pt;
+    }
+    if (st == CTL_SWEEP_DONE) {
         *ref_q22 = p->off_q22;
     } else if (st != CTL_SWEEP_IDLE) {
         int32_t v = p->off_q22;
-        *point = s->pt;
         (void)isr_ctl_wave_step(&s->gen, &v); /* 1 while the point's program plays */
         *ref_q22 = v;
         if (++s->k >= p->pt[s->pt].period_ticks) {

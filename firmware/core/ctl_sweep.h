@@ -61,10 +61,11 @@ typedef struct {
     /* main loop side */
     ctl_sweep_prog_t prog[2];
     ctl_sweep_prog_t edit;   /* schedule being received, point by point */
-    atomic_uint published;   /* bit 0: slot index; counts publishes */
+    atomic_uint published;   /* bit 0: slot index; bits 1..30 count publishes */
     /* tick side */
     ctl_wave_t gen;          /* plays the current point's sine */
-    uint32_t seen;           /* last publish the tick started */
+    uint32_t seen;           /* last publish the tick started, | CTL_PUB_LIVE
+                              * unless it left the sweep IDLE */
     ctl_sweep_state_t state;
     uint8_t pt;              /* point playing */
     uint32_t cyc;            /* cycles completed in the point */
@@ -105,14 +106,16 @@ uint32_t ctl_sweep_point_freq_mhz(const ctl_sweep_t *s, uint8_t idx, uint32_t ra
 uint8_t isr_ctl_sweep_run(ctl_sweep_t *s, unsigned pub, int32_t *ref_q22, uint8_t *point);
 
 /* Tick: the reference for this tick. Returns the state (ctl_sweep_state_t);
- * sets *ref_q22 unless IDLE (the setpoint stands) and *point to the point
- * playing. Inline for the idle case (one load and a compare); acquire
- * pairs with ctl_sweep_publish's release store. */
+ * sets *ref_q22 unless IDLE (the setpoint stands) and, unless point is
+ * NULL, *point to the point playing. Inline for the idle case (one load
+ * and one compare: seen equals the published index exactly when the tick
+ * has started that publish and it left the sweep IDLE, as ctl_wave.h);
+ * acquire pairs with ctl_sweep_publish's release store. */
 static inline uint8_t isr_ctl_sweep_step(ctl_sweep_t *s, int32_t *ref_q22, uint8_t *point)
 {
     const unsigned pub = ctl_sync_load_acquire(&s->published);
     uint8_t r = (uint8_t)CTL_SWEEP_IDLE;
-    if ((pub != s->seen) || (s->state != CTL_SWEEP_IDLE)) {
+    if (pub != s->seen) {
         r = isr_ctl_sweep_run(s, pub, ref_q22, point);
     }
     return r;

@@ -6,10 +6,12 @@
 #include "q.h"
 
 /* sin(pi/2 * i / 256) in Q30, i = 0..256 (quarter wave; generated with
- * round(2^30 * sin(pi/2 * i / 256))). Linear interpolation between
- * entries: error below (pi/512)^2 / 8 = 4.7e-6 of the amplitude, under
- * the 2^-8 resolution of the amplitude on the bus; 1 KB of flash. */
-static const int32_t s_sin_q30[257] = {
+ * round(2^30 * sin(pi/2 * i / 256))), and entry 257 repeating entry 256 so
+ * that the quadrant's end (i = 256, fraction 0) interpolates towards a
+ * difference of 0 instead of needing its own branch. Linear interpolation
+ * between entries: error below (pi/512)^2 / 8 = 4.7e-6 of the amplitude,
+ * under the 2^-8 resolution of the amplitude on the bus; 1 KB of flash. */
+static const int32_t s_sin_q30[258] = {
     0, 6588356, 13176464, 19764076, 26350943, 32936819,
     39521455, 46104602, 52686014, 59265442, 65842639, 72417357,
     78989349, 85558366, 92124163, 98686491, 105245103, 111799753,
@@ -53,27 +55,32 @@ static const int32_t s_sin_q30[257] = {
     1068571464, 1069197120, 1069782521, 1070327646, 1070832474, 1071296985,
     1071721163, 1072104991, 1072448455, 1072751542, 1073014240, 1073236540,
     1073418433, 1073559913, 1073660973, 1073721611, 1073741824,
+    1073741824,
 };
 
-/* sin(2 pi ph / 2^32) in Q30. */
-static int32_t s_sin(uint32_t ph)
+/* amp sin(2 pi ph / 2^32), Q22: the table value in Q30, interpolated,
+ * signed by the half wave, times amp, shifted down 30.
+ * The entries rise (sin on [0, pi/2]), so the difference d of two
+ * neighbours is 0..6 588 356 < 2^23; with the fraction as Q32 (the 22 bits
+ * below the index shifted up 10, f < 2^32) the interpolation term
+ * floor(d f / 2^32) = floor(d frac / 2^22) is the high word of one
+ * unsigned 32 x 32 multiply. The index is at most 256 (x <= 2^30 after
+ * the mirror), where f = 0 and the table's entry 257 gives d = 0. */
+static inline int32_t s_sine(int32_t amp_q22, uint32_t ph)
 {
-    const uint32_t quad = ph >> 30;            /* quadrant */
-    uint32_t x = ph & 0x3FFFFFFFU;             /* position in it, Q30 */
-    if ((quad & 1U) != 0U) {
+    uint32_t x = ph & 0x3FFFFFFFU;             /* position in the quadrant, Q30 */
+    if ((ph & 0x40000000U) != 0U) {
         x = 0x40000000U - x;                   /* mirror: sin(pi - a) */
     }
     const uint32_t i = x >> 22;                /* 0..256 */
-    const int32_t frac = (int32_t)(x & 0x3FFFFFU); /* Q22 between entries */
-    int32_t v;
-    if (i >= 256U) {
-        v = s_sin_q30[256];
-    } else {
-        const int32_t a = s_sin_q30[i];
-        const int32_t d = s_sin_q30[i + 1U] - a;
-        v = a + (int32_t)(((int64_t)d * frac) >> 22);
+    const uint32_t f_q32 = x << 10;            /* fraction between entries, Q32 */
+    const int32_t a = s_sin_q30[i];
+    const uint32_t d = (uint32_t)(s_sin_q30[i + 1U] - a);
+    int32_t v = a + (int32_t)(((uint64_t)d * f_q32) >> 32);
+    if ((ph & 0x80000000U) != 0U) {
+        v = -v;                                /* sin(a + pi) = -sin(a) */
     }
-    return (quad >= 2U) ? -v : v;
+    return (int32_t)(((int64_t)amp_q22 * v) >> 30);
 }
 
 void ctl_wave_init(ctl_wave_t *w)
@@ -114,9 +121,16 @@ ctl_wave_err_t ctl_wave_segment(ctl_wave_t *w, uint8_t seg, uint8_t shape, int32
     s->shape = shape;
     s->amp_q22 = amp_q22;
     s->off_q22 = off_q22;
-    s->len_ticks = dur_ticks;
-    /* floor(2^32 / len): the phase stays below 2^32 inside the segment. */
+    if (shape == (uint8_t)CTL_WAVE_STEP) {
+        /* off + amp, as a sine of amplitude 0 (ctl_wave.h) */
+        s->shape = (uint8_t)CTL_WAVE_SINE;
+        s->amp_q22 = 0;
+        s->off_q22 = q_add(off_q22, amp_q22);
+    }
+    /* floor(2^32 / len): the phase stays below 2^32 inside the segment,
+     * (len - 1) inc < 2^32 included. */
     s->inc_q32 = (dur_ticks == 1U) ? 0xFFFFFFFFU : (uint32_t)(0x100000000ULL / dur_ticks);
+    s->ph_last_q32 = (dur_ticks - 1U) * s->inc_q32;
     w->edit.nseg = (uint8_t)(seg + 1U);
     return CTL_WAVE_OK;
 }
@@ -144,62 +158,102 @@ static int32_t s_scale(int32_t amp_q22, uint32_t f_q32)
     return (int32_t)(((int64_t)amp_q22 * (int64_t)f_q32) >> 32);
 }
 
-static int32_t s_value(const ctl_wave_seg_t *s, uint32_t k)
+/* The segment's value less its offset at phase ph, for RAMP and
+ * TRAPEZOID (the tick's own path covers SINE and STEP). */
+static int32_t s_value(const ctl_wave_seg_t *s, uint32_t ph)
 {
-    const uint32_t ph = k * s->inc_q32; /* < 2^32 for k < len (inc = floor) */
     int32_t v;
-    switch (s->shape) {
-    case CTL_WAVE_RAMP:
+    if (s->shape == (uint8_t)CTL_WAVE_RAMP) {
         v = s_scale(s->amp_q22, ph);
-        break;
-    case CTL_WAVE_SINE:
-        v = (int32_t)(((int64_t)s->amp_q22 * s_sin(ph)) >> 30);
-        break;
-    case CTL_WAVE_TRAPEZOID: {
+    } else {
         const uint32_t q = ph >> 30;       /* quarter */
         const uint32_t f = (ph << 2);      /* position in the quarter, Q32 */
         v = (q == 0U) ? s_scale(s->amp_q22, f)
             : (q == 1U) ? s->amp_q22
             : (q == 2U) ? s->amp_q22 - s_scale(s->amp_q22, f)
             : 0;
-        break;
     }
-    default: /* STEP */
-        v = s->amp_q22;
-        break;
-    }
-    return q_sat32((int64_t)s->off_q22 + v);
+    return v;
 }
 
+/* Segment i of p starts: its constants into the tick's copy, phase 0. */
+static void s_enter(ctl_wave_t *w, const ctl_wave_prog_t *p, uint32_t i)
+{
+    w->cur = p->seg[i];
+    w->seg = (uint8_t)i;
+    w->ph_q32 = 0U;
+}
+
+/* A new publish pub (a program or a stop): start it from its first
+ * segment. Returns 1 if it holds a program. */
+static uint8_t s_start(ctl_wave_t *w, unsigned pub)
+{
+    const ctl_wave_prog_t *p = &w->prog[pub & 1U];
+    uint8_t r = 0U;
+    w->seen = pub;
+    w->reps = 0U;
+    if (p->nseg != 0U) {
+        w->seen = pub | CTL_PUB_LIVE;
+        s_enter(w, p, 0U);
+        r = 1U;
+    }
+    return r;
+}
+
+/* The segment playing has had its last tick, whose value was last_q22:
+ * the next segment, the next repetition, or the end, where the tick's copy
+ * becomes a segment that holds last_q22 for good (amplitude 0, phase step
+ * 0: the phase stays 0 and never reaches ph_last 1). */
+static void s_segment_end(ctl_wave_t *w, int32_t last_q22)
+{
+    const ctl_wave_prog_t *p = &w->prog[w->seen & 1U];
+    uint32_t next = (uint32_t)w->seg + 1U;
+    uint8_t done = 0U;
+    if (next >= p->nseg) {
+        next = 0U;
+        if (p->repeat != 0U) {
+            w->reps++;
+            done = (w->reps >= p->repeat) ? 1U : 0U;
+        }
+    }
+    if (done != 0U) {
+        w->seg = 0U;
+        w->cur.shape = (uint8_t)CTL_WAVE_SINE;
+        w->cur.amp_q22 = 0;
+        w->cur.off_q22 = last_q22;
+        w->cur.inc_q32 = 0U;
+        w->cur.ph_last_q32 = 1U;
+        w->ph_q32 = 0U;
+    } else {
+        s_enter(w, p, next);
+    }
+}
+
+/* The value of a segment at its tick k is off + amp g(k * inc / 2^32)
+ * (ctl_wave.h). The phase k * inc is kept as a sum, one add a tick: k *
+ * inc < len * floor(2^32 / len) <= 2^32 for k < len, so the product never
+ * wraps and the sum equals it; the phases are distinct (inc >= 2), so the
+ * segment's last tick is the one at ph_last. The constants are read from
+ * the tick's copy (s_enter), the program only when a segment ends; off + g
+ * saturates as one QADD on the board (q_add: the same value as q_sat32 of
+ * the 64-bit sum). */
 uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22)
 {
-    if (pub != w->seen) {
-        /* A new program (or a stop): start it from its first segment. */
-        w->seen = pub;
-        w->seg = 0U;
-        w->reps = 0U;
-        w->k = 0U;
-        w->running = (w->prog[pub & 1U].nseg != 0U) ? 1U : 0U;
-        if (w->running == 0U) {
-            return 0U;
+    uint8_t r = 1U;
+    if ((pub | CTL_PUB_LIVE) != w->seen) {
+        r = s_start(w, pub);
+    }
+    if (r != 0U) {
+        const uint32_t ph = w->ph_q32;
+        const int32_t g = (w->cur.shape == (uint8_t)CTL_WAVE_SINE) ? s_sine(w->cur.amp_q22, ph)
+                                                                    : s_value(&w->cur, ph);
+        const int32_t v = q_add(w->cur.off_q22, g);
+        *ref_q22 = v;
+        if (ph == w->cur.ph_last_q32) {
+            s_segment_end(w, v);
+        } else {
+            w->ph_q32 = ph + w->cur.inc_q32;
         }
     }
-    const ctl_wave_prog_t *p = &w->prog[pub & 1U];
-    if (p->nseg == 0U) {
-        return 0U;
-    }
-    if (w->running != 0U) {
-        w->last_q22 = s_value(&p->seg[w->seg], w->k);
-        if (++w->k >= p->seg[w->seg].len_ticks) {
-            w->k = 0U;
-            if (++w->seg >= p->nseg) {
-                w->seg = 0U;
-                if (p->repeat != 0U && ++w->reps >= p->repeat) {
-                    w->running = 0U; /* done: hold the last value */
-                }
-            }
-        }
-    }
-    *ref_q22 = w->last_q22;
-    return 1U;
+    return r;
 }

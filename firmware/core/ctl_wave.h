@@ -2,9 +2,9 @@
  * to CTL_WAVE_SEGS segments played in the control tick, so a sine or a
  * staircase commanded over CAN has no bus or main-loop jitter in it.
  *
- * A segment lasts len_ticks control ticks; with u = k / len_ticks (k the
- * tick inside the segment, 0 <= u < 1) its value is, in the mode's unit
- * (N, deg or W, Q22):
+ * A segment lasts len control ticks; with u = k floor(2^32 / len) / 2^32
+ * (k the tick inside the segment; 0 <= u < 1, k / len less at most
+ * len 2^-32) its value is, in the mode's unit (N, deg or W, Q22):
  *   STEP       off + amp                          (a hold)
  *   RAMP       off + amp * u                      (a linear move)
  *   SINE       off + amp * sin(2 pi u)            (one cycle)
@@ -35,12 +35,21 @@ typedef enum {
     CTL_WAVE_TRAPEZOID = 4
 } ctl_wave_shape_t;
 
+/* A segment as the tick plays it, its constants worked out when it is
+ * received (ctl_wave_segment, main loop), so the tick's common case has no
+ * switch on the shape. Over its len ticks the phase runs 0, inc, 2 inc,
+ * ... ph_last and the value is
+ *   SINE       off_q22 + amp_q22 sin(2 pi ph / 2^32)
+ *   RAMP       off_q22 + amp_q22 ph / 2^32
+ *   TRAPEZOID  off_q22 + the piecewise form above, of ph
+ * A STEP is stored as a SINE of amplitude 0 around the saturated sum of
+ * its offset and amplitude: the same value, off + amp, on the same path. */
 typedef struct {
-    uint8_t shape;        /* ctl_wave_shape_t, not OFF */
+    uint8_t shape;        /* SINE (also a STEP's), RAMP or TRAPEZOID */
     int32_t amp_q22;
     int32_t off_q22;
-    uint32_t len_ticks;   /* >= 1 */
-    uint32_t inc_q32;     /* 2^32 / len_ticks: phase step per tick */
+    uint32_t inc_q32;     /* floor(2^32 / len): phase step per tick */
+    uint32_t ph_last_q32; /* (len - 1) inc_q32: the last tick's phase */
 } ctl_wave_seg_t;
 
 typedef struct {
@@ -53,21 +62,29 @@ typedef struct {
     /* main loop side */
     ctl_wave_prog_t prog[2];
     ctl_wave_prog_t edit;   /* program being received, segment by segment */
-    atomic_uint published;  /* bit 0: slot index; counts publishes */
+    atomic_uint published;  /* bit 0: slot index; bits 1..30 count publishes */
     /* tick side */
-    uint32_t seen;          /* last publish the tick started */
+    uint32_t seen;          /* last publish the tick started, | CTL_PUB_LIVE
+                             * while it plays or holds a program */
+    ctl_wave_seg_t cur;     /* the segment playing, copied from the program
+                             * when it starts; once the program has played,
+                             * a SINE of amplitude 0 and phase step 0 around
+                             * the last value (it holds) */
+    uint32_t ph_q32;        /* this tick's phase in it: k * inc_q32, k the
+                             * tick inside the segment */
     uint8_t seg;            /* segment playing */
     uint8_t reps;           /* repetitions completed */
-    uint8_t running;
-    uint32_t k;             /* tick inside the segment */
-    int32_t last_q22;       /* last value played */
 } ctl_wave_t;
 
 /* The published-index hand-over shared by the generator and the sweep
- * (bit 0: the slot the tick plays; bits 1..: a publish count, so the tick
- * sees a republished slot as new). Main loop only: it is the one writer,
- * so its own load is relaxed; the release store pairs with the tick's
- * acquire load, so a slot is whole before its index is seen. */
+ * (bit 0: the slot the tick plays; bits 1..30: a publish count, so the
+ * tick sees a republished slot as new; bit 31 is never published, so the
+ * tick can mark its copy with it: CTL_PUB_LIVE). Main loop only: it is the
+ * one writer, so its own load is relaxed; the release store pairs with the
+ * tick's acquire load, so a slot is whole before its index is seen. */
+#define CTL_PUB_LIVE 0x80000000U
+#define CTL_PUB_COUNT_MASK 0x7FFFFFFEU
+
 static inline unsigned ctl_pub_idle_slot(const atomic_uint *published)
 {
     return (atomic_load_explicit(published, memory_order_relaxed) & 1U) ^ 1U;
@@ -76,7 +93,7 @@ static inline unsigned ctl_pub_idle_slot(const atomic_uint *published)
 static inline void ctl_pub_commit(atomic_uint *published, unsigned slot)
 {
     const unsigned pub = atomic_load_explicit(published, memory_order_relaxed);
-    ctl_sync_store_release(published, ((pub + 2U) & ~1U) | slot);
+    ctl_sync_store_release(published, ((pub + 2U) & CTL_PUB_COUNT_MASK) | slot);
 }
 
 typedef enum {
@@ -113,14 +130,17 @@ uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22);
 /* Tick: the reference for this tick. Returns 1 and sets *ref_q22 while a
  * program plays or has played (holding its last value); 0 when none was
  * started or it was stopped (*ref_q22 untouched: the setpoint stands).
- * Inline so that the idle case, nearly every tick, costs one load and a
- * compare instead of a call. Acquire pairs with the main loop's release
- * store: the program is whole before its index is seen. */
+ * Inline so that the idle case, nearly every tick, costs one load and one
+ * compare instead of a call: seen equals the published index exactly when
+ * the tick has started that publish and it holds no program (CTL_PUB_LIVE
+ * marks one that does, and a new publish differs in its count). Acquire
+ * pairs with the main loop's release store: the program is whole before
+ * its index is seen. */
 static inline uint8_t isr_ctl_wave_step(ctl_wave_t *w, int32_t *ref_q22)
 {
     const unsigned pub = ctl_sync_load_acquire(&w->published);
     uint8_t r = 0U;
-    if ((pub != w->seen) || (w->prog[pub & 1U].nseg != 0U)) {
+    if (pub != w->seen) {
         r = isr_ctl_wave_run(w, pub, ref_q22);
     }
     return r;

@@ -32,6 +32,7 @@
 #ifndef SMA_BOARD_H
 #define SMA_BOARD_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "ctl_cfgbuf.h"
@@ -98,13 +99,13 @@ void sma_board_pre_tick(sma_board_t *b);
 /* In the tick, before the control step: the reference of the generator or
  * the sweep, if one plays. Returns 1 when it wrote *ref_q22 this tick, 0
  * when the reference is untouched.
- * Inline: the tick's call cost more than the two idle checks (docs/firmware.md,
- * ISR cost round 4). */
+ * Inline: the tick's call cost more than the two idle checks, one load and
+ * one compare each (docs/firmware.md, ISR cost round 4). The sweep's
+ * point is not wanted here (NULL): no stack slot for it. */
 static inline uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
 {
-    uint8_t pt = 0U;
     const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
-    const uint8_t sweep = isr_ctl_sweep_step(&b->sweep, ref_q22, &pt);
+    const uint8_t sweep = isr_ctl_sweep_step(&b->sweep, ref_q22, NULL);
     return ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
 }
 

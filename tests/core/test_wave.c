@@ -1,6 +1,7 @@
 /* The board's waveform generator (ctl_wave.c): each shape against its
- * closed form, sequencing and repeats, the double-buffered hand-over, and
- * refused segments changing nothing. */
+ * closed form, sequencing and repeats, the double-buffered hand-over,
+ * refused segments changing nothing, and the tick bit for bit against a
+ * direct model of the generator's definition over random programs. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -143,6 +144,211 @@ static void test_refusals_change_nothing(void **state)
     assert_int_equal(r, INT32_MAX);
 }
 
+/* A direct model of the generator as ctl_wave.h defines it, written as
+ * plainly as possible: the phase recomputed as k * floor(2^32 / len) each
+ * tick, the shape switched on each tick, the table interpolated with its
+ * own end case, every sum saturated in 64 bits. ctl_wave.c keeps the phase
+ * as a running sum, a copy of the segment's precomputed constants and an
+ * unsigned high-word product instead (docs/firmware.md, ISR cost): the two
+ * must agree on every tick. The table is rebuilt from its definition,
+ * round(2^30 sin(pi/2 i / 256)). */
+typedef struct {
+    uint8_t shape;
+    int32_t amp, off;
+    uint32_t len;
+} mseg_t;
+
+typedef struct {
+    mseg_t seg[CTL_WAVE_SEGS];
+    uint8_t nseg, repeat;
+} mprog_t;
+
+typedef struct {
+    mprog_t prog;       /* the program the model plays (nseg 0: none) */
+    uint8_t fresh;      /* published since the model's last tick */
+    uint8_t seg, reps, running;
+    uint32_t k;
+    int32_t last;
+} model_t;
+
+static int32_t s_tab[257];
+
+static int32_t s_m_sat(int64_t x)
+{
+    return x > INT32_MAX ? INT32_MAX : x < INT32_MIN ? INT32_MIN : (int32_t)x;
+}
+
+static int32_t s_m_sin(uint32_t ph)
+{
+    const uint32_t quad = ph >> 30;
+    uint32_t x = ph & 0x3FFFFFFFU;
+    if (quad == 1U || quad == 3U) {
+        x = 0x40000000U - x;
+    }
+    const uint32_t i = x >> 22;
+    const int64_t frac = (int64_t)(x & 0x3FFFFFU);
+    const int64_t v = (i == 256U) ? s_tab[256]
+                                  : s_tab[i] + ((int64_t)(s_tab[i + 1U] - s_tab[i]) * frac) / 4194304;
+    return (int32_t)(quad >= 2U ? -v : v);
+}
+
+static int32_t s_m_scale(int32_t amp, uint32_t f)
+{
+    const int64_t p = (int64_t)amp * (int64_t)f;
+    /* floor(p / 2^32), p possibly negative */
+    return (int32_t)((p - (p < 0 ? 4294967295LL : 0)) / 4294967296LL);
+}
+
+static int32_t s_m_value(const mseg_t *g, uint32_t k)
+{
+    const uint32_t inc = g->len == 1U ? 0xFFFFFFFFU : (uint32_t)(4294967296ULL / g->len);
+    const uint32_t ph = (uint32_t)((uint64_t)k * inc);
+    int64_t v;
+    switch (g->shape) {
+    case CTL_WAVE_STEP: v = g->amp; break;
+    case CTL_WAVE_RAMP: v = s_m_scale(g->amp, ph); break;
+    case CTL_WAVE_SINE: {
+        const int64_t p = (int64_t)g->amp * s_m_sin(ph);
+        v = (int32_t)((p - (p < 0 ? (1LL << 30) - 1 : 0)) / (1LL << 30));
+        break;
+    }
+    default: {
+        const uint32_t q = ph >> 30, f = ph << 2;
+        v = q == 0U ? s_m_scale(g->amp, f)
+            : q == 1U ? g->amp
+            : q == 2U ? (int64_t)g->amp - s_m_scale(g->amp, f)
+            : 0;
+        break;
+    }
+    }
+    return s_m_sat((int64_t)g->off + v);
+}
+
+static uint8_t s_m_step(model_t *m, int32_t *ref)
+{
+    if (m->fresh != 0U) {
+        m->fresh = 0U;
+        m->seg = 0U;
+        m->reps = 0U;
+        m->k = 0U;
+        m->running = m->prog.nseg != 0U ? 1U : 0U;
+    }
+    if (m->prog.nseg == 0U) {
+        return 0U;
+    }
+    if (m->running != 0U) {
+        const mseg_t *g = &m->prog.seg[m->seg];
+        m->last = s_m_value(g, m->k);
+        if (++m->k >= g->len) {
+            m->k = 0U;
+            if (++m->seg >= m->prog.nseg) {
+                m->seg = 0U;
+                if (m->prog.repeat != 0U && ++m->reps >= m->prog.repeat) {
+                    m->running = 0U;
+                }
+            }
+        }
+    }
+    *ref = m->last;
+    return 1U;
+}
+
+static uint64_t s_rng = 0x9E3779B97F4A7C15ULL;
+
+static uint32_t s_rand(void)
+{
+    s_rng ^= s_rng << 13;
+    s_rng ^= s_rng >> 7;
+    s_rng ^= s_rng << 17;
+    return (uint32_t)(s_rng >> 16);
+}
+
+/* Amplitudes and offsets: small, any, and the int32 extremes (off + amp
+ * saturates; the sine's INT32_MIN * -2^30 / 2^30 = 2^31 converts to int32
+ * as the generator's does). */
+static int32_t s_rand_q22(void)
+{
+    switch (s_rand() % 6U) {
+    case 0: return INT32_MAX;
+    case 1: return INT32_MIN;
+    case 2: return (int32_t)s_rand();
+    case 3: return (int32_t)(s_rand() % 2000001U) - 1000000;
+    default: return (int32_t)(s_rand() >> 1) - (int32_t)(s_rand() >> 1);
+    }
+}
+
+static uint32_t s_rand_len(void)
+{
+    switch (s_rand() % 8U) {
+    case 0: return 1U;
+    case 1: return 0x80000000U;                 /* the longest segment */
+    case 2: return 1U + s_rand() % 0x80000000U; /* any length */
+    case 3: return 1U + s_rand() % 5000U;
+    default: return 1U + s_rand() % 40U;
+    }
+}
+
+static void test_bit_identical_to_model(void **state)
+{
+    (void)state;
+    for (int i = 0; i <= 256; ++i) {
+        s_tab[i] = (int32_t)lround(1073741824.0 * sin(3.14159265358979323846 / 2.0 * i / 256.0));
+    }
+    static ctl_wave_t w;
+    static model_t m;
+    ctl_wave_init(&w);
+    memset(&m, 0, sizeof m);
+    mprog_t edit;
+    memset(&edit, 0, sizeof edit);
+    long ticks = 0, played = 0;
+    for (int ev = 0; ev < 10000; ++ev) {
+        const uint32_t what = s_rand() % 16U;
+        if (what < 9U) {
+            /* a whole program, published (its OFF end is a segment number
+             * too, so at most CTL_WAVE_SEGS - 1 segments) */
+            const uint8_t n = (uint8_t)(1U + s_rand() % (CTL_WAVE_SEGS - 1U));
+            const uint8_t rep = (uint8_t)((s_rand() % 4U) == 0U ? 0U : s_rand() % 4U);
+            for (uint8_t g = 0; g < n; ++g) {
+                mseg_t *e = &edit.seg[g];
+                e->shape = (uint8_t)(CTL_WAVE_STEP + s_rand() % 4U);
+                e->amp = s_rand_q22();
+                e->off = s_rand_q22();
+                e->len = s_rand_len();
+                assert_int_equal(ctl_wave_segment(&w, g, e->shape, e->amp, e->off, e->len, 0),
+                                 CTL_WAVE_OK);
+            }
+            edit.nseg = n;
+            edit.repeat = rep;
+            assert_int_equal(ctl_wave_segment(&w, n, CTL_WAVE_OFF, 0, 0, 0, rep), CTL_WAVE_OK);
+            m.prog = edit;
+            m.fresh = 1U;
+        } else if (what < 10U) {
+            ctl_wave_stop(&w);
+            m.prog.nseg = 0U;
+            m.fresh = 1U;
+        } else if (what < 11U) {
+            /* half a program, not published: nothing changes */
+            (void)ctl_wave_segment(&w, 0, CTL_WAVE_SINE, s_rand_q22(), 0, s_rand_len(), 0);
+        } else {
+            /* no event */
+        }
+        const uint32_t run = (s_rand() % 4U == 0U) ? s_rand() % 3000U : s_rand() % 60U;
+        for (uint32_t t = 0; t < run; ++t) {
+            int32_t a = 0x5A5A5A5A, b = 0x5A5A5A5A;
+            const uint8_t ra = isr_ctl_wave_step(&w, &a);
+            const uint8_t rb = s_m_step(&m, &b);
+            if (ra != rb || a != b) {
+                fail_msg("event %d tick %u: generator %u %d, model %u %d", ev, t, ra, (int)a, rb,
+                         (int)b);
+            }
+            ticks++;
+            played += ra;
+        }
+    }
+    print_message("%ld ticks, %ld with a program playing or holding: bit-identical\n", ticks,
+                  played);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -150,6 +356,7 @@ int main(void)
         cmocka_unit_test(test_sequence_and_repeat),
         cmocka_unit_test(test_forever_and_restart),
         cmocka_unit_test(test_refusals_change_nothing),
+        cmocka_unit_test(test_bit_identical_to_model),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
