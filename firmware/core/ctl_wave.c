@@ -240,16 +240,18 @@ static void s_segment_end(ctl_wave_t *w, int32_t last_q22)
 uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22)
 {
     uint8_t r = 1U;
-    if ((pub | CTL_PUB_LIVE) != w->seen) {
+    if (CTL_RARELY((pub | CTL_PUB_LIVE) != w->seen)) {
         r = s_start(w, pub);
     }
     if (r != 0U) {
         const uint32_t ph = w->ph_q32;
-        const int32_t g = (w->cur.shape == (uint8_t)CTL_WAVE_SINE) ? s_sine(w->cur.amp_q22, ph)
-                                                                    : s_value(&w->cur, ph);
+        /* the sine path is also a STEP's, the hold's and the sweep's */
+        const int32_t g = CTL_RARELY(w->cur.shape != (uint8_t)CTL_WAVE_SINE)
+                              ? s_value(&w->cur, ph)
+                              : s_sine(w->cur.amp_q22, ph);
         const int32_t v = q_add(w->cur.off_q22, g);
         *ref_q22 = v;
-        if (ph == w->cur.ph_last_q32) {
+        if (CTL_RARELY(ph == w->cur.ph_last_q32)) {
             s_segment_end(w, v);
         } else {
             w->ph_q32 = ph + w->cur.inc_q32;

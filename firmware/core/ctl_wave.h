@@ -27,6 +27,18 @@
 
 #define CTL_WAVE_SEGS 16U
 
+/* A test in the tick whose outcome is nearly always false (a new publish,
+ * a segment's end, the sweep playing): GCC then lays the common side out
+ * in line, without the taken branch (4 cycles on the Cortex-M4) that its
+ * own guess, "not equal" as the likely outcome, puts there. The value is
+ * the test's, as a Boolean (MISRA 14.4); other compilers get the plain
+ * test. */
+#if defined(__GNUC__)
+#define CTL_RARELY(c) (__builtin_expect((c), 0L) != 0L)
+#else
+#define CTL_RARELY(c) (c)
+#endif
+
 typedef enum {
     CTL_WAVE_OFF = 0,
     CTL_WAVE_STEP = 1,

@@ -100,13 +100,27 @@ void sma_board_pre_tick(sma_board_t *b);
  * the sweep, if one plays. Returns 1 when it wrote *ref_q22 this tick, 0
  * when the reference is untouched.
  * Inline: the tick's call cost more than the two idle checks, one load and
- * one compare each (docs/firmware.md, ISR cost round 4). The sweep's
- * point is not wanted here (NULL): no stack slot for it. */
+ * one compare each (docs/firmware.md, ISR cost round 4). The generator
+ * runs first and the sweep's reference goes over its (the bus lets only
+ * one of them play, but a publish of one and the stop of the other are two
+ * main-loop steps a tick can fall between); the sweep's check is made
+ * before the generator's so that, when the sweep is idle, nothing is left
+ * to do after the generator's call (no pointer kept across it). Neither
+ * touches the other's state, and the main loop cannot publish during the
+ * tick, so the order of the two loads changes nothing. The sweep's point is
+ * not wanted here (NULL). */
 static inline uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
 {
-    const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
-    const uint8_t sweep = isr_ctl_sweep_step(&b->sweep, ref_q22, NULL);
-    return ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
+    uint8_t r;
+    const unsigned sweep_pub = ctl_sync_load_acquire(&b->sweep.published);
+    if (CTL_RARELY(sweep_pub != b->sweep.seen)) {
+        const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
+        const uint8_t sweep = isr_ctl_sweep_run(&b->sweep, sweep_pub, ref_q22, NULL);
+        r = ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
+    } else {
+        r = isr_ctl_wave_step(&b->wave, ref_q22);
+    }
+    return r;
 }
 
 /* The application's answer to a pending SAVE (err: prm_err_t; PRM_OK when
