@@ -5,13 +5,10 @@
 
 #include "q.h"
 
-/* sin(pi/2 * i / 256) in Q30, i = 0..256 (quarter wave; generated with
- * round(2^30 * sin(pi/2 * i / 256))), and entry 257 repeating entry 256 so
- * that the quadrant's end (i = 256, fraction 0) interpolates towards a
- * difference of 0 instead of needing its own branch. Linear interpolation
- * between entries: error below (pi/512)^2 / 8 = 4.7e-6 of the amplitude,
- * under the 2^-8 resolution of the amplitude on the bus; 1 KB of flash. */
-static const int32_t s_sin_q30[258] = {
+/* The quarter-wave table of ctl_wave_sine (ctl_wave.h): sin(pi/2 * i / 256)
+ * in Q30, i = 0..256, generated with round(2^30 * sin(pi/2 * i / 256)),
+ * and entry 257 repeating entry 256. */
+const int32_t ctl_wave_sin_q30[258] = {
     0, 6588356, 13176464, 19764076, 26350943, 32936819,
     39521455, 46104602, 52686014, 59265442, 65842639, 72417357,
     78989349, 85558366, 92124163, 98686491, 105245103, 111799753,
@@ -57,31 +54,6 @@ static const int32_t s_sin_q30[258] = {
     1073418433, 1073559913, 1073660973, 1073721611, 1073741824,
     1073741824,
 };
-
-/* amp sin(2 pi ph / 2^32), Q22: the table value in Q30, interpolated,
- * signed by the half wave, times amp, shifted down 30.
- * The entries rise (sin on [0, pi/2]), so the difference d of two
- * neighbours is 0..6 588 356 < 2^23; with the fraction as Q32 (the 22 bits
- * below the index shifted up 10, f < 2^32) the interpolation term
- * floor(d f / 2^32) = floor(d frac / 2^22) is the high word of one
- * unsigned 32 x 32 multiply. The index is at most 256 (x <= 2^30 after
- * the mirror), where f = 0 and the table's entry 257 gives d = 0. */
-static inline int32_t s_sine(int32_t amp_q22, uint32_t ph)
-{
-    uint32_t x = ph & 0x3FFFFFFFU;             /* position in the quadrant, Q30 */
-    if ((ph & 0x40000000U) != 0U) {
-        x = 0x40000000U - x;                   /* mirror: sin(pi - a) */
-    }
-    const uint32_t i = x >> 22;                /* 0..256 */
-    const uint32_t f_q32 = x << 10;            /* fraction between entries, Q32 */
-    const int32_t a = s_sin_q30[i];
-    const uint32_t d = (uint32_t)(s_sin_q30[i + 1U] - a);
-    int32_t v = a + (int32_t)(((uint64_t)d * f_q32) >> 32);
-    if ((ph & 0x80000000U) != 0U) {
-        v = -v;                                /* sin(a + pi) = -sin(a) */
-    }
-    return (int32_t)(((int64_t)amp_q22 * v) >> 30);
-}
 
 void ctl_wave_init(ctl_wave_t *w)
 {
@@ -159,7 +131,7 @@ static int32_t s_scale(int32_t amp_q22, uint32_t f_q32)
 }
 
 /* The segment's value less its offset at phase ph, for RAMP and
- * TRAPEZOID (the tick's own path covers SINE and STEP). */
+ * TRAPEZOID (ctl_wave_sine covers SINE and STEP). */
 static int32_t s_value(const ctl_wave_seg_t *s, uint32_t ph)
 {
     int32_t v;
@@ -236,22 +208,21 @@ static void s_segment_end(ctl_wave_t *w, int32_t last_q22)
  * segment's last tick is the one at ph_last. The constants are read from
  * the tick's copy (s_enter), the program only when a segment ends; off + g
  * saturates as one QADD on the board (q_add: the same value as q_sat32 of
- * the 64-bit sum). */
+ * the 64-bit sum). isr_ctl_wave_step does the common case itself, the
+ * same steps as the SINE branch here. */
 uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22)
 {
     uint8_t r = 1U;
-    if (CTL_RARELY((pub | CTL_PUB_LIVE) != w->seen)) {
+    if ((pub | CTL_PUB_LIVE) != w->seen) {
         r = s_start(w, pub);
     }
     if (r != 0U) {
         const uint32_t ph = w->ph_q32;
-        /* the sine path is also a STEP's, the hold's and the sweep's */
-        const int32_t g = CTL_RARELY(w->cur.shape != (uint8_t)CTL_WAVE_SINE)
-                              ? s_value(&w->cur, ph)
-                              : s_sine(w->cur.amp_q22, ph);
+        const int32_t g = (w->cur.shape == (uint8_t)CTL_WAVE_SINE) ? ctl_wave_sine(w->cur.amp_q22, ph)
+                                                                    : s_value(&w->cur, ph);
         const int32_t v = q_add(w->cur.off_q22, g);
         *ref_q22 = v;
-        if (CTL_RARELY(ph == w->cur.ph_last_q32)) {
+        if (ph == w->cur.ph_last_q32) {
             s_segment_end(w, v);
         } else {
             w->ph_q32 = ph + w->cur.inc_q32;

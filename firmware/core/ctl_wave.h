@@ -24,20 +24,9 @@
 #include <stdint.h>
 
 #include "ctl_sync.h"
+#include "q.h"
 
 #define CTL_WAVE_SEGS 16U
-
-/* A test in the tick whose outcome is nearly always false (a new publish,
- * a segment's end, the sweep playing): GCC then lays the common side out
- * in line, without the taken branch (4 cycles on the Cortex-M4) that its
- * own guess, "not equal" as the likely outcome, puts there. The value is
- * the test's, as a Boolean (MISRA 14.4); other compilers get the plain
- * test. */
-#if defined(__GNUC__)
-#define CTL_RARELY(c) (__builtin_expect((c), 0L) != 0L)
-#else
-#define CTL_RARELY(c) (c)
-#endif
 
 typedef enum {
     CTL_WAVE_OFF = 0,
@@ -135,25 +124,74 @@ void ctl_wave_stop(ctl_wave_t *w);
 ctl_wave_err_t ctl_wave_load_one(ctl_wave_t *w, uint8_t shape, int32_t amp_q22, int32_t off_q22,
                                  uint32_t dur_ticks);
 
+/* sin(pi/2 * i / 256) in Q30, i = 0..256 (quarter wave), and entry 257
+ * repeating entry 256 so that the quadrant's end (i = 256, fraction 0)
+ * interpolates towards a difference of 0 instead of needing its own
+ * branch; 1 KB of flash (ctl_wave.c). */
+extern const int32_t ctl_wave_sin_q30[258];
+
+/* amp sin(2 pi ph / 2^32), Q22: the table value in Q30 interpolated
+ * linearly (error below (pi/512)^2 / 8 = 4.7e-6 of the amplitude, under
+ * the 2^-8 resolution of the amplitude on the bus), signed by the half
+ * wave, times amp, shifted down 30 (floor). The entries rise (sin on
+ * [0, pi/2]), so the difference d of two neighbours is 0..6 588 356 < 2^23;
+ * with the fraction as Q32 (the 22 bits below the index shifted up 10)
+ * the interpolation term floor(d frac / 2^22) is the high word of one
+ * unsigned 32 x 32 multiply, d f / 2^32. The index is at most 256 (x <=
+ * 2^30 after the mirror), where f = 0 and entry 257 gives d = 0. */
+static inline int32_t ctl_wave_sine(int32_t amp_q22, uint32_t ph_q32)
+{
+    uint32_t x = ph_q32 & 0x3FFFFFFFU;                /* position in the quadrant, Q30 */
+    if ((ph_q32 & 0x40000000U) != 0U) {
+        x = 0x40000000U - x;                          /* mirror: sin(pi - a) */
+    }
+    const int32_t *t = &ctl_wave_sin_q30[x >> 22];    /* entry 0..256 */
+    const uint32_t f_q32 = x << 10;                   /* fraction between entries */
+    const int32_t a = t[0];
+    const uint32_t d = (uint32_t)t[1] - (uint32_t)a;   /* both >= 0 */
+    const uint32_t di = (uint32_t)(((uint64_t)d * f_q32) >> 32); /* < 2^23 */
+    int32_t v = a + (int32_t)di;
+    if ((ph_q32 & 0x80000000U) != 0U) {
+        v = -v;                                       /* sin(a + pi) = -sin(a) */
+    }
+    /* floor(amp v / 2^30): the low 32 bits of the product's shift, which a
+     * logical shift of its two's-complement bits gives as well as an
+     * arithmetic one (they differ only above bit 33 of the result). */
+    const int64_t p = (int64_t)amp_q22 * v;
+    return (int32_t)(uint32_t)((uint64_t)p >> 30);
+}
+
 /* Tick, out of line: isr_ctl_wave_step's work once it has loaded the
- * published index pub and found something to do. */
+ * published index pub and found it is not the common case (a new
+ * publish, a shape other than SINE, a segment's last tick). */
 uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22);
 
 /* Tick: the reference for this tick. Returns 1 and sets *ref_q22 while a
  * program plays or has played (holding its last value); 0 when none was
  * started or it was stopped (*ref_q22 untouched: the setpoint stands).
- * Inline so that the idle case, nearly every tick, costs one load and one
- * compare instead of a call: seen equals the published index exactly when
- * the tick has started that publish and it holds no program (CTL_PUB_LIVE
- * marks one that does, and a new publish differs in its count). Acquire
- * pairs with the main loop's release store: the program is whole before
- * its index is seen. */
+ * Inline: the idle case, nearly every tick in most modes, costs one load
+ * and one compare (seen equals the published index exactly when the tick
+ * has started that publish and it holds no program: CTL_PUB_LIVE marks one
+ * that does, and a new publish differs in its count); and the common
+ * playing case, a SINE segment (also a STEP's and the hold's) not at its
+ * last tick, is isr_ctl_wave_run's SINE branch in line: the value, one
+ * phase add (docs/firmware.md, ISR cost: inline, this costs less than the
+ * call). Acquire pairs with the main loop's release store: the program is
+ * whole before its index is seen. */
 static inline uint8_t isr_ctl_wave_step(ctl_wave_t *w, int32_t *ref_q22)
 {
     const unsigned pub = ctl_sync_load_acquire(&w->published);
     uint8_t r = 0U;
     if (pub != w->seen) {
-        r = isr_ctl_wave_run(w, pub, ref_q22);
+        const uint32_t ph = w->ph_q32;
+        if (((pub | CTL_PUB_LIVE) == w->seen) && (w->cur.shape == (uint8_t)CTL_WAVE_SINE) &&
+            (ph != w->cur.ph_last_q32)) {
+            *ref_q22 = q_add(w->cur.off_q22, ctl_wave_sine(w->cur.amp_q22, ph));
+            w->ph_q32 = ph + w->cur.inc_q32;
+            r = 1U;
+        } else {
+            r = isr_ctl_wave_run(w, pub, ref_q22);
+        }
     }
     return r;
 }

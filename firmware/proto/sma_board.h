@@ -44,6 +44,17 @@
 
 #define SMA_BOARD_REQ_QUEUE 4U
 
+/* The board's dispatch test whose outcome is nearly always false (the
+ * sweep playing): GCC then lays the common side out in line, without the
+ * taken branch (4 cycles on the Cortex-M4) that its own guess, "not equal"
+ * as the likely outcome, puts there. The value is the test's, as a
+ * Boolean; other compilers get the plain test. */
+#if defined(__GNUC__)
+#define SMA_BOARD_RARELY(c) (__builtin_expect((c), 0L) != 0L)
+#else
+#define SMA_BOARD_RARELY(c) (c)
+#endif
+
 /* Work the application finishes (bits of sma_board_t.pending). */
 #define SMA_BOARD_PEND_SAVE 0x01U
 #define SMA_BOARD_PEND_TARE 0x02U
@@ -113,7 +124,7 @@ static inline uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
 {
     uint8_t r;
     const unsigned sweep_pub = ctl_sync_load_acquire(&b->sweep.published);
-    if (CTL_RARELY(sweep_pub != b->sweep.seen)) {
+    if (SMA_BOARD_RARELY(sweep_pub != b->sweep.seen)) {
         const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
         const uint8_t sweep = isr_ctl_sweep_run(&b->sweep, sweep_pub, ref_q22, NULL);
         r = ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
