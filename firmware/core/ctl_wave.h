@@ -2,9 +2,9 @@
  * to CTL_WAVE_SEGS segments played in the control tick, so a sine or a
  * staircase commanded over CAN has no bus or main-loop jitter in it.
  *
- * A segment lasts len_ticks control ticks; with u = k / len_ticks (k the
- * tick inside the segment, 0 <= u < 1) its value is, in the mode's unit
- * (N, deg or W, Q22):
+ * A segment lasts len control ticks; with u = k floor(2^32 / len) / 2^32
+ * (k the tick inside the segment; 0 <= u < 1, k / len less at most
+ * len 2^-32) its value is, in the mode's unit (N, deg or W, Q22):
  *   STEP       off + amp                          (a hold)
  *   RAMP       off + amp * u                      (a linear move)
  *   SINE       off + amp * sin(2 pi u)            (one cycle)
@@ -24,6 +24,7 @@
 #include <stdint.h>
 
 #include "ctl_sync.h"
+#include "q.h"
 
 #define CTL_WAVE_SEGS 16U
 
@@ -35,12 +36,21 @@ typedef enum {
     CTL_WAVE_TRAPEZOID = 4
 } ctl_wave_shape_t;
 
+/* A segment as the tick plays it, its constants worked out when it is
+ * received (ctl_wave_segment, main loop), so the tick's common case has no
+ * switch on the shape. Over its len ticks the phase runs 0, inc, 2 inc,
+ * ... ph_last and the value is
+ *   SINE       off_q22 + amp_q22 sin(2 pi ph / 2^32)
+ *   RAMP       off_q22 + amp_q22 ph / 2^32
+ *   TRAPEZOID  off_q22 + the piecewise form above, of ph
+ * A STEP is stored as a SINE of amplitude 0 around the saturated sum of
+ * its offset and amplitude: the same value, off + amp, on the same path. */
 typedef struct {
-    uint8_t shape;        /* ctl_wave_shape_t, not OFF */
+    uint8_t shape;        /* SINE (also a STEP's), RAMP or TRAPEZOID */
     int32_t amp_q22;
     int32_t off_q22;
-    uint32_t len_ticks;   /* >= 1 */
-    uint32_t inc_q32;     /* 2^32 / len_ticks: phase step per tick */
+    uint32_t inc_q32;     /* floor(2^32 / len): phase step per tick */
+    uint32_t ph_last_q32; /* (len - 1) inc_q32: the last tick's phase */
 } ctl_wave_seg_t;
 
 typedef struct {
@@ -53,21 +63,29 @@ typedef struct {
     /* main loop side */
     ctl_wave_prog_t prog[2];
     ctl_wave_prog_t edit;   /* program being received, segment by segment */
-    atomic_uint published;  /* bit 0: slot index; counts publishes */
+    atomic_uint published;  /* bit 0: slot index; bits 1..30 count publishes */
     /* tick side */
-    uint32_t seen;          /* last publish the tick started */
+    uint32_t seen;          /* last publish the tick started, | CTL_PUB_LIVE
+                             * while it plays or holds a program */
+    ctl_wave_seg_t cur;     /* the segment playing, copied from the program
+                             * when it starts; once the program has played,
+                             * a SINE of amplitude 0 and phase step 0 around
+                             * the last value (it holds) */
+    uint32_t ph_q32;        /* this tick's phase in it: k * inc_q32, k the
+                             * tick inside the segment */
     uint8_t seg;            /* segment playing */
     uint8_t reps;           /* repetitions completed */
-    uint8_t running;
-    uint32_t k;             /* tick inside the segment */
-    int32_t last_q22;       /* last value played */
 } ctl_wave_t;
 
 /* The published-index hand-over shared by the generator and the sweep
- * (bit 0: the slot the tick plays; bits 1..: a publish count, so the tick
- * sees a republished slot as new). Main loop only: it is the one writer,
- * so its own load is relaxed; the release store pairs with the tick's
- * acquire load, so a slot is whole before its index is seen. */
+ * (bit 0: the slot the tick plays; bits 1..30: a publish count, so the
+ * tick sees a republished slot as new; bit 31 is never published, so the
+ * tick can mark its copy with it: CTL_PUB_LIVE). Main loop only: it is the
+ * one writer, so its own load is relaxed; the release store pairs with the
+ * tick's acquire load, so a slot is whole before its index is seen. */
+#define CTL_PUB_LIVE 0x80000000U
+#define CTL_PUB_COUNT_MASK 0x7FFFFFFEU
+
 static inline unsigned ctl_pub_idle_slot(const atomic_uint *published)
 {
     return (atomic_load_explicit(published, memory_order_relaxed) & 1U) ^ 1U;
@@ -76,7 +94,7 @@ static inline unsigned ctl_pub_idle_slot(const atomic_uint *published)
 static inline void ctl_pub_commit(atomic_uint *published, unsigned slot)
 {
     const unsigned pub = atomic_load_explicit(published, memory_order_relaxed);
-    ctl_sync_store_release(published, ((pub + 2U) & ~1U) | slot);
+    ctl_sync_store_release(published, ((pub + 2U) & CTL_PUB_COUNT_MASK) | slot);
 }
 
 typedef enum {
@@ -106,22 +124,74 @@ void ctl_wave_stop(ctl_wave_t *w);
 ctl_wave_err_t ctl_wave_load_one(ctl_wave_t *w, uint8_t shape, int32_t amp_q22, int32_t off_q22,
                                  uint32_t dur_ticks);
 
+/* sin(pi/2 * i / 256) in Q30, i = 0..256 (quarter wave), and entry 257
+ * repeating entry 256 so that the quadrant's end (i = 256, fraction 0)
+ * interpolates towards a difference of 0 instead of needing its own
+ * branch; 1 KB of flash (ctl_wave.c). */
+extern const int32_t ctl_wave_sin_q30[258];
+
+/* amp sin(2 pi ph / 2^32), Q22: the table value in Q30 interpolated
+ * linearly (error below (pi/512)^2 / 8 = 4.7e-6 of the amplitude, under
+ * the 2^-8 resolution of the amplitude on the bus), signed by the half
+ * wave, times amp, shifted down 30 (floor). The entries rise (sin on
+ * [0, pi/2]), so the difference d of two neighbours is 0..6 588 356 < 2^23;
+ * with the fraction as Q32 (the 22 bits below the index shifted up 10)
+ * the interpolation term floor(d frac / 2^22) is the high word of one
+ * unsigned 32 x 32 multiply, d f / 2^32. The index is at most 256 (x <=
+ * 2^30 after the mirror), where f = 0 and entry 257 gives d = 0. */
+static inline int32_t ctl_wave_sine(int32_t amp_q22, uint32_t ph_q32)
+{
+    uint32_t x = ph_q32 & 0x3FFFFFFFU;                /* position in the quadrant, Q30 */
+    if ((ph_q32 & 0x40000000U) != 0U) {
+        x = 0x40000000U - x;                          /* mirror: sin(pi - a) */
+    }
+    const int32_t *t = &ctl_wave_sin_q30[x >> 22];    /* entry 0..256 */
+    const uint32_t f_q32 = x << 10;                   /* fraction between entries */
+    const int32_t a = t[0];
+    const uint32_t d = (uint32_t)t[1] - (uint32_t)a;   /* both >= 0 */
+    const uint32_t di = (uint32_t)(((uint64_t)d * f_q32) >> 32); /* < 2^23 */
+    int32_t v = a + (int32_t)di;
+    if ((ph_q32 & 0x80000000U) != 0U) {
+        v = -v;                                       /* sin(a + pi) = -sin(a) */
+    }
+    /* floor(amp v / 2^30): the low 32 bits of the product's shift, which a
+     * logical shift of its two's-complement bits gives as well as an
+     * arithmetic one (they differ only above bit 33 of the result). */
+    const int64_t p = (int64_t)amp_q22 * v;
+    return (int32_t)(uint32_t)((uint64_t)p >> 30);
+}
+
 /* Tick, out of line: isr_ctl_wave_step's work once it has loaded the
- * published index pub and found something to do. */
+ * published index pub and found it is not the common case (a new
+ * publish, a shape other than SINE, a segment's last tick). */
 uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22);
 
 /* Tick: the reference for this tick. Returns 1 and sets *ref_q22 while a
  * program plays or has played (holding its last value); 0 when none was
  * started or it was stopped (*ref_q22 untouched: the setpoint stands).
- * Inline so that the idle case, nearly every tick, costs one load and a
- * compare instead of a call. Acquire pairs with the main loop's release
- * store: the program is whole before its index is seen. */
+ * Inline: the idle case, nearly every tick in most modes, costs one load
+ * and one compare (seen equals the published index exactly when the tick
+ * has started that publish and it holds no program: CTL_PUB_LIVE marks one
+ * that does, and a new publish differs in its count); and the common
+ * playing case, a SINE segment (also a STEP's and the hold's) not at its
+ * last tick, is isr_ctl_wave_run's SINE branch in line: the value, one
+ * phase add (docs/firmware.md, ISR cost: inline, this costs less than the
+ * call). Acquire pairs with the main loop's release store: the program is
+ * whole before its index is seen. */
 static inline uint8_t isr_ctl_wave_step(ctl_wave_t *w, int32_t *ref_q22)
 {
     const unsigned pub = ctl_sync_load_acquire(&w->published);
     uint8_t r = 0U;
-    if ((pub != w->seen) || (w->prog[pub & 1U].nseg != 0U)) {
-        r = isr_ctl_wave_run(w, pub, ref_q22);
+    if (pub != w->seen) {
+        const uint32_t ph = w->ph_q32;
+        if (((pub | CTL_PUB_LIVE) == w->seen) && (w->cur.shape == (uint8_t)CTL_WAVE_SINE) &&
+            (ph != w->cur.ph_last_q32)) {
+            *ref_q22 = q_add(w->cur.off_q22, ctl_wave_sine(w->cur.amp_q22, ph));
+            w->ph_q32 = ph + w->cur.inc_q32;
+            r = 1U;
+        } else {
+            r = isr_ctl_wave_run(w, pub, ref_q22);
+        }
     }
     return r;
 }

@@ -32,6 +32,7 @@
 #ifndef SMA_BOARD_H
 #define SMA_BOARD_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "ctl_cfgbuf.h"
@@ -42,6 +43,17 @@
 #include "sma_stream.h"
 
 #define SMA_BOARD_REQ_QUEUE 4U
+
+/* The board's dispatch test whose outcome is nearly always false (the
+ * sweep playing): GCC then lays the common side out in line, without the
+ * taken branch (4 cycles on the Cortex-M4) that its own guess, "not equal"
+ * as the likely outcome, puts there. The value is the test's, as a
+ * Boolean; other compilers get the plain test. */
+#if defined(__GNUC__)
+#define SMA_BOARD_RARELY(c) (__builtin_expect((c), 0L) != 0L)
+#else
+#define SMA_BOARD_RARELY(c) (c)
+#endif
 
 /* Work the application finishes (bits of sma_board_t.pending). */
 #define SMA_BOARD_PEND_SAVE 0x01U
@@ -98,14 +110,28 @@ void sma_board_pre_tick(sma_board_t *b);
 /* In the tick, before the control step: the reference of the generator or
  * the sweep, if one plays. Returns 1 when it wrote *ref_q22 this tick, 0
  * when the reference is untouched.
- * Inline: the tick's call cost more than the two idle checks (docs/firmware.md,
- * ISR cost round 4). */
+ * Inline: the tick's call cost more than the two idle checks, one load and
+ * one compare each (docs/firmware.md, ISR cost round 4). The generator
+ * runs first and the sweep's reference goes over its (the bus lets only
+ * one of them play, but a publish of one and the stop of the other are two
+ * main-loop steps a tick can fall between); the sweep's check is made
+ * before the generator's so that, when the sweep is idle, nothing is left
+ * to do after the generator's call (no pointer kept across it). Neither
+ * touches the other's state, and the main loop cannot publish during the
+ * tick, so the order of the two loads changes nothing. The sweep's point is
+ * not wanted here (NULL). */
 static inline uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
 {
-    uint8_t pt = 0U;
-    const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
-    const uint8_t sweep = isr_ctl_sweep_step(&b->sweep, ref_q22, &pt);
-    return ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
+    uint8_t r;
+    const unsigned sweep_pub = ctl_sync_load_acquire(&b->sweep.published);
+    if (SMA_BOARD_RARELY(sweep_pub != b->sweep.seen)) {
+        const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
+        const uint8_t sweep = isr_ctl_sweep_run(&b->sweep, sweep_pub, ref_q22, NULL);
+        r = ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
+    } else {
+        r = isr_ctl_wave_step(&b->wave, ref_q22);
+    }
+    return r;
 }
 
 /* The application's answer to a pending SAVE (err: prm_err_t; PRM_OK when
