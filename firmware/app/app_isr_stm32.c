@@ -8,6 +8,10 @@
 #include "hal_enc.h"
 #include "hal_isr_stm32g4.h"
 
+_Static_assert((HAL_IN_ESTOP == SUP_DIN_ESTOP) && (HAL_IN_LIMIT_LO == SUP_DIN_LIMIT_LO) &&
+                   (HAL_IN_LIMIT_HI == SUP_DIN_LIMIT_HI),
+               "raw.din takes the HAL's input bits as they are");
+
 void ADC1_2_IRQHandler(void);
 
 void ADC1_2_IRQHandler(void)
@@ -16,10 +20,8 @@ void ADC1_2_IRQHandler(void)
     ctl_raw_t raw;
     const uint8_t fresh = isr_hal_adc_read_inline(raw.lc_code, raw.v_code);
     raw.enc_count = isr_hal_enc_read();
-    const uint8_t in = isr_hal_inputs_inline();
-    raw.din = (uint8_t)(((in & HAL_IN_ESTOP) != 0U ? SUP_DIN_ESTOP : 0U) |
-                        ((in & HAL_IN_LIMIT_LO) != 0U ? SUP_DIN_LIMIT_LO : 0U) |
-                        ((in & HAL_IN_LIMIT_HI) != 0U ? SUP_DIN_LIMIT_HI : 0U));
+    /* The HAL's input bits are the supervisor's (hal_gpio.h). */
+    raw.din = isr_hal_inputs_inline();
     /* Overrun: the previous tick used more than its period. */
     raw.status = (uint8_t)(((g_app.cycles_last > g_app.isr_period_cycles) ? SUP_ST_ISR_OVERRUN : 0U) |
                            (fresh != 0U ? 0U : SUP_ST_ADC_STALE));

@@ -24,8 +24,11 @@ typedef struct {
     app_tlm_t scratch;         /* the tick's record when the ring is full */
     const app_tlm_t *last_rec; /* the last tick's record (ring slot or scratch):
                                 * the replay stream's keyframe reads its command */
-    uint32_t cycles_last, cycles_max;
+    /* The last tick's cycles and the period side by side: the handler's
+     * overrun test reads both with one LDRD. */
+    uint32_t cycles_last;
     uint32_t isr_period_cycles; /* core clock cycles per tick (board) */
+    uint32_t cycles_max;
     /* The bus's command state (firmware/proto/sma_board.h), for its
      * waveform generator: the tick plays b->wave (isr_sma_board_ref_q22) and
      * touches nothing else of it. A plain pointer set once before the

@@ -22,15 +22,19 @@
 static inline uint8_t isr_hal_adc_read_inline(uint16_t lc_code[2], uint16_t v_code[2])
 {
     /* ADC2 runs the same sequence from the same trigger; it is done when
-     * ADC1 is, a bounded wait covers a clock of skew. */
-    for (uint32_t n = 0; n < 64U && (ADC2->ISR & ADC_ISR_JEOS) == 0U; ++n) {
+     * ADC1 is, a bounded wait covers a clock of skew. The wait's last read
+     * of ADC2's flags is the one the freshness test uses (one register
+     * read fewer a tick). */
+    uint32_t isr2 = ADC2->ISR;
+    for (uint32_t n = 0; n < 64U && (isr2 & ADC_ISR_JEOS) == 0U; ++n) {
         SMA_HAL_POLL();
+        isr2 = ADC2->ISR;
     }
     /* Fresh only if both converters finished this tick's sequence (RM0440
      * 21.7.2, JEOS): otherwise the JDRs hold the previous tick's codes and
      * the supervisor's stale check (SUP_ST_ADC_STALE) must see it. */
     const uint8_t fresh = (((ADC1->ISR & ADC_ISR_JEOS) != 0U) &&
-                           ((ADC2->ISR & ADC_ISR_JEOS) != 0U)) ? 1U : 0U;
+                           ((isr2 & ADC_ISR_JEOS) != 0U)) ? 1U : 0U;
     lc_code[0] = (uint16_t)ADC1->JDR[0];
     v_code[0] = (uint16_t)ADC1->JDR[1];
     lc_code[1] = (uint16_t)ADC2->JDR[0];
@@ -54,20 +58,21 @@ static inline void isr_hal_amp_enable_inline(uint8_t on)
     GPIOB->BSRR = 1UL << bit;
 }
 
+/* The three inputs are adjacent pins (board.h): limit low, limit high,
+ * e-stop from PC10 up. The two active-low switches are inverted in one
+ * XOR, the field taken in one shift and mask, and rotated by one so the
+ * e-stop lands in bit 0 (HAL_IN_*): five instructions instead of a test
+ * and a branch-free OR per pin. */
+_Static_assert((BOARD_LIM_HI_PIN == BOARD_LIM_LO_PIN + 1U) &&
+               (BOARD_ESTOP_PIN == BOARD_LIM_LO_PIN + 2U),
+               "isr_hal_inputs_inline reads the three inputs as one field");
+_Static_assert((HAL_IN_ESTOP == 1U) && (HAL_IN_LIMIT_LO == 2U) && (HAL_IN_LIMIT_HI == 4U),
+               "isr_hal_inputs_inline's rotation gives e-stop, low, high in bits 0..2");
 static inline uint8_t isr_hal_inputs_inline(void)
 {
-    const uint32_t idr = GPIOC->IDR;
-    uint8_t in = 0U;
-    if (((idr >> BOARD_LIM_LO_PIN) & 1U) == 0U) {
-        in |= HAL_IN_LIMIT_LO;
-    }
-    if (((idr >> BOARD_LIM_HI_PIN) & 1U) == 0U) {
-        in |= HAL_IN_LIMIT_HI;
-    }
-    if (((idr >> BOARD_ESTOP_PIN) & 1U) != 0U) {
-        in |= HAL_IN_ESTOP;
-    }
-    return in;
+    const uint32_t active_low = (1UL << BOARD_LIM_LO_PIN) | (1UL << BOARD_LIM_HI_PIN);
+    const uint32_t f = ((GPIOC->IDR ^ active_low) >> BOARD_LIM_LO_PIN) & 7U;
+    return (uint8_t)(((f << 1) | (f >> 2)) & 7U);
 }
 
 static inline uint32_t isr_hal_cycles_inline(void)

@@ -350,6 +350,23 @@ static void test_safe_after_reset(void **state)
     assert_int_equal(isr_hal_inputs(), 0U);
     GPIOC->IDR = (1UL << BOARD_ESTOP_PIN) | (1UL << BOARD_LIM_HI_PIN); /* open loop, lower limit hit */
     assert_int_equal(isr_hal_inputs(), HAL_IN_ESTOP | HAL_IN_LIMIT_LO);
+    /* Every combination of the three pins, with the other pins of the port
+     * set and clear: the switches are active low (pull-up, switch to GND),
+     * the e-stop's normally closed loop active high (board.h). */
+    for (uint32_t m = 0U; m < 8U; ++m) {
+        const uint32_t pins = (((m & 1U) != 0U) ? (1UL << BOARD_LIM_LO_PIN) : 0U) |
+                              (((m & 2U) != 0U) ? (1UL << BOARD_LIM_HI_PIN) : 0U) |
+                              (((m & 4U) != 0U) ? (1UL << BOARD_ESTOP_PIN) : 0U);
+        const uint8_t want = (uint8_t)((((m & 1U) == 0U) ? HAL_IN_LIMIT_LO : 0U) |
+                                       (((m & 2U) == 0U) ? HAL_IN_LIMIT_HI : 0U) |
+                                       (((m & 4U) != 0U) ? HAL_IN_ESTOP : 0U));
+        const uint32_t others = ~(uint32_t)((1UL << BOARD_LIM_LO_PIN) | (1UL << BOARD_LIM_HI_PIN) |
+                                  (1UL << BOARD_ESTOP_PIN));
+        GPIOC->IDR = pins;
+        assert_int_equal(isr_hal_inputs(), want);
+        GPIOC->IDR = pins | others;
+        assert_int_equal(isr_hal_inputs(), want);
+    }
     isr_hal_amp_enable(1U);
     fake_gpio_apply(FAKE_GPIOB);
     assert_int_equal(hal_amp_enabled(), 1U);
