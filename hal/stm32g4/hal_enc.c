@@ -4,8 +4,11 @@
 #include "board.h"
 #include "stm32g4_regs.h"
 
-static uint16_t s_last;
-static uint32_t s_count; /* unsigned: wraps like the hardware, no UB */
+/* The extended count, unsigned: wraps like the hardware, no UB. Its low 16
+ * bits are the counter's last reading (both start at 0 and the count moves
+ * by the counter's differences mod 2^16), so it is the driver's only state:
+ * one load and one store a tick. */
+static uint32_t s_count;
 
 void hal_enc_init(void)
 {
@@ -24,18 +27,17 @@ void hal_enc_init(void)
     TIM4->ARR = 0xFFFFU;
     TIM4->CNT = 0U;
     TIM4->CR1 = TIM_CR1_CEN;
-    s_last = 0U;
     s_count = 0U;
 }
 
 int32_t isr_hal_enc_read(void)
 {
     const uint16_t now = (uint16_t)TIM4->CNT;
-    /* Signed 16-bit difference: the shortest way round the wrap. */
-    const uint16_t d = (uint16_t)(now - s_last);
-    const int32_t delta = (d >= 0x8000U) ? (int32_t)d - 0x10000 : (int32_t)d;
-    s_last = now;
-    s_count += (uint32_t)delta;
+    /* Signed 16-bit difference from the last reading (the count's low
+     * half): the shortest way round the wrap, sign-extended mod 2^32. */
+    const uint16_t d = (uint16_t)(now - (uint16_t)s_count);
+    const uint32_t delta = (d >= 0x8000U) ? ((uint32_t)d | 0xFFFF0000UL) : (uint32_t)d;
+    s_count += delta;
     /* Two's-complement reinterpretation without an implementation-defined
      * conversion: values above INT32_MAX map to negatives. */
     return (s_count <= 0x7FFFFFFFUL) ? (int32_t)s_count

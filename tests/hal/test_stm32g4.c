@@ -200,6 +200,20 @@ static void test_encoder_wrap(void **state)
         assert_int_equal(isr_hal_enc_read(), want);
     }
     assert_true(want < -700000);
+    /* Random steps of up to +-32767 counts a reading (the most the 16-bit
+     * difference resolves), 200 000 of them: the extended count is the
+     * sum of the steps, two's complement. */
+    uint64_t seed = 0x656e636f64657221ULL;
+    uint32_t sum = (uint32_t)want;
+    for (int k = 0; k < 200000; ++k) {
+        seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+        const int32_t step = (int32_t)((seed >> 33) % 65535U) - 32767;
+        cnt = (cnt + (uint32_t)step) & 0xFFFFU;
+        sum += (uint32_t)step;
+        TIM4->CNT = cnt;
+        const int32_t got = isr_hal_enc_read();
+        assert_int_equal((uint32_t)got, sum);
+    }
 }
 
 static uint32_t s_mram(uint32_t byte_off)
