@@ -147,6 +147,9 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     c.sup.vsup_max_q16 = s_q(P(SUP_VSUP_MAX), 16U);
     c.sup.vsup_gain_q32 = s_q(P(CAL_VSUP_GAIN), 32U);
     c.sup.boot_ticks = (uint16_t)P(SUP_BOOT_TICKS);
+    /* The rotated checks count checks, one every SUP_ROT_TICKS ticks: their
+     * counts from the tick parameters above, which keep their meaning. */
+    sup_cfg_derive(&c.sup);
 
     if (cfg != NULL) {
         (void)memcpy(cfg, &c, sizeof c); /* padding too: zero, so the bytes hash alike */

@@ -1,10 +1,53 @@
 /* Safety supervisor; see sup_supervisor.h. Each check states its
- * detection bound in ticks (5 kHz: 1 tick = 0.2 ms). */
+ * detection bound in ticks (5 kHz: 1 tick = 0.2 ms), counted from the
+ * first tick its cause is present to the tick that cuts the output.
+ *
+ * Every tick runs the 1-tick checks as one chain of tests that is all-clear
+ * on a healthy tick (the exact classification, s_inputs, runs only when one
+ * of them is not), the ADC stuck check, and then one group of the rotated
+ * checks (P = SUP_ROT_TICKS):
+ *   tick % P == 0  wire open/short, both wires
+ *               1  over-temperature, both wires
+ *               2  no response, both wires
+ *               3  keepalive, supply
+ *
+ * A rotated check with a debounce of W ticks counts checks, not ticks: it
+ * trips after k = ceil((W - 1) / P) + 1 consecutive checks that see the
+ * condition (sup_cfg_derive). The first and the last of those are
+ * (k - 1) P >= W - 1 ticks apart, so the condition was seen at both ends
+ * of a W-tick span and at every check in between: a condition shorter than
+ * W ticks still never trips, as with a per-tick count. The first check
+ * comes at most P - 1 ticks after the condition starts, so the bound is
+ *   B(W) = (P - 1) + (k - 1) P + 1 = k P  ticks,
+ * W + P - 1 when P divides W - 1, at most W + 2 P - 2 (wire_ticks 5: 8;
+ * hot 2500: 2504; resp 10000: 10004). What a check does not see is a
+ * condition that comes and goes between two of its turns; that is the
+ * price of the rotation, and why the checks that must see every tick stay
+ * in every tick. */
 #include "sup_supervisor.h"
 
 #include <string.h>
 
 #include "q.h"
+
+/* Bits of the 1-tick causes (the fast path's classification). */
+#define S_BIT(f) (1UL << (unsigned)(f))
+
+/* The keepalive's age (now - the stamp of the last new sequence number) is
+ * held here while it counts: far above any timeout in ticks
+ * (sup.keepalive_s 600 s at 20 kHz is 1.2e7), far below the 2^32 at
+ * which now - stamp would wrap. */
+#define S_AGE_MAX 0x40000000UL
+
+/* sup_t.stuck: the frozen-tick count and the DAC-moved flag. */
+#define S_STUCK_N 0x7FFFFFFFUL
+#define S_STUCK_MOVED 0x80000000UL
+
+/* The paths a healthy tick does not take (a 1-tick cause, a request, a
+ * new latch) stay out of line, so that the tick's own path keeps its
+ * values in registers instead of saving and spilling them for code it
+ * skips (GCC would otherwise inline them into isr_sup_step). */
+#define S_COLD __attribute__((cold, noinline))
 
 void sup_init(sup_t *s, uint8_t boot_flags)
 {
@@ -26,6 +69,20 @@ void sup_init(sup_t *s, uint8_t boot_flags)
     }
 }
 
+/* k = ceil((W - 1) / P) + 1 checks for a debounce of W ticks (the file
+ * comment: the seen span is (k - 1) P >= W - 1 ticks); W <= 1 is one. */
+static uint32_t s_checks(uint32_t ticks)
+{
+    return (ticks <= 1U) ? 1U : (((ticks - 2U) / SUP_ROT_TICKS) + 2U);
+}
+
+void sup_cfg_derive(sup_cfg_t *c)
+{
+    c->wire_checks = s_checks(c->wire_ticks);
+    c->hot_checks = s_checks(c->hot_ticks);
+    c->resp_checks = s_checks(c->resp_ticks);
+}
+
 void sup_count_event(sup_t *s, unsigned ev)
 {
     if (ev < SUP_EV_COUNT && s->events[ev] != UINT16_MAX) {
@@ -33,23 +90,19 @@ void sup_count_event(sup_t *s, unsigned ev)
     }
 }
 
-static void s_cause(sup_t *s, sup_fault_t f)
-{
-    s->active |= 1UL << f;
-}
-
-/* Debounce helper: count consecutive ticks a condition holds (saturating);
- * returns 1 once it has held for n ticks. */
+/* Debounce helper: count consecutive ticks a condition holds, up to n
+ * (the count is only ever compared with n, so it need not go further);
+ * returns 1 once it has held for n of them. */
 static int s_held(uint16_t *count, int cond, uint16_t n)
 {
     if (!cond) {
         *count = 0U;
         return 0;
     }
-    if (*count < UINT16_MAX) {
+    if (*count < n) {
         (*count)++;
     }
-    return *count >= n;
+    return (*count >= n) ? 1 : 0;
 }
 
 static int s_held32(uint32_t *count, int cond, uint32_t n)
@@ -58,17 +111,37 @@ static int s_held32(uint32_t *count, int cond, uint32_t n)
         *count = 0U;
         return 0;
     }
-    if (*count < UINT32_MAX) {
+    if (*count < n) {
         (*count)++;
     }
-    return *count >= n;
+    return (*count >= n) ? 1 : 0;
 }
 
-static void s_detect(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* A rotated check's count, in checks: n = cond ? min(n + 1, k) : 0 (k >= 1,
+ * s_checks); returns bit once it has reached k. */
+static uint32_t s_count(uint32_t *n, int cond, uint32_t k, uint32_t bit)
+{
+    if (cond == 0) {
+        *n = 0U;
+        return 0U;
+    }
+    uint32_t v = *n;
+    if (v < k) {
+        v++;
+        *n = v;
+    }
+    return (v >= k) ? bit : 0U;
+}
+
+/* The 1-tick checks, classified: called only on a tick where the fast
+ * test in isr_sup_step saw one of them (or the stale count) not clear, so
+ * a healthy tick never pays for the branches. enc_bad: the encoder step
+ * exceeds sup.enc_max_step (computed exactly there). */
+S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, int enc_bad)
 {
     const ctl_raw_t *raw = in->raw;
-    const ctl_cmd_t *cmd = in->cmd;
     const tlm_snapshot_t *tlm = in->tlm;
+    uint32_t cause = 0U;
     for (unsigned ch = 0U; ch < 2U; ++ch) {
         /* Load cells, bound 1 tick: the unfiltered force, so the filter's
          * lag cannot delay the trip (thesis B.2: 9 N). A top-rail code
@@ -76,136 +149,164 @@ static void s_detect(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
          * (a real force rises at most ~0.01 N per tick, 50 N/s, 6.3.2); the
          * bottom rail is a short (a wire cannot push 9 N). */
         if (raw->lc_code[ch] == 0U) {
-            s_cause(s, SUP_F_LC_SHORT);
+            cause |= S_BIT(SUP_F_LC_SHORT);
         } else if (raw->lc_code[ch] == 0xFFFFU) {
             if (s->primed != 0U &&
                 tlm->fm_q22[ch] < q_sub(c->fover_q22, c->lc_jump_q22)) {
-                s_cause(s, SUP_F_LC_OPEN);
+                cause |= S_BIT(SUP_F_LC_OPEN);
             } else {
-                s_cause(s, SUP_F_OVERFORCE);
+                cause |= S_BIT(SUP_F_OVERFORCE);
             }
+        } else {
+            /* a code inside the rails: only the force test below */
         }
         if (tlm->fraw_q22[ch] >= c->fover_q22 || tlm->fraw_q22[ch] <= -c->fover_q22) {
-            s_cause(s, SUP_F_OVERFORCE);
-        }
-        /* Wire open / short, bound sup.wire_ticks: only while a current
-         * large enough to measure R flows. */
-        const int32_t r = tlm->r_fresh_q16[ch];
-        if (s_held(&s->wire_open_n[ch], r >= 0 && r > c->r_open_q16, c->wire_ticks)) {
-            s_cause(s, SUP_F_WIRE_OPEN);
-        }
-        if (s_held(&s->wire_short_n[ch], r >= 0 && r < c->r_short_q16, c->wire_ticks)) {
-            s_cause(s, SUP_F_WIRE_SHORT);
-        }
-        /* Over-temperature, bound sup.hot_s: the resistance says the wire
-         * has transformed (R < Rt, eq. 6.3's threshold) and it is still
-         * being driven above the power that is safe indefinitely (Plo,
-         * 0.18 A: eq. 6.3 itself caps a hot wire at exactly that), so its
-         * temperature can only climb. */
-        if (s_held32(&s->hot_n[ch],
-                     r >= 0 && r < c->r_hot_q16 && in->p_prev_q22[ch] > c->p_hot_q22,
-                     c->hot_ticks)) {
-            s_cause(s, SUP_F_OVERTEMP);
-        }
-        /* No response, bound sup.resp_s: at the datasheet current (0.18 A,
-         * 2.92 W for this wire) Flexinol contracts from room temperature in
-         * about 1 s (thesis table 6.1); held at >= sup.p_resp for twice
-         * that, a wire whose force is still below sup.f_resp is broken or
-         * has slipped. (A lower power need not pull at all: a cold wire at
-         * 1 W stays below As.) */
-        if (s_held32(&s->resp_n[ch],
-                     in->p_prev_q22[ch] >= c->p_resp_q22 &&
-                         tlm->fm_q22[ch] < c->f_resp_q22,
-                     c->resp_ticks)) {
-            s_cause(s, SUP_F_NO_RESPONSE);
+            cause |= S_BIT(SUP_F_OVERFORCE);
         }
     }
-    /* ADC stale, bound sup.stale_ticks consecutive flags from the HAL. */
-    if (s_held(&s->stale_n, (raw->status & SUP_ST_ADC_STALE) != 0U, c->stale_ticks)) {
-        s_cause(s, SUP_F_ADC_STALE);
+    /* ADC stale, bound sup.stale_ticks consecutive flags from the HAL,
+     * counted every tick: stale samples blind the overforce check, so this
+     * one is not rotated. (The fast test comes here while the count is
+     * nonzero, so the clean tick that resets it does.) */
+    if (s_held(&s->stale_n, (raw->status & SUP_ST_ADC_STALE) != 0U, c->stale_ticks) != 0) {
+        cause |= S_BIT(SUP_F_ADC_STALE);
     }
-    /* ADC stuck, bound sup.stuck_ticks: every converted code identical to
-     * the last for that many ticks while the DAC output changed at least
-     * once in the meantime (a live channel moves when the current does: a
-     * one-code DAC step changes the wire voltage by ~11 ADC codes). */
-    /* Two codes a word (GCC merges each pair into one word load), so the
-     * frozen test is two compares and the moving test one. */
-    const uint32_t codes[3] = {
-        (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16),
-        (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16),
-        (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16)};
-    if (s->primed != 0U && c->stuck_ticks != 0U) {
-        const int frozen = codes[0] == s->prev_codes[0] && codes[1] == s->prev_codes[1];
-        const int moving = codes[2] != s->prev_codes[2];
-        if (!frozen) {
-            s->stuck_n = 0U;
-            s->stuck_moved = 0U;
-        } else {
-            if (s->stuck_n < UINT16_MAX) {
-                s->stuck_n++;
-            }
-            s->stuck_moved |= moving ? 1U : 0U;
-        }
-        if (s->stuck_n >= c->stuck_ticks && s->stuck_moved != 0U) {
-            s_cause(s, SUP_F_ADC_STUCK);
-        }
+    /* Encoder, bound 1 tick: a step beyond sup.enc_max_step counts (not on
+     * the first tick: there is no last count). */
+    if (s->primed != 0U && enc_bad != 0) {
+        cause |= S_BIT(SUP_F_ENC_GLITCH);
     }
-    s->prev_codes[0] = codes[0];
-    s->prev_codes[1] = codes[1];
-    s->prev_codes[2] = codes[2];
-    /* Encoder, bound 1 tick: a step beyond sup.enc_max_step counts. */
-    if (s->primed != 0U) {
-        const int64_t d = (int64_t)raw->enc_count - (int64_t)s->enc_prev;
-        if (d > c->enc_max_step || d < -(int64_t)c->enc_max_step) {
-            s_cause(s, SUP_F_ENC_GLITCH);
-        }
-    }
-    s->enc_prev = raw->enc_count;
     /* Inputs, bound 1 tick. */
     if ((raw->din & SUP_DIN_ESTOP) != 0U) {
-        s_cause(s, SUP_F_ESTOP);
+        cause |= S_BIT(SUP_F_ESTOP);
     }
     if ((raw->din & (SUP_DIN_LIMIT_LO | SUP_DIN_LIMIT_HI)) != 0U) {
-        s_cause(s, SUP_F_LIMIT);
+        cause |= S_BIT(SUP_F_LIMIT);
     }
-    if ((cmd->link & SUP_LINK_BUS_OFF) != 0U) {
-        s_cause(s, SUP_F_BUS_OFF);
+    if ((in->cmd->link & SUP_LINK_BUS_OFF) != 0U) {
+        cause |= S_BIT(SUP_F_BUS_OFF);
     }
     if ((raw->status & SUP_ST_ISR_OVERRUN) != 0U) {
-        s_cause(s, SUP_F_ISR_OVERRUN);
+        cause |= S_BIT(SUP_F_ISR_OVERRUN);
     }
-    /* Keepalive, bound sup.keepalive_s: the main loop bumps keepalive_seq
-     * for every keepalive it receives. Latched like a timeout mode:
-     * released only by a clear once keepalives flow again. */
-    if (cmd->keepalive_seq != s->keepalive_prev) {
-        s->keepalive_age = 0U;
-    } else if (s->keepalive_age < UINT32_MAX) {
-        s->keepalive_age++;
-    }
-    s->keepalive_prev = cmd->keepalive_seq;
-    /* Only a board that may heat needs the laptop: a disarmed board waiting
-     * for its first connection does not latch (the age restarts at ARM), a
-     * latched timeout stays active until keepalives flow again. */
-    if (c->keepalive_ticks != 0U && s->keepalive_age >= c->keepalive_ticks &&
-        (s->state == SUP_ARMED || s->state == SUP_RUNNING ||
-         (s->latched & (1UL << SUP_F_KEEPALIVE)) != 0U)) {
-        s_cause(s, SUP_F_KEEPALIVE);
-    }
-    /* Supply, bound sup.wire_ticks, where measured. */
-    if (c->vsup_max_q16 > 0) {
-        const int32_t v = q_sat32(q_rshift64((int64_t)raw->vsup_code * c->vsup_gain_q32, 16U));
-        if (s_held(&s->vsup_n, v < c->vsup_min_q16 || v > c->vsup_max_q16, c->wire_ticks)) {
-            s_cause(s, SUP_F_SUPPLY);
-        }
-    }
+    return cause;
 }
 
-static void s_latch(sup_t *s)
+/* A current too small to measure R gives R = -1, which must not count:
+ * R >= 0 && R < r is the one unsigned compare (uint32_t)R < r for r > 0,
+ * and R > r_open implies R >= 0 for r_open > 0 (sup.r_short >= 0.1 ohm,
+ * rapid.rt >= 1 ohm, sup.r_open >= 10 ohm by their ranges, ctl_params.h). */
+static int s_below(int32_t r_q16, int32_t lim_q16)
+{
+    return ((uint32_t)r_q16 < (uint32_t)lim_q16) ? 1 : 0;
+}
+
+/* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
+ * current large enough to measure R flows. */
+static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const tlm_snapshot_t *tlm)
+{
+    const int32_t r0 = tlm->r_fresh_q16[0];
+    const int32_t r1 = tlm->r_fresh_q16[1];
+    return s_count(&s->wire_open_n[0], (r0 > c->r_open_q16) ? 1 : 0, c->wire_checks,
+                   S_BIT(SUP_F_WIRE_OPEN)) |
+           s_count(&s->wire_open_n[1], (r1 > c->r_open_q16) ? 1 : 0, c->wire_checks,
+                   S_BIT(SUP_F_WIRE_OPEN)) |
+           s_count(&s->wire_short_n[0], s_below(r0, c->r_short_q16), c->wire_checks,
+                   S_BIT(SUP_F_WIRE_SHORT)) |
+           s_count(&s->wire_short_n[1], s_below(r1, c->r_short_q16), c->wire_checks,
+                   S_BIT(SUP_F_WIRE_SHORT));
+}
+
+/* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504: the
+ * resistance says the wire has transformed (R < Rt, eq. 6.3's threshold)
+ * and it is still being driven above the power that is safe indefinitely
+ * (Plo, 0.18 A: eq. 6.3 itself caps a hot wire at exactly that), so its
+ * temperature can only climb. */
+static uint32_t s_hot(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, const int32_t *p_q22)
+{
+    const int32_t p0 = p_q22[0];
+    const int32_t p1 = p_q22[1];
+    return s_count(&s->hot_n[0], (s_below(r_q16[0], c->r_hot_q16) != 0 && p0 > c->p_hot_q22) ? 1 : 0,
+                   c->hot_checks, S_BIT(SUP_F_OVERTEMP)) |
+           s_count(&s->hot_n[1], (s_below(r_q16[1], c->r_hot_q16) != 0 && p1 > c->p_hot_q22) ? 1 : 0,
+                   c->hot_checks, S_BIT(SUP_F_OVERTEMP));
+}
+
+/* Group 2. No response, bound B(sup.resp_s x rate) = 10004: at the
+ * datasheet current (0.18 A, 2.92 W for this wire) Flexinol contracts from
+ * room temperature in about 1 s (thesis table 6.1); held at >= sup.p_resp
+ * for twice that, a wire whose force is still below sup.f_resp is broken
+ * or has slipped. (A lower power need not pull at all: a cold wire at 1 W
+ * stays below As.) */
+static uint32_t s_resp(sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22, const int32_t *p_q22)
+{
+    const int32_t f0 = fm_q22[0];
+    const int32_t f1 = fm_q22[1];
+    return s_count(&s->resp_n[0], (p_q22[0] >= c->p_resp_q22 && f0 < c->f_resp_q22) ? 1 : 0,
+                   c->resp_checks, S_BIT(SUP_F_NO_RESPONSE)) |
+           s_count(&s->resp_n[1], (p_q22[1] >= c->p_resp_q22 && f1 < c->f_resp_q22) ? 1 : 0,
+                   c->resp_checks, S_BIT(SUP_F_NO_RESPONSE));
+}
+
+/* Keepalive: no new keepalive_seq for sup.keepalive_s (0 = off), counted
+ * from the check (or the arm) that last saw one. Only a board that may
+ * heat needs the laptop: a disarmed board waiting for its first
+ * connection does not latch (the age restarts at ARM), a latched timeout
+ * stays active until keepalives flow again. */
+static int s_keepalive(const sup_t *s, const sup_cfg_t *c, uint32_t now)
+{
+    return (c->keepalive_ticks != 0U && (now - s->ka_tick) >= c->keepalive_ticks &&
+            (s->state == SUP_ARMED || s->state == SUP_RUNNING ||
+             (s->latched & S_BIT(SUP_F_KEEPALIVE)) != 0U))
+               ? 1
+               : 0;
+}
+
+/* Supply voltage outside [sup.vsup_min, sup.vsup_max], where measured. */
+static int s_supply_out(const sup_cfg_t *c, const ctl_raw_t *raw)
+{
+    const int32_t v = q_sat32(q_rshift64((int64_t)raw->vsup_code * c->vsup_gain_q32, 16U));
+    return (v < c->vsup_min_q16 || v > c->vsup_max_q16) ? 1 : 0;
+}
+
+/* Group 3. Keepalive, bound P ceil(K / P) + P - 1 = 503 ticks after the
+ * last keepalive for K = sup.keepalive_s x rate = 500: the check sees the
+ * new sequence number up to P - 1 ticks late and stamps its own tick, and
+ * the timeout comes at the first check K or more ticks after that stamp
+ * (this group's turns are P apart). It never comes before K ticks without
+ * a keepalive (the stamp is no earlier than the keepalive), and comes
+ * K..K + P - 1 ticks after an arm (which stamps its own tick). Supply,
+ * bound B(sup.wire_ticks) = 8. */
+static uint32_t s_signals(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t now)
+{
+    uint32_t cause = 0U;
+    const uint32_t seq = in->cmd->keepalive_seq;
+    if (seq != s->ka_seq) {
+        s->ka_seq = seq;
+        s->ka_tick = now;
+    } else if (s_keepalive(s, c, now) != 0) {
+        cause |= S_BIT(SUP_F_KEEPALIVE);
+        /* While latched this fires at every turn: hold the age below
+         * S_AGE_MAX so that now - ka_tick cannot wrap and release it. */
+        if ((now - s->ka_tick) > S_AGE_MAX) {
+            s->ka_tick = now - S_AGE_MAX;
+        }
+    } else {
+        /* keepalives flow, or none is needed now (an unlatched timeout
+         * while disarmed: the arm restamps the age) */
+    }
+    if (c->vsup_max_q16 > 0 &&
+        s_held32(&s->vsup_n, s_supply_out(c, in->raw), c->wire_checks) != 0) {
+        cause |= S_BIT(SUP_F_SUPPLY);
+    }
+    return cause;
+}
+
+static void s_latch(sup_t *s, uint32_t cause)
 {
     /* Only the newly latched bits, lowest first (so first_fault is the
-     * lowest code of a tick that latches several); nearly every tick has
-     * none and costs two loads. */
-    uint32_t fresh = s->active & ~s->latched;
+     * lowest code of a tick that latches several). */
+    uint32_t fresh = cause & ~s->latched;
     while (fresh != 0U) {
         const unsigned f = (unsigned)__builtin_ctz(fresh);
         fresh &= fresh - 1U;
@@ -216,7 +317,7 @@ static void s_latch(sup_t *s)
             s->first_fault = (uint8_t)f;
         }
     }
-    s->latched |= s->active;
+    s->latched |= cause;
 }
 
 /* Causes that cannot be re-evaluated with the heaters off (no current, no
@@ -227,7 +328,26 @@ static void s_latch(sup_t *s)
                      (1UL << SUP_F_NO_RESPONSE) | (1UL << SUP_F_ISR_OVERRUN) | \
                      (1UL << SUP_F_WDG_RESET) | (1UL << SUP_F_HARDFAULT))
 
-static void s_request(sup_t *s, uint8_t req, uint8_t link)
+/* The causes present now, for a clear: this tick's every-tick causes and
+ * group (cause), and the rotated conditions that are not transient,
+ * evaluated on this tick's data: keepalive (no new sequence number since
+ * the last check, and the timeout reached) and supply (out of its window
+ * now, and for the debounce at the last checks). */
+static uint32_t s_present(const sup_t *s, const sup_cfg_t *c, const sup_in_t *in,
+                          uint32_t cause)
+{
+    uint32_t p = cause;
+    if (in->cmd->keepalive_seq == s->ka_seq && s_keepalive(s, c, s->tick) != 0) {
+        p |= S_BIT(SUP_F_KEEPALIVE);
+    }
+    if (c->vsup_max_q16 > 0 && s->vsup_n >= c->wire_checks && s_supply_out(c, in->raw) != 0) {
+        p |= S_BIT(SUP_F_SUPPLY);
+    }
+    return p;
+}
+
+static void s_request(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint8_t req,
+                      uint32_t cause)
 {
     switch (req) {
     case SUP_REQ_ESTOP:
@@ -241,9 +361,9 @@ static void s_request(sup_t *s, uint8_t req, uint8_t link)
         break;
     case SUP_REQ_ARM:
         if (s->state == SUP_DISARMED && s->latched == 0U &&
-            (link & SUP_LINK_UNCAL) == 0U) {
+            (in->cmd->link & SUP_LINK_UNCAL) == 0U) {
             s->state = SUP_ARMED;
-            s->keepalive_age = 0U;
+            s->ka_tick = s->tick; /* the keepalive age restarts at the arm */
         } else {
             sup_count_event(s, SUP_EV_REQ_REFUSED);
         }
@@ -255,7 +375,7 @@ static void s_request(sup_t *s, uint8_t req, uint8_t link)
         break;
     case SUP_REQ_CLEAR:
         /* Only once every latched cause has gone; never re-arms. */
-        if ((s->latched & s->active & ~S_TRANSIENT) == 0U) {
+        if ((s->latched & s_present(s, c, in, cause) & ~S_TRANSIENT) == 0U) {
             s->latched = 0U;
             s->first_fault = SUP_F_NONE;
             if (s->state == SUP_FAULT || s->state == SUP_ESTOP) {
@@ -270,53 +390,173 @@ static void s_request(sup_t *s, uint8_t req, uint8_t link)
     }
 }
 
-uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* A new request outside BOOT. */
+static void s_requests(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+{
+    s->req_seq_seen = in->cmd->req_seq;
+    s_request(s, c, in, in->cmd->req, cause);
+}
+
+/* A BOOT tick: requests that arrive while the filters prime wait for the
+ * end of boot (an e-stop acts at once). */
+static void s_boot(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
 {
     const ctl_cmd_t *cmd = in->cmd;
-    const int mode_active = cmd->mode != 0U;
-    s->active = 0U;
-    s_detect(s, c, in);
-    s->primed = 1U;
-    s_latch(s);
-
     uint8_t req = SUP_REQ_NONE;
-    if (s->req_synced == 0U) {
+    if (s->primed == 0U) {
         /* The first tick after a reset adopts the main loop's sequence
          * number without acting on it: a request from before the reset is
          * never replayed. */
         s->req_seq_seen = cmd->req_seq;
-        s->req_synced = 1U;
+        s->primed = 1U;
     } else if (cmd->req_seq != s->req_seq_seen) {
         s->req_seq_seen = cmd->req_seq;
         req = cmd->req;
+    } else {
+        /* no new request */
+    }
+    if (req == SUP_REQ_ESTOP) {
+        s_request(s, c, in, req, cause);
+    } else if (req != SUP_REQ_NONE) {
+        s->req_pending = req;
+    } else {
+        /* nothing new */
+    }
+    if (s->tick >= c->boot_ticks) {
+        s->state = SUP_DISARMED;
+        req = s->req_pending;
+        s->req_pending = SUP_REQ_NONE;
+        if (req != SUP_REQ_NONE) {
+            s_request(s, c, in, req, cause);
+        }
+    }
+}
+
+/* The rest of a tick that latches, boots, has a request or a latched
+ * fault: latch, requests, then the state and the output decision. */
+S_COLD static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+{
+    if (cause != 0U) {
+        s_latch(s, cause);
     }
     if (s->state == SUP_BOOT) {
-        /* Requests that arrive while the filters prime wait for the end of
-         * boot (an e-stop acts at once). */
-        if (req == SUP_REQ_ESTOP) {
-            s_request(s, req, cmd->link);
-        } else if (req != SUP_REQ_NONE) {
-            s->req_pending = req;
+        s_boot(s, c, in, cause);
+    } else if (in->cmd->req_seq != s->req_seq_seen) {
+        s_requests(s, c, in, cause);
+    } else {
+        /* no request */
+    }
+    uint8_t st = s->state;
+    if (s->latched != 0U) {
+        if (st != SUP_BOOT) {
+            st = ((s->latched & S_BIT(SUP_F_ESTOP)) != 0U) ? SUP_ESTOP : SUP_FAULT;
         }
-        if (++s->tick >= c->boot_ticks) {
-            s->state = SUP_DISARMED;
-            req = s->req_pending;
-            s->req_pending = SUP_REQ_NONE;
-        } else {
-            req = SUP_REQ_NONE;
+    } else if (st == SUP_ARMED || st == SUP_RUNNING) {
+        st = (in->cmd->mode != 0U) ? SUP_RUNNING : SUP_ARMED;
+    } else {
+        /* BOOT, DISARMED: no transition without a request */
+    }
+    s->state = st;
+    return (st == SUP_RUNNING) ? 1U : 0U;
+}
+
+uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+{
+    const ctl_raw_t *raw = in->raw;
+    const ctl_cmd_t *cmd = in->cmd;
+    const tlm_snapshot_t *tlm = in->tlm;
+    const uint32_t now = s->tick + 1U;
+    s->tick = now;
+
+    /* The 1-tick checks as one chain of tests, each clear on a healthy
+     * tick: HAL flags (stale, overrun) and inputs (e-stop, limits) in one
+     * word; the stale count (nonzero until a clean tick resets it); bus-off;
+     * either load-cell code on a rail (code - 1 >= 0xFFFE unsigned: 0 or
+     * 0xFFFF); either unfiltered force with |F| >= fover (F + fover - 1
+     * outside [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
+     * d = count - last with |d| > enc_max_step (d + max > 2 max unsigned
+     * when d fits in 32 bits, else a signed overflow: |d| >= 2^31). */
+    const uint32_t lc = (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
+    const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
+    const uint32_t enc = (uint32_t)raw->enc_count;
+    const uint32_t enc_last = (uint32_t)s->enc_prev;
+    const uint32_t step = enc - enc_last;
+    const uint32_t emax = (uint32_t)c->enc_max_step;
+    const int enc_bad = ((step + emax) > (2U * emax) ||
+                         (((enc ^ enc_last) & (enc ^ step)) & 0x80000000UL) != 0U)
+                            ? 1
+                            : 0;
+    const uint32_t fm1 = (uint32_t)c->fover_q22 - 1U;
+    const uint32_t fwin = (2U * (uint32_t)c->fover_q22) - 1U;
+    uint32_t cause = 0U;
+    if ((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
+                  ((SUP_DIN_ESTOP | SUP_DIN_LIMIT_LO | SUP_DIN_LIMIT_HI) << 8))) != 0U ||
+        s->stale_n != 0U || (cmd->link & SUP_LINK_BUS_OFF) != 0U ||
+        ((lc & 0xFFFFU) - 1U) >= 0xFFFEU || ((lc >> 16) - 1U) >= 0xFFFEU ||
+        ((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin ||
+        ((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin || enc_bad != 0) {
+        cause = s_inputs(s, c, in, enc_bad);
+    }
+    s->enc_prev = raw->enc_count;
+
+    /* ADC stuck, bound sup.stuck_ticks + 1 = 501, every tick: every
+     * converted code identical to the last tick's for that many ticks
+     * while the DAC output changed at least once in the meantime (a live
+     * channel moves when the current does: a one-code DAC step changes the
+     * wire voltage by ~11 ADC codes). On a live board the codes change
+     * every tick and the check is one store. */
+    const uint32_t vw = (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
+    const uint32_t dw = (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16);
+    if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) != 0U) {
+        s->stuck = 0U;
+    } else if (s->primed != 0U && c->stuck_ticks != 0U) {
+        uint32_t n = s->stuck & S_STUCK_N;
+        uint32_t moved = s->stuck & S_STUCK_MOVED;
+        if (n < c->stuck_ticks) {
+            n++;
         }
+        if (dw != s->prev_codes[2]) {
+            moved = S_STUCK_MOVED;
+        }
+        s->stuck = n | moved;
+        if (n >= c->stuck_ticks && moved != 0U) {
+            cause |= S_BIT(SUP_F_ADC_STUCK);
+        }
+    } else {
+        /* the first tick, or the check is off */
     }
-    if (req != SUP_REQ_NONE) {
-        s_request(s, req, cmd->link);
+    s->prev_codes[0] = lc;
+    s->prev_codes[1] = vw;
+    s->prev_codes[2] = dw;
+
+    /* This tick's group of rotated checks. */
+    switch (now & (SUP_ROT_TICKS - 1U)) {
+    case 0U:
+        cause |= s_wire(s, c, tlm);
+        break;
+    case 1U:
+        cause |= s_hot(s, c, tlm->r_fresh_q16, in->p_prev_q22);
+        break;
+    case 2U:
+        cause |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
+        break;
+    default:
+        cause |= s_signals(s, c, in, now);
+        break;
     }
-    if (s->latched != 0U && s->state != SUP_BOOT) {
-        s->state = ((s->latched & (1UL << SUP_F_ESTOP)) != 0U) ? SUP_ESTOP : SUP_FAULT;
-    } else if (s->state == SUP_ARMED && mode_active) {
-        s->state = SUP_RUNNING;
-    } else if (s->state == SUP_RUNNING && !mode_active) {
-        s->state = SUP_ARMED;
+
+    /* A healthy tick latches nothing, is past BOOT, has no new request and
+     * nothing latched: then the state only follows the mode. */
+    const uint8_t st = s->state;
+    if (cause != 0U || st == SUP_BOOT || cmd->req_seq != s->req_seq_seen || s->latched != 0U) {
+        return s_tail(s, c, in, cause);
     }
-    return (s->state == SUP_RUNNING && s->latched == 0U) ? 1U : 0U;
+    uint8_t next = st;
+    if (st == SUP_ARMED || st == SUP_RUNNING) {
+        next = (cmd->mode != 0U) ? SUP_RUNNING : SUP_ARMED;
+    }
+    s->state = next;
+    return (next == SUP_RUNNING) ? 1U : 0U;
 }
 
 const char *sup_fault_name(unsigned code)

@@ -10,6 +10,17 @@
  *
  * Everything here runs in the 5 kHz tick; the configuration is compiled
  * from parameters (ctl_params.h, keys sup.*) in the main loop.
+ *
+ * The checks that need a condition held over many ticks and read a level
+ * (wire open/short, over-temperature, no response, keepalive, supply) run
+ * in rotation, one group per tick, each group every SUP_ROT_TICKS ticks,
+ * with their bounds widened by at most the rotation period
+ * (sup_supervisor.c, docs/safety.md). The others run every tick: the
+ * 1-tick checks (overforce, load-cell rails, encoder, inputs, bus-off,
+ * overrun), ADC stale (stale samples blind the overforce check) and ADC
+ * stuck (it compares each tick's codes with the last tick's, which a
+ * sample every few ticks cannot see). The worst tick is the every-tick
+ * part plus one group, not all of them (docs/firmware.md, ISR cost).
  */
 #ifndef SUP_SUPERVISOR_H
 #define SUP_SUPERVISOR_H
@@ -86,13 +97,20 @@ typedef enum {
 #define SUP_BOOT_WDG 0x01U
 #define SUP_BOOT_HARDFAULT 0x02U
 
+/* The rotation: the multi-tick checks fall into SUP_ROT_TICKS groups, group
+ * g running on the ticks with tick % SUP_ROT_TICKS == g (a power of two, so
+ * the group is the tick's low bits). 4: the largest group costs about what
+ * the cheaper half of the every-tick part does, and a wire fault is still
+ * caught within 8 ticks (1.6 ms at 5 kHz). */
+#define SUP_ROT_TICKS 4U
+
 typedef struct {
     int32_t fover_q22;         /* N */
     int32_t lc_jump_q22;       /* a rail reading from below fover - jump is an open */
     uint16_t stale_ticks;
     uint16_t stuck_ticks;      /* 0 disables */
     int32_t enc_max_step;      /* counts per tick */
-    uint16_t wire_ticks;
+    uint16_t wire_ticks;       /* sup.wire_ticks, also the supply's */
     int32_t r_open_q16;        /* ohm */
     int32_t r_short_q16;       /* ohm */
     int32_t r_hot_q16;         /* ohm (rapid.rt) */
@@ -106,6 +124,12 @@ typedef struct {
     int32_t vsup_max_q16;
     int32_t vsup_gain_q32;     /* V per code */
     uint16_t boot_ticks;
+    /* Derived by sup_cfg_derive from the tick counts above: how many
+     * consecutive rotated checks (one every SUP_ROT_TICKS ticks) a
+     * condition must be seen in for wire_ticks, hot_ticks, resp_ticks. */
+    uint32_t wire_checks;
+    uint32_t hot_checks;
+    uint32_t resp_checks;
 } sup_cfg_t;
 
 /* What the tick hands the supervisor: where the tick keeps the data, not
@@ -124,31 +148,39 @@ typedef struct {
 typedef struct {
     uint8_t state;            /* sup_state_t */
     uint8_t first_fault;      /* the first latched fault, for the CSV/heartbeat */
+    uint8_t req_seq_seen;
+    uint8_t req_pending;      /* a request that arrived during BOOT */
     uint32_t latched;         /* bit n = fault n latched */
-    uint32_t active;          /* bit n = fault n's cause present this tick */
     uint16_t counter[SUP_F_COUNT];
     uint16_t events[SUP_EV_COUNT];
     /* detection state */
-    uint32_t tick;
-    uint8_t req_seq_seen;
-    uint8_t req_synced;       /* 0 until the first tick has adopted req_seq */
-    uint8_t req_pending;      /* a request that arrived during BOOT */
-    uint16_t stale_n;
-    uint16_t stuck_n;         /* consecutive ticks of frozen codes */
-    uint8_t stuck_moved;      /* the DAC changed during those ticks */
-    uint8_t primed;
+    uint16_t stale_n;         /* consecutive stale ticks */
+    uint32_t tick;            /* ticks since sup_init (wraps; the rotation
+                               * uses its low bits, SUP_ROT_TICKS divides 2^32) */
+    int32_t enc_prev;
     /* Last tick's codes, two 16-bit codes a word (load cells, wire
      * voltages, DAC), compared a word at a time. */
     uint32_t prev_codes[3];
-    uint16_t wire_open_n[2], wire_short_n[2];
+    /* Consecutive ticks with every ADC code frozen (bits 0-30, saturating)
+     * and, bit 31, the DAC codes changed during them: one word, so that
+     * the live tick's reset is one store. */
+    uint32_t stuck;
+    uint32_t ka_seq;          /* keepalive_seq at the last keepalive check */
+    uint32_t ka_tick;         /* the check (or arm) that saw it change */
+    /* Consecutive checks (not ticks) a rotated condition has been seen,
+     * per wire. */
+    uint32_t wire_open_n[2], wire_short_n[2];
     uint32_t hot_n[2], resp_n[2];
-    uint16_t vsup_n;
-    int32_t enc_prev;
-    uint32_t keepalive_prev;
-    uint32_t keepalive_age;
+    uint32_t vsup_n;
+    uint8_t primed;           /* 0 until the first tick has run (it adopts
+                               * req_seq; checks against the last tick skip it) */
 } sup_t;
 
 void sup_init(sup_t *s, uint8_t boot_flags);
+
+/* Main loop, when the configuration is compiled: the rotated checks'
+ * counts from their tick parameters (wire_ticks, hot_ticks, resp_ticks). */
+void sup_cfg_derive(sup_cfg_t *c);
 
 /* One tick: detect, latch, handle requests. Returns 1 when heater output
  * is allowed this tick (RUNNING and nothing latched), else 0. */

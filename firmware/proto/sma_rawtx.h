@@ -52,9 +52,11 @@
  * derivative became int32 (same 24 bytes, fields moved; docs/firmware.md
  * ISR cost round 4), which the sizes alone would have let through; 4 since
  * sup_t keeps its last codes as three words (same 124 bytes, fields moved;
- * round 5). */
+ * round 5); 5 since the supervisor's multi-tick checks run in rotation
+ * (sup_t's detection state rearranged: a tick counter, the keepalive's
+ * stamp, the stuck check's count in one word). */
 #define SMA_RAWTX_MAGIC 0x4b53U /* "SK" */
-#define SMA_RAWTX_VERSION 4U
+#define SMA_RAWTX_VERSION 5U
 #define SMA_RAWTX_HDR 20U
 #define SMA_RAWTX_BLOB_MAX \
     (SMA_RAWTX_HDR + sizeof(ctl_board_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))

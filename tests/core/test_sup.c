@@ -16,6 +16,23 @@
 #define Q22(x) ((int32_t)((x) * 4194304.0))
 #define Q16(x) ((int32_t)((x) * 65536.0))
 
+/* The bound of a rotated check with a debounce of w ticks (sup_supervisor.c):
+ * it runs every P = SUP_ROT_TICKS ticks and trips after
+ * k = ceil((w - 1) / P) + 1 consecutive checks that see the condition (the
+ * first and the last (k - 1) P >= w - 1 ticks apart); the first check comes
+ * at most P - 1 ticks after the condition starts, so the detection tick,
+ * counted from the first tick with the cause, is at most
+ * (P - 1) + (k - 1) P + 1 = k P. */
+static unsigned s_rot_checks(unsigned w)
+{
+    return (w <= 1U) ? 1U : (w - 1U + SUP_ROT_TICKS - 1U) / SUP_ROT_TICKS + 1U;
+}
+
+static unsigned s_rot_bound(unsigned w)
+{
+    return SUP_ROT_TICKS * s_rot_checks(w);
+}
+
 /* The rig's inputs, flat; s_tick lays them out as the tick does (raw
  * samples, command, snapshot, previous outputs) and points sup_in_t at
  * them. */
@@ -231,10 +248,11 @@ static void test_every_fault(void **state)
         {SUP_F_LC_SHORT, 1, c_lc_short, h_lc_short},
         {SUP_F_ADC_STALE, c->stale_ticks, c_stale, h_stale},
         {SUP_F_ENC_GLITCH, 1, c_enc, h_none},
-        {SUP_F_WIRE_OPEN, c->wire_ticks, c_wire_open, h_wire},
-        {SUP_F_WIRE_SHORT, c->wire_ticks, c_wire_short, h_wire},
-        {SUP_F_OVERTEMP, c->hot_ticks, c_overtemp, h_overtemp},
-        {SUP_F_NO_RESPONSE, c->resp_ticks, c_noresp, h_noresp},
+        /* the rotated checks: B(w) = P k ticks (s_rot_bound) */
+        {SUP_F_WIRE_OPEN, s_rot_bound(c->wire_ticks), c_wire_open, h_wire},
+        {SUP_F_WIRE_SHORT, s_rot_bound(c->wire_ticks), c_wire_short, h_wire},
+        {SUP_F_OVERTEMP, s_rot_bound(c->hot_ticks), c_overtemp, h_overtemp},
+        {SUP_F_NO_RESPONSE, s_rot_bound(c->resp_ticks), c_noresp, h_noresp},
         {SUP_F_LIMIT, 1, c_limit, h_limit},
         {SUP_F_ESTOP, 1, c_estop, h_limit},
         {SUP_F_BUS_OFF, 1, c_busoff, h_busoff},
@@ -303,9 +321,12 @@ static void test_keepalive_and_boot_reasons(void **state)
     while (s_tick(&r) != 0U && t < 1000U) {
         ++t;
     }
-    /* 0.1 s at 5 kHz = 500 ticks without a keepalive. */
+    /* 0.1 s at 5 kHz = K = 500 ticks without a keepalive since the arm;
+     * the rotated check comes at its first turn K or more ticks after the
+     * arm, so K..K + P - 1 (sup_supervisor.c, group 3). */
     assert_int_equal(r.s.first_fault, SUP_F_KEEPALIVE);
-    assert_true(t + 1U <= 500U);
+    assert_true(t + 1U >= 500U);
+    assert_true(t + 1U <= 500U + SUP_ROT_TICKS - 1U);
     /* Released only by a clear, once keepalives flow again. */
     s_request(&r, SUP_REQ_CLEAR);
     assert_int_equal(s_tick(&r), 0);
@@ -400,10 +421,84 @@ static void test_keepalive_only_when_armed(void **state)
         ++t;
     }
     /* t counts the arm tick and the running ticks after it: the fault
-     * latches in the tick 0.1 s at 5 kHz = 500 ticks after the arm. */
+     * latches at the keepalive check's first turn 0.1 s at 5 kHz = K = 500
+     * or more ticks after the arm (the arm stamps its own tick; the check
+     * runs every P ticks): K..K + P - 1 ticks after the arm. */
     print_message("keepalive after arm: fault %u ticks after the arm\n", t);
     assert_int_equal(r.s.first_fault, SUP_F_KEEPALIVE);
-    assert_int_equal(t, 500U);
+    assert_true(t >= 500U);
+    assert_true(t <= 500U + SUP_ROT_TICKS - 1U);
+}
+
+/* The rotated checks' counts (sup_cfg_derive, compiled from the tick
+ * parameters): k checks span (k - 1) P >= w - 1 ticks, so a condition seen
+ * by all of them was seen at both ends of a w-tick span, and k is the least
+ * such count (one check fewer would span less). */
+static void test_rotation_counts(void **state)
+{
+    (void)state;
+    for (unsigned w = 1U; w <= 20000U; ++w) {
+        sup_cfg_t c;
+        memset(&c, 0, sizeof c);
+        c.wire_ticks = (uint16_t)((w <= 1000U) ? w : 1000U);
+        c.hot_ticks = w;
+        c.resp_ticks = w;
+        sup_cfg_derive(&c);
+        assert_int_equal(c.hot_checks, s_rot_checks(w));
+        assert_int_equal(c.resp_checks, s_rot_checks(w));
+        assert_int_equal(c.wire_checks, s_rot_checks(c.wire_ticks));
+        const unsigned k = c.hot_checks;
+        assert_true((k - 1U) * SUP_ROT_TICKS + 1U >= w);
+        if (k >= 2U) {
+            assert_true((k - 2U) * SUP_ROT_TICKS + 1U < w);
+        }
+        assert_true(SUP_ROT_TICKS * k <= w + 2U * SUP_ROT_TICKS - 2U);
+    }
+}
+
+/* Every phase of the rotation: a wire open that starts at any tick of the
+ * rotation is caught within B(sup.wire_ticks), and one that lasts
+ * sup.wire_ticks - 1 ticks never is (the debounce still means the condition
+ * held for sup.wire_ticks). */
+static void test_rotation_phases(void **state)
+{
+    (void)state;
+    unsigned worst = 0U;
+    for (unsigned ph = 0U; ph < SUP_ROT_TICKS; ++ph) {
+        s_rig_t r;
+        s_rig(&r);
+        s_run(&r);
+        for (unsigned i = 0U; i < ph; ++i) {
+            assert_int_equal(s_tick(&r), 1);
+        }
+        /* Too short: wire_ticks - 1 ticks of an open wire. */
+        for (unsigned i = 0U; i + 1U < r.cfg.sup.wire_ticks; ++i) {
+            c_wire_open(&r);
+            assert_int_equal(s_tick(&r), 1);
+        }
+        h_wire(&r);
+        const unsigned w1 = r.cfg.sup.wire_ticks - 1U;
+        const unsigned heal = 2U * SUP_ROT_TICKS + (SUP_ROT_TICKS - w1 % SUP_ROT_TICKS) % SUP_ROT_TICKS;
+        for (unsigned i = 0U; i < heal; ++i) {
+            assert_int_equal(s_tick(&r), 1);
+        }
+        assert_int_equal(r.s.latched, 0U);
+        /* Held: caught within the bound, in every phase (the episode and
+         * the healing above took w1 + heal ticks, a multiple of P). */
+        c_wire_open(&r);
+        unsigned t = 0U;
+        uint8_t out = 1U;
+        while (out != 0U && t < 100U) {
+            out = s_tick(&r);
+            ++t;
+        }
+        assert_int_equal(r.s.first_fault, SUP_F_WIRE_OPEN);
+        assert_true(t >= r.cfg.sup.wire_ticks);
+        assert_true(t <= s_rot_bound(r.cfg.sup.wire_ticks));
+        worst = (t > worst) ? t : worst;
+    }
+    print_message("wire_open over the rotation's phases: worst %u ticks, bound %u\n", worst,
+                  s_rot_bound(5U));
 }
 
 int main(void)
@@ -416,6 +511,8 @@ int main(void)
         cmocka_unit_test(test_keepalive_and_boot_reasons),
         cmocka_unit_test(test_uncalibrated_refuses_arm),
         cmocka_unit_test(test_keepalive_only_when_armed),
+        cmocka_unit_test(test_rotation_counts),
+        cmocka_unit_test(test_rotation_phases),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -72,9 +72,22 @@ typedef struct {
  * ramp (1 tick from the reading reaching the ADC rail). */
 #define S_EITHER_HOT_OR_DEAD 0xFFU
 
+/* The rotated checks (wire open/short, supply, over-temperature, no
+ * response) run every P = SUP_ROT_TICKS ticks and trip after
+ * k = ceil((w - 1) / P) + 1 checks that see the condition for a debounce of
+ * w ticks; the first check comes at most P - 1 ticks after the condition
+ * starts, so the bound is B(w) = P k (sup_supervisor.c; w >= 2 here):
+ * sup.wire_ticks 5 -> 8, sup.hot_s 0.5 s = 2500 ticks -> 2504, sup.resp_s
+ * 2 s = 10000 -> 10004. The keepalive check, also rotated, sees the last
+ * new sequence number up to P - 1 ticks late and times out at its first
+ * turn K or more ticks after that: P ceil(K / P) + P - 1, 503 for
+ * K = 500 (sup.keepalive_s 0.1 s). */
+#define S_ROT(w) (SUP_ROT_TICKS * (((w) - 2U) / SUP_ROT_TICKS + 2U))
+#define S_KEEPALIVE(k) (SUP_ROT_TICKS * (((k) + SUP_ROT_TICKS - 1U) / SUP_ROT_TICKS) + SUP_ROT_TICKS - 1U)
+
 static const s_case_t s_single[] = {
-    {"wire_open_left@1", SUP_F_WIRE_OPEN, 5, NULL},
-    {"wire_short_left@1", SUP_F_WIRE_SHORT, 5, NULL},
+    {"wire_open_left@1", SUP_F_WIRE_OPEN, S_ROT(5U), NULL},
+    {"wire_short_left@1", SUP_F_WIRE_SHORT, S_ROT(5U), NULL},
     {"loadcell_open_left@1", SUP_F_LC_OPEN, 1, NULL},
     {"loadcell_short_left@1", SUP_F_LC_SHORT, 1, NULL},
     {"adc_stale@1", SUP_F_ADC_STALE, 3, NULL},
@@ -82,7 +95,7 @@ static const s_case_t s_single[] = {
     {"overforce@1", SUP_F_OVERFORCE, 1, NULL},
     {"estop@1", SUP_F_ESTOP, 1, NULL},
     {"limit_switch@1", SUP_F_LIMIT, 1, NULL},
-    {"keepalive_lost@1", SUP_F_KEEPALIVE, 500, "sup.keepalive_s=0.1"},
+    {"keepalive_lost@1", SUP_F_KEEPALIVE, S_KEEPALIVE(500U), "sup.keepalive_s=0.1"},
     {"bus_off@1", SUP_F_BUS_OFF, 1, NULL},
     {"isr_overrun@1", SUP_F_ISR_OVERRUN, 1, NULL},
     /* A slipped wire in single mode is driven at 5 W with no resistance
@@ -91,21 +104,21 @@ static const s_case_t s_single[] = {
     {"wire_slip_left@1", S_EITHER_HOT_OR_DEAD, 0 /* computed */, NULL},
 };
 static const s_case_t s_diff[] = {
-    {"wire_open_right@1", SUP_F_WIRE_OPEN, 5, NULL},
-    {"wire_short_left@1", SUP_F_WIRE_SHORT, 5, NULL},
+    {"wire_open_right@1", SUP_F_WIRE_OPEN, S_ROT(5U), NULL},
+    {"wire_short_left@1", SUP_F_WIRE_SHORT, S_ROT(5U), NULL},
     {"loadcell_open_right@1", SUP_F_LC_OPEN, 1, NULL},
     {"loadcell_short_right@1", SUP_F_LC_SHORT, 1, NULL},
     {"adc_stale@1", SUP_F_ADC_STALE, 3, NULL},
     {"overforce@1", SUP_F_OVERFORCE, 1, NULL},
     {"estop@1", SUP_F_ESTOP, 1, NULL},
-    {"keepalive_lost@1", SUP_F_KEEPALIVE, 500, "sup.keepalive_s=0.1"},
+    {"keepalive_lost@1", SUP_F_KEEPALIVE, S_KEEPALIVE(500U), "sup.keepalive_s=0.1"},
     {"bus_off@1", SUP_F_BUS_OFF, 1, NULL},
     {"isr_overrun@1", SUP_F_ISR_OVERRUN, 1, NULL},
     {"wire_slip_left@1", SUP_F_NO_RESPONSE, 0 /* computed */, NULL},
 };
 static const s_case_t s_pos[] = {
     {"encoder_glitch@1", SUP_F_ENC_GLITCH, 1, NULL},
-    {"wire_open_left@1", SUP_F_WIRE_OPEN, 5, NULL},
+    {"wire_open_left@1", SUP_F_WIRE_OPEN, S_ROT(5U), NULL},
     {"loadcell_open_left@1", SUP_F_LC_OPEN, 1, NULL},
     {"limit_switch@1", SUP_F_LIMIT, 1, NULL},
     {"estop@1", SUP_F_ESTOP, 1, NULL},
@@ -115,11 +128,11 @@ static const s_case_t s_pos[] = {
  * (eq. 6.3 holds a wire that reads hot at exactly Plo = sup.p_hot in the
  * diff, pos and openloop modes): single mode's constant 5 W ceiling. */
 static const s_case_t s_open[] = {
-    {"wire_open_left@1", SUP_F_WIRE_OPEN, 5, NULL},
-    {"supply_low@1", SUP_F_SUPPLY, 5, "sup.vsup_max=30"},
+    {"wire_open_left@1", SUP_F_WIRE_OPEN, S_ROT(5U), NULL},
+    {"supply_low@1", SUP_F_SUPPLY, S_ROT(5U), "sup.vsup_max=30"},
 };
 static const s_case_t s_hot[] = {
-    {"overtemp_left@1", SUP_F_OVERTEMP, 2500, NULL},
+    {"overtemp_left@1", SUP_F_OVERTEMP, S_ROT(2500U), NULL},
 };
 
 static void s_run_case(int mode, const s_case_t *k)
@@ -164,7 +177,7 @@ static void s_run_case(int mode, const s_case_t *k)
                 last = n;
             }
         }
-        bound = 10000U + last + 1U;
+        bound = S_ROT(10000U) + last + 1U;
     }
     if (k->expect == SUP_F_OVERFORCE) {
         /* From the tick the unfiltered reading reaches the ADC's +9 N rail
