@@ -26,12 +26,10 @@
  * in every tick. */
 #include "sup_supervisor.h"
 
+#include <stdbool.h>
 #include <string.h>
 
 #include "q.h"
-
-/* Bits of the 1-tick causes (the fast path's classification). */
-#define S_BIT(f) (1UL << (unsigned)(f))
 
 /* The keepalive's age (now - the stamp of the last new sequence number) is
  * held here while it counts: far above any timeout in ticks
@@ -44,10 +42,19 @@
 #define S_STUCK_MOVED 0x80000000UL
 
 /* The paths a healthy tick does not take (a 1-tick cause, a request, a
- * new latch) stay out of line, so that the tick's own path keeps its
- * values in registers instead of saving and spilling them for code it
- * skips (GCC would otherwise inline them into isr_sup_step). */
+ * latch) stay out of line, so that the tick's own path keeps its values in
+ * registers instead of saving and spilling them for code it skips (GCC
+ * would otherwise inline them into isr_sup_step). */
 #define S_COLD __attribute__((cold, noinline))
+/* A test that holds on a healthy tick: GCC lays it out as the fall-through
+ * (a taken branch costs a pipeline refill). */
+#define S_USUALLY(x) (__builtin_expect((x) ? 1L : 0L, 1L) != 0L)
+
+/* Fault f's bit in the latched mask. */
+static uint32_t s_bit(sup_fault_t f)
+{
+    return (uint32_t)1U << (uint32_t)f;
+}
 
 void sup_init(sup_t *s, uint8_t boot_flags)
 {
@@ -70,7 +77,8 @@ void sup_init(sup_t *s, uint8_t boot_flags)
 }
 
 /* k = ceil((W - 1) / P) + 1 checks for a debounce of W ticks (the file
- * comment: the seen span is (k - 1) P >= W - 1 ticks); W <= 1 is one. */
+ * comment: the seen span is (k - 1) P >= W - 1 ticks); W <= 1 is one, so
+ * k >= 1 always. */
 static uint32_t s_checks(uint32_t ticks)
 {
     return (ticks <= 1U) ? 1U : (((ticks - 2U) / SUP_ROT_TICKS) + 2U);
@@ -90,54 +98,39 @@ void sup_count_event(sup_t *s, unsigned ev)
     }
 }
 
-/* Debounce helper: count consecutive ticks a condition holds, up to n
- * (the count is only ever compared with n, so it need not go further);
- * returns 1 once it has held for n of them. */
-static int s_held(uint16_t *count, int cond, uint16_t n)
+/* Debounce: n counts the consecutive ticks (or checks) cond has held, up
+ * to k (the count is only ever compared with k, so it need not go
+ * further); returns bit once it has held k of them. k >= 1 (s_checks; the
+ * parameter ranges of sup.stale_ticks), so a 0 count never trips. */
+static uint32_t s_seen(uint32_t *n, bool cond, uint32_t k, uint32_t bit)
 {
-    if (!cond) {
-        *count = 0U;
-        return 0;
+    uint32_t v = 0U;
+    if (cond) {
+        v = *n;
+        if (v < k) {
+            v++;
+        }
     }
-    if (*count < n) {
-        (*count)++;
-    }
-    return (*count >= n) ? 1 : 0;
-}
-
-static int s_held32(uint32_t *count, int cond, uint32_t n)
-{
-    if (!cond) {
-        *count = 0U;
-        return 0;
-    }
-    if (*count < n) {
-        (*count)++;
-    }
-    return (*count >= n) ? 1 : 0;
-}
-
-/* A rotated check's count, in checks: n = cond ? min(n + 1, k) : 0 (k >= 1,
- * s_checks); returns bit once it has reached k. */
-static uint32_t s_count(uint32_t *n, int cond, uint32_t k, uint32_t bit)
-{
-    if (cond == 0) {
-        *n = 0U;
-        return 0U;
-    }
-    uint32_t v = *n;
-    if (v < k) {
-        v++;
-        *n = v;
-    }
+    *n = v;
     return (v >= k) ? bit : 0U;
+}
+
+/* Encoder step d = count - last beyond sup.enc_max_step, |d| > max, exactly
+ * in 32 bits: d + max > 2 max (unsigned) when d fits in 32 bits, else
+ * count - last overflowed and |d| >= 2^31 > max. */
+static bool s_enc_bad(int32_t count, int32_t last, int32_t max)
+{
+    const uint32_t e = (uint32_t)count;
+    const uint32_t l = (uint32_t)last;
+    const uint32_t step = e - l;
+    const uint32_t m = (uint32_t)max;
+    return ((step + m) > (2U * m)) || ((((e ^ l) & (e ^ step)) & 0x80000000UL) != 0U);
 }
 
 /* The 1-tick checks, classified: called only on a tick where the fast
  * test in isr_sup_step saw one of them (or the stale count) not clear, so
- * a healthy tick never pays for the branches. enc_bad: the encoder step
- * exceeds sup.enc_max_step (computed exactly there). */
-S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, int enc_bad)
+ * a healthy tick never pays for the branches. */
+S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     const ctl_raw_t *raw = in->raw;
     const tlm_snapshot_t *tlm = in->tlm;
@@ -149,45 +142,60 @@ S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in
          * (a real force rises at most ~0.01 N per tick, 50 N/s, 6.3.2); the
          * bottom rail is a short (a wire cannot push 9 N). */
         if (raw->lc_code[ch] == 0U) {
-            cause |= S_BIT(SUP_F_LC_SHORT);
+            cause |= s_bit(SUP_F_LC_SHORT);
         } else if (raw->lc_code[ch] == 0xFFFFU) {
-            if (s->primed != 0U &&
-                tlm->fm_q22[ch] < q_sub(c->fover_q22, c->lc_jump_q22)) {
-                cause |= S_BIT(SUP_F_LC_OPEN);
+            if ((s->primed != 0U) &&
+                (tlm->fm_q22[ch] < q_sub(c->fover_q22, c->lc_jump_q22))) {
+                cause |= s_bit(SUP_F_LC_OPEN);
             } else {
-                cause |= S_BIT(SUP_F_OVERFORCE);
+                cause |= s_bit(SUP_F_OVERFORCE);
             }
         } else {
             /* a code inside the rails: only the force test below */
         }
-        if (tlm->fraw_q22[ch] >= c->fover_q22 || tlm->fraw_q22[ch] <= -c->fover_q22) {
-            cause |= S_BIT(SUP_F_OVERFORCE);
+        if ((tlm->fraw_q22[ch] >= c->fover_q22) || (tlm->fraw_q22[ch] <= -c->fover_q22)) {
+            cause |= s_bit(SUP_F_OVERFORCE);
         }
     }
     /* ADC stale, bound sup.stale_ticks consecutive flags from the HAL,
      * counted every tick: stale samples blind the overforce check, so this
      * one is not rotated. (The fast test comes here while the count is
-     * nonzero, so the clean tick that resets it does.) */
-    if (s_held(&s->stale_n, (raw->status & SUP_ST_ADC_STALE) != 0U, c->stale_ticks) != 0) {
-        cause |= S_BIT(SUP_F_ADC_STALE);
-    }
+     * nonzero, so the clean tick that resets it does too.) */
+    cause |= s_seen(&s->stale_n, (raw->status & SUP_ST_ADC_STALE) != 0U, c->stale_ticks,
+                    s_bit(SUP_F_ADC_STALE));
     /* Encoder, bound 1 tick: a step beyond sup.enc_max_step counts (not on
      * the first tick: there is no last count). */
-    if (s->primed != 0U && enc_bad != 0) {
-        cause |= S_BIT(SUP_F_ENC_GLITCH);
+    if ((s->primed != 0U) && s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
+        cause |= s_bit(SUP_F_ENC_GLITCH);
     }
     /* Inputs, bound 1 tick. */
     if ((raw->din & SUP_DIN_ESTOP) != 0U) {
-        cause |= S_BIT(SUP_F_ESTOP);
+        cause |= s_bit(SUP_F_ESTOP);
     }
     if ((raw->din & (SUP_DIN_LIMIT_LO | SUP_DIN_LIMIT_HI)) != 0U) {
-        cause |= S_BIT(SUP_F_LIMIT);
+        cause |= s_bit(SUP_F_LIMIT);
     }
     if ((in->cmd->link & SUP_LINK_BUS_OFF) != 0U) {
-        cause |= S_BIT(SUP_F_BUS_OFF);
+        cause |= s_bit(SUP_F_BUS_OFF);
     }
     if ((raw->status & SUP_ST_ISR_OVERRUN) != 0U) {
-        cause |= S_BIT(SUP_F_ISR_OVERRUN);
+        cause |= s_bit(SUP_F_ISR_OVERRUN);
+    }
+    return cause;
+}
+
+/* Both wires' counts of a rotated check. Each group first tests whether
+ * any wire shows its condition, as one expression (GCC chains the compares
+ * with IT), and counts only then: on a healthy board a group is that test
+ * and a double store of the zero counts. */
+static uint32_t s_pair(uint32_t n[2], bool cond0, bool cond1, uint32_t k, uint32_t bit)
+{
+    uint32_t cause = 0U;
+    if (S_USUALLY(!cond0 && !cond1)) {
+        n[0] = 0U;
+        n[1] = 0U;
+    } else {
+        cause = s_seen(&n[0], cond0, k, bit) | s_seen(&n[1], cond1, k, bit);
     }
     return cause;
 }
@@ -196,9 +204,9 @@ S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in
  * R >= 0 && R < r is the one unsigned compare (uint32_t)R < r for r > 0,
  * and R > r_open implies R >= 0 for r_open > 0 (sup.r_short >= 0.1 ohm,
  * rapid.rt >= 1 ohm, sup.r_open >= 10 ohm by their ranges, ctl_params.h). */
-static int s_below(int32_t r_q16, int32_t lim_q16)
+static bool s_below(int32_t r_q16, int32_t lim_q16)
 {
-    return ((uint32_t)r_q16 < (uint32_t)lim_q16) ? 1 : 0;
+    return (uint32_t)r_q16 < (uint32_t)lim_q16;
 }
 
 /* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
@@ -207,14 +215,20 @@ static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const tlm_snapshot_t *tlm)
 {
     const int32_t r0 = tlm->r_fresh_q16[0];
     const int32_t r1 = tlm->r_fresh_q16[1];
-    return s_count(&s->wire_open_n[0], (r0 > c->r_open_q16) ? 1 : 0, c->wire_checks,
-                   S_BIT(SUP_F_WIRE_OPEN)) |
-           s_count(&s->wire_open_n[1], (r1 > c->r_open_q16) ? 1 : 0, c->wire_checks,
-                   S_BIT(SUP_F_WIRE_OPEN)) |
-           s_count(&s->wire_short_n[0], s_below(r0, c->r_short_q16), c->wire_checks,
-                   S_BIT(SUP_F_WIRE_SHORT)) |
-           s_count(&s->wire_short_n[1], s_below(r1, c->r_short_q16), c->wire_checks,
-                   S_BIT(SUP_F_WIRE_SHORT));
+    uint32_t cause = 0U;
+    if (S_USUALLY((r0 <= c->r_open_q16) && (r1 <= c->r_open_q16) &&
+                  !s_below(r0, c->r_short_q16) && !s_below(r1, c->r_short_q16))) {
+        s->wire_open_n[0] = 0U;
+        s->wire_open_n[1] = 0U;
+        s->wire_short_n[0] = 0U;
+        s->wire_short_n[1] = 0U;
+    } else {
+        cause = s_pair(s->wire_open_n, r0 > c->r_open_q16, r1 > c->r_open_q16, c->wire_checks,
+                       s_bit(SUP_F_WIRE_OPEN)) |
+                s_pair(s->wire_short_n, s_below(r0, c->r_short_q16), s_below(r1, c->r_short_q16),
+                       c->wire_checks, s_bit(SUP_F_WIRE_SHORT));
+    }
+    return cause;
 }
 
 /* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504: the
@@ -224,12 +238,9 @@ static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const tlm_snapshot_t *tlm)
  * temperature can only climb. */
 static uint32_t s_hot(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, const int32_t *p_q22)
 {
-    const int32_t p0 = p_q22[0];
-    const int32_t p1 = p_q22[1];
-    return s_count(&s->hot_n[0], (s_below(r_q16[0], c->r_hot_q16) != 0 && p0 > c->p_hot_q22) ? 1 : 0,
-                   c->hot_checks, S_BIT(SUP_F_OVERTEMP)) |
-           s_count(&s->hot_n[1], (s_below(r_q16[1], c->r_hot_q16) != 0 && p1 > c->p_hot_q22) ? 1 : 0,
-                   c->hot_checks, S_BIT(SUP_F_OVERTEMP));
+    const bool hot0 = s_below(r_q16[0], c->r_hot_q16) && (p_q22[0] > c->p_hot_q22);
+    const bool hot1 = s_below(r_q16[1], c->r_hot_q16) && (p_q22[1] > c->p_hot_q22);
+    return s_pair(s->hot_n, hot0, hot1, c->hot_checks, s_bit(SUP_F_OVERTEMP));
 }
 
 /* Group 2. No response, bound B(sup.resp_s x rate) = 10004: at the
@@ -240,12 +251,9 @@ static uint32_t s_hot(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, const 
  * stays below As.) */
 static uint32_t s_resp(sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22, const int32_t *p_q22)
 {
-    const int32_t f0 = fm_q22[0];
-    const int32_t f1 = fm_q22[1];
-    return s_count(&s->resp_n[0], (p_q22[0] >= c->p_resp_q22 && f0 < c->f_resp_q22) ? 1 : 0,
-                   c->resp_checks, S_BIT(SUP_F_NO_RESPONSE)) |
-           s_count(&s->resp_n[1], (p_q22[1] >= c->p_resp_q22 && f1 < c->f_resp_q22) ? 1 : 0,
-                   c->resp_checks, S_BIT(SUP_F_NO_RESPONSE));
+    const bool dead0 = (p_q22[0] >= c->p_resp_q22) && (fm_q22[0] < c->f_resp_q22);
+    const bool dead1 = (p_q22[1] >= c->p_resp_q22) && (fm_q22[1] < c->f_resp_q22);
+    return s_pair(s->resp_n, dead0, dead1, c->resp_checks, s_bit(SUP_F_NO_RESPONSE));
 }
 
 /* Keepalive: no new keepalive_seq for sup.keepalive_s (0 = off), counted
@@ -253,20 +261,18 @@ static uint32_t s_resp(sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22, cons
  * heat needs the laptop: a disarmed board waiting for its first
  * connection does not latch (the age restarts at ARM), a latched timeout
  * stays active until keepalives flow again. */
-static int s_keepalive(const sup_t *s, const sup_cfg_t *c, uint32_t now)
+static bool s_keepalive(const sup_t *s, const sup_cfg_t *c, uint32_t now)
 {
-    return (c->keepalive_ticks != 0U && (now - s->ka_tick) >= c->keepalive_ticks &&
-            (s->state == SUP_ARMED || s->state == SUP_RUNNING ||
-             (s->latched & S_BIT(SUP_F_KEEPALIVE)) != 0U))
-               ? 1
-               : 0;
+    return (c->keepalive_ticks != 0U) && ((now - s->ka_tick) >= c->keepalive_ticks) &&
+           ((s->state == (uint8_t)SUP_ARMED) || (s->state == (uint8_t)SUP_RUNNING) ||
+            ((s->latched & s_bit(SUP_F_KEEPALIVE)) != 0U));
 }
 
 /* Supply voltage outside [sup.vsup_min, sup.vsup_max], where measured. */
-static int s_supply_out(const sup_cfg_t *c, const ctl_raw_t *raw)
+static bool s_supply_out(const sup_cfg_t *c, const ctl_raw_t *raw)
 {
     const int32_t v = q_sat32(q_rshift64((int64_t)raw->vsup_code * c->vsup_gain_q32, 16U));
-    return (v < c->vsup_min_q16 || v > c->vsup_max_q16) ? 1 : 0;
+    return (v < c->vsup_min_q16) || (v > c->vsup_max_q16);
 }
 
 /* Group 3. Keepalive, bound P ceil(K / P) + P - 1 = 503 ticks after the
@@ -284,8 +290,8 @@ static uint32_t s_signals(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint
     if (seq != s->ka_seq) {
         s->ka_seq = seq;
         s->ka_tick = now;
-    } else if (s_keepalive(s, c, now) != 0) {
-        cause |= S_BIT(SUP_F_KEEPALIVE);
+    } else if (s_keepalive(s, c, now)) {
+        cause |= s_bit(SUP_F_KEEPALIVE);
         /* While latched this fires at every turn: hold the age below
          * S_AGE_MAX so that now - ka_tick cannot wrap and release it. */
         if ((now - s->ka_tick) > S_AGE_MAX) {
@@ -295,9 +301,9 @@ static uint32_t s_signals(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint
         /* keepalives flow, or none is needed now (an unlatched timeout
          * while disarmed: the arm restamps the age) */
     }
-    if (c->vsup_max_q16 > 0 &&
-        s_held32(&s->vsup_n, s_supply_out(c, in->raw), c->wire_checks) != 0) {
-        cause |= S_BIT(SUP_F_SUPPLY);
+    if (c->vsup_max_q16 > 0) {
+        cause |= s_seen(&s->vsup_n, s_supply_out(c, in->raw), c->wire_checks,
+                        s_bit(SUP_F_SUPPLY));
     }
     return cause;
 }
@@ -313,7 +319,7 @@ static void s_latch(sup_t *s, uint32_t cause)
         if (s->counter[f] != UINT16_MAX) {
             s->counter[f]++;
         }
-        if (s->first_fault == SUP_F_NONE) {
+        if (s->first_fault == (uint8_t)SUP_F_NONE) {
             s->first_fault = (uint8_t)f;
         }
     }
@@ -337,11 +343,11 @@ static uint32_t s_present(const sup_t *s, const sup_cfg_t *c, const sup_in_t *in
                           uint32_t cause)
 {
     uint32_t p = cause;
-    if (in->cmd->keepalive_seq == s->ka_seq && s_keepalive(s, c, s->tick) != 0) {
-        p |= S_BIT(SUP_F_KEEPALIVE);
+    if ((in->cmd->keepalive_seq == s->ka_seq) && s_keepalive(s, c, s->tick)) {
+        p |= s_bit(SUP_F_KEEPALIVE);
     }
-    if (c->vsup_max_q16 > 0 && s->vsup_n >= c->wire_checks && s_supply_out(c, in->raw) != 0) {
-        p |= S_BIT(SUP_F_SUPPLY);
+    if ((c->vsup_max_q16 > 0) && (s->vsup_n >= c->wire_checks) && s_supply_out(c, in->raw)) {
+        p |= s_bit(SUP_F_SUPPLY);
     }
     return p;
 }
@@ -402,7 +408,7 @@ static void s_requests(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_
 static void s_boot(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
 {
     const ctl_cmd_t *cmd = in->cmd;
-    uint8_t req = SUP_REQ_NONE;
+    uint8_t req = (uint8_t)SUP_REQ_NONE;
     if (s->primed == 0U) {
         /* The first tick after a reset adopts the main loop's sequence
          * number without acting on it: a request from before the reset is
@@ -415,18 +421,18 @@ static void s_boot(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t ca
     } else {
         /* no new request */
     }
-    if (req == SUP_REQ_ESTOP) {
+    if (req == (uint8_t)SUP_REQ_ESTOP) {
         s_request(s, c, in, req, cause);
-    } else if (req != SUP_REQ_NONE) {
+    } else if (req != (uint8_t)SUP_REQ_NONE) {
         s->req_pending = req;
     } else {
         /* nothing new */
     }
     if (s->tick >= c->boot_ticks) {
-        s->state = SUP_DISARMED;
+        s->state = (uint8_t)SUP_DISARMED;
         req = s->req_pending;
-        s->req_pending = SUP_REQ_NONE;
-        if (req != SUP_REQ_NONE) {
+        s->req_pending = (uint8_t)SUP_REQ_NONE;
+        if (req != (uint8_t)SUP_REQ_NONE) {
             s_request(s, c, in, req, cause);
         }
     }
@@ -439,7 +445,7 @@ S_COLD static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, u
     if (cause != 0U) {
         s_latch(s, cause);
     }
-    if (s->state == SUP_BOOT) {
+    if (s->state == (uint8_t)SUP_BOOT) {
         s_boot(s, c, in, cause);
     } else if (in->cmd->req_seq != s->req_seq_seen) {
         s_requests(s, c, in, cause);
@@ -448,16 +454,17 @@ S_COLD static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, u
     }
     uint8_t st = s->state;
     if (s->latched != 0U) {
-        if (st != SUP_BOOT) {
-            st = ((s->latched & S_BIT(SUP_F_ESTOP)) != 0U) ? SUP_ESTOP : SUP_FAULT;
+        if (st != (uint8_t)SUP_BOOT) {
+            st = ((s->latched & s_bit(SUP_F_ESTOP)) != 0U) ? (uint8_t)SUP_ESTOP
+                                                           : (uint8_t)SUP_FAULT;
         }
-    } else if (st == SUP_ARMED || st == SUP_RUNNING) {
-        st = (in->cmd->mode != 0U) ? SUP_RUNNING : SUP_ARMED;
+    } else if ((st == (uint8_t)SUP_ARMED) || (st == (uint8_t)SUP_RUNNING)) {
+        st = (in->cmd->mode != 0U) ? (uint8_t)SUP_RUNNING : (uint8_t)SUP_ARMED;
     } else {
         /* BOOT, DISARMED: no transition without a request */
     }
     s->state = st;
-    return (st == SUP_RUNNING) ? 1U : 0U;
+    return (st == (uint8_t)SUP_RUNNING) ? 1U : 0U;
 }
 
 uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
@@ -474,28 +481,21 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
      * either load-cell code on a rail (code - 1 >= 0xFFFE unsigned: 0 or
      * 0xFFFF); either unfiltered force with |F| >= fover (F + fover - 1
      * outside [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
-     * d = count - last with |d| > enc_max_step (d + max > 2 max unsigned
-     * when d fits in 32 bits, else a signed overflow: |d| >= 2^31). */
+     * (s_enc_bad). */
     const uint32_t lc = (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
     const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
-    const uint32_t enc = (uint32_t)raw->enc_count;
-    const uint32_t enc_last = (uint32_t)s->enc_prev;
-    const uint32_t step = enc - enc_last;
-    const uint32_t emax = (uint32_t)c->enc_max_step;
-    const int enc_bad = ((step + emax) > (2U * emax) ||
-                         (((enc ^ enc_last) & (enc ^ step)) & 0x80000000UL) != 0U)
-                            ? 1
-                            : 0;
     const uint32_t fm1 = (uint32_t)c->fover_q22 - 1U;
     const uint32_t fwin = (2U * (uint32_t)c->fover_q22) - 1U;
     uint32_t cause = 0U;
-    if ((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
-                  ((SUP_DIN_ESTOP | SUP_DIN_LIMIT_LO | SUP_DIN_LIMIT_HI) << 8))) != 0U ||
-        s->stale_n != 0U || (cmd->link & SUP_LINK_BUS_OFF) != 0U ||
-        ((lc & 0xFFFFU) - 1U) >= 0xFFFEU || ((lc >> 16) - 1U) >= 0xFFFEU ||
-        ((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin ||
-        ((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin || enc_bad != 0) {
-        cause = s_inputs(s, c, in, enc_bad);
+    if (((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
+                   (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO | (uint32_t)SUP_DIN_LIMIT_HI)
+                    << 8U))) != 0U) ||
+        (s->stale_n != 0U) || ((cmd->link & SUP_LINK_BUS_OFF) != 0U) ||
+        (((lc & 0xFFFFU) - 1U) >= 0xFFFEU) || (((lc >> 16) - 1U) >= 0xFFFEU) ||
+        (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
+        (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||
+        s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
+        cause = s_inputs(s, c, in);
     }
     s->enc_prev = raw->enc_count;
 
@@ -503,13 +503,15 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
      * converted code identical to the last tick's for that many ticks
      * while the DAC output changed at least once in the meantime (a live
      * channel moves when the current does: a one-code DAC step changes the
-     * wire voltage by ~11 ADC codes). On a live board the codes change
-     * every tick and the check is one store. */
+     * wire voltage by ~11 ADC codes). Not rotated: a sample every P ticks
+     * cannot see a change and its return in between (a DAC dithering by a
+     * code every tick, say). On a live board the codes change every tick
+     * and the check is one store. */
     const uint32_t vw = (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
     const uint32_t dw = (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16);
     if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) != 0U) {
         s->stuck = 0U;
-    } else if (s->primed != 0U && c->stuck_ticks != 0U) {
+    } else if ((s->primed != 0U) && (c->stuck_ticks != 0U)) {
         uint32_t n = s->stuck & S_STUCK_N;
         uint32_t moved = s->stuck & S_STUCK_MOVED;
         if (n < c->stuck_ticks) {
@@ -519,8 +521,8 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
             moved = S_STUCK_MOVED;
         }
         s->stuck = n | moved;
-        if (n >= c->stuck_ticks && moved != 0U) {
-            cause |= S_BIT(SUP_F_ADC_STUCK);
+        if ((n >= c->stuck_ticks) && (moved != 0U)) {
+            cause |= s_bit(SUP_F_ADC_STUCK);
         }
     } else {
         /* the first tick, or the check is off */
@@ -546,17 +548,22 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     }
 
     /* A healthy tick latches nothing, is past BOOT, has no new request and
-     * nothing latched: then the state only follows the mode. */
+     * nothing latched: then the state only follows the mode (ARMED to
+     * RUNNING and back; DISARMED stays). */
     const uint8_t st = s->state;
-    if (cause != 0U || st == SUP_BOOT || cmd->req_seq != s->req_seq_seen || s->latched != 0U) {
-        return s_tail(s, c, in, cause);
+    uint8_t allowed;
+    if ((cause != 0U) || (st == (uint8_t)SUP_BOOT) || (cmd->req_seq != s->req_seq_seen) ||
+        (s->latched != 0U)) {
+        allowed = s_tail(s, c, in, cause);
+    } else {
+        uint8_t next = st;
+        if ((uint8_t)(st - (uint8_t)SUP_ARMED) <= 1U) {
+            next = (cmd->mode != 0U) ? (uint8_t)SUP_RUNNING : (uint8_t)SUP_ARMED;
+        }
+        s->state = next;
+        allowed = (next == (uint8_t)SUP_RUNNING) ? 1U : 0U;
     }
-    uint8_t next = st;
-    if (st == SUP_ARMED || st == SUP_RUNNING) {
-        next = (cmd->mode != 0U) ? SUP_RUNNING : SUP_ARMED;
-    }
-    s->state = next;
-    return (next == SUP_RUNNING) ? 1U : 0U;
+    return allowed;
 }
 
 const char *sup_fault_name(unsigned code)

@@ -154,7 +154,7 @@ typedef struct {
     uint16_t counter[SUP_F_COUNT];
     uint16_t events[SUP_EV_COUNT];
     /* detection state */
-    uint16_t stale_n;         /* consecutive stale ticks */
+    uint32_t stale_n;         /* consecutive stale ticks */
     uint32_t tick;            /* ticks since sup_init (wraps; the rotation
                                * uses its low bits, SUP_ROT_TICKS divides 2^32) */
     int32_t enc_prev;
