@@ -4,8 +4,10 @@
  *
  * Every tick runs the 1-tick checks as one chain of tests that is all-clear
  * on a healthy tick (the exact classification, s_inputs, runs only when one
- * of them is not), the ADC stuck check, and then one group of the rotated
- * checks (P = SUP_ROT_TICKS):
+ * of them is not; ADC stale is counted there), the ADC stuck check, one
+ * group of the rotated checks (P = SUP_ROT_TICKS), and, when nothing
+ * latches, boots or is requested, the state's one step (s_tail does the
+ * rest):
  *   tick % P == 0  wire open/short, both wires
  *               1  over-temperature, both wires
  *               2  no response, both wires
@@ -487,10 +489,12 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     const uint32_t fm1 = (uint32_t)c->fover_q22 - 1U;
     const uint32_t fwin = (2U * (uint32_t)c->fover_q22) - 1U;
     uint32_t cause = 0U;
-    if (((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
-                   (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO | (uint32_t)SUP_DIN_LIMIT_HI)
-                    << 8U))) != 0U) ||
-        (s->stale_n != 0U) || ((cmd->link & SUP_LINK_BUS_OFF) != 0U) ||
+    if ((((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
+                    (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO |
+                      (uint32_t)SUP_DIN_LIMIT_HI)
+                     << 8U))) |
+          s->stale_n) != 0U) ||
+        ((cmd->link & SUP_LINK_BUS_OFF) != 0U) ||
         (((lc & 0xFFFFU) - 1U) >= 0xFFFEU) || (((lc >> 16) - 1U) >= 0xFFFEU) ||
         (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
         (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||

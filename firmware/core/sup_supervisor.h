@@ -97,11 +97,13 @@ typedef enum {
 #define SUP_BOOT_WDG 0x01U
 #define SUP_BOOT_HARDFAULT 0x02U
 
-/* The rotation: the multi-tick checks fall into SUP_ROT_TICKS groups, group
+/* The rotation: the rotated checks fall into SUP_ROT_TICKS groups, group
  * g running on the ticks with tick % SUP_ROT_TICKS == g (a power of two, so
- * the group is the tick's low bits). 4: the largest group costs about what
- * the cheaper half of the every-tick part does, and a wire fault is still
- * caught within 8 ticks (1.6 ms at 5 kHz). */
+ * the group is the tick's low bits and the rotation runs on through the
+ * tick counter's wrap). 4: one group per kind of check on both wires
+ * (wire, over-temperature, no response, keepalive and supply), each
+ * 20-50 est. cycles against the every-tick part's ~150, and a wire fault
+ * is still caught within 8 ticks (1.6 ms at 5 kHz). */
 #define SUP_ROT_TICKS 4U
 
 typedef struct {
@@ -161,9 +163,9 @@ typedef struct {
     /* Last tick's codes, two 16-bit codes a word (load cells, wire
      * voltages, DAC), compared a word at a time. */
     uint32_t prev_codes[3];
-    /* Consecutive ticks with every ADC code frozen (bits 0-30, saturating)
-     * and, bit 31, the DAC codes changed during them: one word, so that
-     * the live tick's reset is one store. */
+    /* Consecutive ticks with every ADC code frozen (bits 0-30, up to
+     * sup.stuck_ticks) and, bit 31, the DAC codes changed during them: one
+     * word, so that the live tick's reset is one store. */
     uint32_t stuck;
     uint32_t ka_seq;          /* keepalive_seq at the last keepalive check */
     uint32_t ka_tick;         /* the check (or arm) that saw it change */
