@@ -349,17 +349,22 @@ static void test_host_sim_on_a_bus(void **state)
     assert_int_equal(l.fault_tick, -1);
 
     /* The bus goes silent at 300 ms with sup.keepalive_s = 0.5: KEEPALIVE
-     * latches 0.5 s after the last keepalive (bound: keepalive_s * rate
-     * + 1 ticks, docs/safety.md), and the heaters are at zero from that
-     * tick on. */
+     * latches 0.5 s after the last keepalive, within the rotated check's
+     * bound P ceil(K / P) + P - 1 ticks for K = keepalive_s * rate
+     * (docs/safety.md, fault 13; P = SUP_ROT_TICKS), counted here from the
+     * tick before the keepalive's (+ 1), never before K; the heaters are
+     * at zero from that tick on. */
+    const long k_ticks = 2500;
+    const long p_rot = (long)SUP_ROT_TICKS;
+    const long ka_bound = p_rot * ((k_ticks + p_rot - 1) / p_rot) + p_rot - 1;
     l = s_run_bus("fig5.4", 0.5, 300, 100, 100000, 1.5);
     assert_true(l.fault_tick >= 0);
     assert_int_equal(l.fault_code, SUP_F_KEEPALIVE);
     const long last_ka = 300 * 5;
     printf("keepalive: last at tick %ld, fault at tick %ld (%.1f ms later)\n", last_ka,
            l.fault_tick, (double)(l.fault_tick - last_ka) / 5.0);
-    assert_true(l.fault_tick > last_ka + 2500 - 2);
-    assert_true(l.fault_tick <= last_ka + 2500 + 1);
+    assert_true(l.fault_tick > last_ka + k_ticks - 2);
+    assert_true(l.fault_tick <= last_ka + ka_bound + 1);
     assert_true(l.p_after_fault == 0.0);
 }
 
