@@ -27,13 +27,17 @@ import sys
 import threading
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SCENARIOS = [  # (scenario, mode, .scn path or None for host_sim/scenarios);
-    ("fig5.4", "single", None),       # every run also starts in mode off
-    ("fig6.22", "diff", None),
-    ("fig7.7", "pos", None),
-    ("openloop", "openloop", os.path.join(HERE, "openloop.scn")),
+SCENARIOS = [  # (scenario, mode, .scn path or None for host_sim/scenarios,
+    #             sma_record options); every run also starts in mode off
+    ("fig5.4", "single", None, []),
+    ("fig6.22", "diff", None, []),
+    ("fig7.7", "pos", None, []),
+    ("openloop", "openloop", os.path.join(HERE, "openloop.scn"), []),
     # pos with the board's own waveform generator producing the reference
-    ("wave", "pos+waveform", os.path.join(HERE, "wave.scn")),
+    ("wave", "pos+waveform", os.path.join(HERE, "wave.scn"), []),
+    # open loop with the board's own sweep (sma_sim sysid's generator)
+    # producing it, every point change inside the recorded window
+    ("sweep", "openloop+sweep", os.path.join(HERE, "sweep.scn"), ["--sweep"]),
 ]
 P = 3            # pipeline refill, TRM: 1..3 cycles; worst case
 CORE_HZ = 170e6
@@ -200,8 +204,9 @@ def glue_cost(objdump, fw_elf):
 def run_one(a, scn, work):
     os.makedirs(work, exist_ok=True)
     rec = os.path.join(work, "rec.bin")
-    path = dict((n, p) for n, _, p in SCENARIOS).get(scn) or os.path.join(a.scenarios, scn + ".scn")
-    cmd = [a.record, path, rec]
+    row = dict((t[0], t) for t in SCENARIOS)[scn]
+    path = row[2] or os.path.join(a.scenarios, scn + ".scn")
+    cmd = [a.record, path, rec] + row[3]
     if a.duration and a.duration > 0:
         cmd += ["--duration", str(a.duration)]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
@@ -360,7 +365,7 @@ def main():
     p.add_argument("--duration", type=float, default=None,
                    help="record only the first S seconds of each scenario")
     p.add_argument("--only", default=None,
-                   help="comma-separated scenarios to run (default all four)")
+                   help="comma-separated scenarios to run (default all)")
     p.add_argument("--profile", action="store_true",
                    help="print the worst tick of each mode by function")
     p.add_argument("--lines", type=int, default=0,
@@ -382,10 +387,10 @@ def main():
     worst = None
     # One process per scenario: QEMU's log and its parsing run in parallel.
     with concurrent.futures.ProcessPoolExecutor(max_workers=len(scenarios)) as pool:
-        futs = [pool.submit(run_one, a, scn, os.path.join(a.work, scn)) for scn, _, _ in scenarios]
+        futs = [pool.submit(run_one, a, scn, os.path.join(a.work, scn)) for scn, _, _, _ in scenarios]
         results = [f.result() for f in futs]
     funcs = disasm(a.objdump, a.harness)[1] if a.profile else None
-    for (scn, mode, _), (rc, text, ticks, prof) in zip(scenarios, results):
+    for (scn, mode, _, _), (rc, text, ticks, prof) in zip(scenarios, results):
         ident = rc == 0 and " mismatches 0" in text
         ok &= ident
         if not ticks:

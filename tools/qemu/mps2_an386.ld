@@ -17,9 +17,19 @@ SECTIONS
         *libsma_app.a:*(.text .text.*)
         *libsma_core.a:*(.text .text.*)
         *libgcc.a:*(.text .text.*)
+        /* The C library's string functions the core calls: from
+         * libc_nano.a, or from libg_nano.a (its debugging build), which is
+         * what the toolchain links for this image (-lg with nano.specs);
+         * naming only libc_nano.a left memcpy and memset outside the range,
+         * so QEMU did not log them and a tick's copy went uncounted. */
         *libc_nano.a:*memcpy*.o(.text .text.*)
         *libc_nano.a:*memset*.o(.text .text.*)
         *libc_nano.a:*memcmp*.o(.text .text.*)
+        *libg_nano.a:*memcpy*.o(.text .text.*)
+        *libg_nano.a:*memset*.o(.text .text.*)
+        *libg_nano.a:*memcmp*.o(.text .text.*)
+        *libg_nano.a:*memmove*.o(.text .text.*)
+        *libc_nano.a:*memmove*.o(.text .text.*)
         _qh_tick_end = .;
         *(.text .text.*)
         *(.rodata .rodata.*)

@@ -10,6 +10,7 @@
 
 #include "app_tick.h"
 #include "rec_format.h"
+#include "rec_sweep.h"
 
 /* ---- semihosting (ARM DUI 0471 "Semihosting operations") ---- */
 #define SH_OPEN 0x01U
@@ -127,7 +128,7 @@ int qh_main(void)
     atomic_store(&g_app.cfg.active, 0U);
     /* The board's command side, attached as main.c attaches it: the tick
      * runs the waveform generator and the sweep (idle unless the recording
-     * names a program) exactly as on the board. */
+     * names a program or a schedule) exactly as on the board. */
     static sma_board_t bus;
     sma_board_init(&bus, 1U, 1U, cfg.rate_hz, &p, &g_app.cfg);
     if (h.wave_shape != 0U &&
@@ -147,6 +148,13 @@ int qh_main(void)
         if (s_read(&cmd, sizeof cmd) != 0 || s_read(&raw, sizeof raw) != 0 ||
             s_read(&want_out, sizeof want_out) != 0 || s_read(&want_tlm, sizeof want_tlm) != 0) {
             s_puts("qemu_harness: short recording\n");
+            s_exit(0);
+        }
+        /* A recorded sweep reaches the board between the ticks where the
+         * host's did (sma_record --sweep): main-loop work, outside the
+         * markers. */
+        if (h.sweep_n != 0U && k == h.sweep_tick && rec_sweep_load(&h, &bus.sweep) != 0) {
+            s_puts("qemu_harness: sweep refused\n");
             s_exit(0);
         }
         /* The main loop's part, inline: publish the command (app_set_cmd's

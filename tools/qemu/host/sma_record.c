@@ -1,12 +1,22 @@
-/* sma_record SCENARIO OUT.bin [--duration S] [--set key=value]...
+/* sma_record SCENARIO OUT.bin [--duration S] [--set key=value]... [--sweep]
  * Runs a host_sim scenario and records every isr_ctl_tick call -- the
- * board's tick, control law under the supervisor (see rec_format.h). The configuration must stay the same for the whole run. */
+ * board's tick, control law under the supervisor (see rec_format.h). The
+ * configuration must stay the same for the whole run.
+ *
+ * --sweep: the scenario's `ref` sine segments become the board's own sweep
+ * (ctl_sweep.h), one point each, as `sma_sim sysid` builds them (an
+ * open-loop scenario, one mean, whole cycles from phase 0, no settle
+ * cycles), handed to the board's `sweep` handler at t = 0 and played by
+ * the tick from the next one (isr_sma_board_ref_q22), so the recording
+ * carries the sweep's ticks, point changes included. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "ctl_tick.h"
 #include "rec_format.h"
+#include "rec_sweep.h"
 #include "sim.h"
 
 void __real_isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
@@ -18,6 +28,8 @@ static FILE *s_f;
 static ctl_cfg_t s_cfg;
 static uint32_t s_n;
 static int s_cfg_changed;
+static rec_header_t s_h;   /* the sweep fields filled before the run */
+static int s_sweep_err;
 
 void __wrap_isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                          const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm)
@@ -43,10 +55,67 @@ void __wrap_isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *
     s_n++;
 }
 
+/* The scenario's sine segments as sweep frames into s_h, by sma_sim
+ * sysid's rules (host_sim/sysid_cmd.c): each lasts until the next segment
+ * (the last until the scenario's own end, whatever --duration records) and
+ * must be whole cycles of one mean. Returns 0, or -1 with err set. */
+static int s_sweep_frames(const sim_setup_t *su, char *err, size_t errlen)
+{
+    const scn_wave_t *ref = &su->scn.ref;
+    uint32_t n = 0U;
+    double off = 0.0;
+    for (int i = 0; i < ref->n; ++i) {
+        const scn_seg_t *g = &ref->seg[i];
+        if (g->kind != SCN_SINE || g->b == 0.0) {
+            continue;
+        }
+        const double t1 = (i + 1 < ref->n) ? ref->seg[i + 1].t0 : su->scn.duration;
+        const double cyc = (t1 - g->t0) * g->c;
+        if (n >= REC_SWEEP_POINTS - 1U || (n > 0U && g->a != off) || g->d != 0.0 ||
+            fabs(cyc - round(cyc)) > 1e-6 * cyc || cyc < 1.0 || cyc > 65535.0 || g->b < 0.0 ||
+            g->b * 4096.0 > 65535.0 || g->c * 100.0 > 65535.0) {
+            snprintf(err, errlen, "--sweep: the sine segment at %g s is not a sweep point "
+                     "(sma_sim sysid's rules)", g->t0);
+            return -1;
+        }
+        off = g->a;
+        s_h.sweep_freq[n] = (uint16_t)lround(g->c * 100.0);
+        s_h.sweep_amp[n] = (uint16_t)lround(g->b * 4096.0);
+        s_h.sweep_record[n] = (uint16_t)lround(cyc);
+        s_h.sweep_settle[n] = 0U;
+        ++n;
+    }
+    if (n == 0U || su->scn.mode != (uint8_t)CTL_MODE_OPENLOOP) {
+        snprintf(err, errlen, "--sweep: no sine segment, or not an open-loop scenario");
+        return -1;
+    }
+    s_h.sweep_n = n;
+    s_h.sweep_off_q22 = (int32_t)lround(off * 4194304.0);
+    s_h.sweep_rate_hz = (uint32_t)lround((double)su->ctl.v[CTL_P_RATE]);
+    return 0;
+}
+
+/* The board's main loop at t = 0 (the first logged tick is over): the
+ * frames through the board's handler into its own sweep, which the tick
+ * plays from the next one; the scenario no longer drives the setpoint
+ * (as the handler's caller sets ref_set, sma_board.c). */
+static void s_sink(void *ctx, const sim_tick_t *tk)
+{
+    (void)ctx;
+    if (s_h.sweep_n != 0U && s_h.sweep_tick == 0U) {
+        s_h.sweep_tick = s_n;
+        if (rec_sweep_load(&s_h, &tk->io->sweep) != 0) {
+            s_sweep_err = 1;
+        }
+        tk->io->ref_set = 1U;
+    }
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
-        fprintf(stderr, "usage: sma_record SCENARIO OUT.bin [--duration S] [--set k=v]...\n");
+        fprintf(stderr, "usage: sma_record SCENARIO OUT.bin [--duration S] [--set k=v]... "
+                "[--sweep]\n");
         return 2;
     }
     static sim_setup_t su;
@@ -55,8 +124,15 @@ int main(int argc, char **argv)
         fprintf(stderr, "sma_record: %s\n", err);
         return 2;
     }
-    for (int i = 3; i + 1 < argc; i += 2) {
-        if (strcmp(argv[i], "--duration") == 0) {
+    int sweep = 0;
+    for (int i = 3; i < argc; i += 2) {
+        if (strcmp(argv[i], "--sweep") == 0) {
+            sweep = 1;
+            --i; /* no value */
+        } else if (i + 1 >= argc) {
+            fprintf(stderr, "sma_record: missing value after %s\n", argv[i]);
+            return 2;
+        } else if (strcmp(argv[i], "--duration") == 0) {
             su.duration = strtod(argv[i + 1], NULL);
         } else if (strcmp(argv[i], "--set") == 0) {
             char kv[128];
@@ -75,6 +151,10 @@ int main(int argc, char **argv)
             return 2;
         }
     }
+    if (sweep != 0 && s_sweep_frames(&su, err, sizeof err) != 0) {
+        fprintf(stderr, "sma_record: %s\n", err);
+        return 2;
+    }
     s_f = fopen(argv[2], "wb");
     if (s_f == NULL) {
         perror(argv[2]);
@@ -85,10 +165,15 @@ int main(int argc, char **argv)
     if (fwrite(&h, sizeof h, 1, s_f) != 1U) {
         return 2;
     }
-    if (sim_run(&su, NULL, NULL, err, sizeof err) < 0) {
+    if (sim_run(&su, sweep != 0 ? s_sink : NULL, NULL, err, sizeof err) < 0) {
         fprintf(stderr, "sma_record: %s\n", err);
         return 1;
     }
+    if (s_sweep_err != 0 || (sweep != 0 && s_h.sweep_tick == 0U)) {
+        fprintf(stderr, "sma_record: --sweep: the board's handler refused the schedule\n");
+        return 1;
+    }
+    h = s_h; /* the sweep's fields */
     if (s_cfg_changed != 0) {
         fprintf(stderr, "sma_record: configuration changed during the run (or write error)\n");
         return 1;
