@@ -9,7 +9,6 @@ void ctl_sweep_init(ctl_sweep_t *s)
 {
     (void)memset(s, 0, sizeof *s);
     atomic_init(&s->published, 0U);
-    ctl_wave_init(&s->gen);
 }
 
 ctl_sweep_err_t ctl_sweep_point(ctl_sweep_t *s, uint8_t idx, uint32_t freq_mhz, uint32_t rate_hz,
@@ -45,6 +44,14 @@ ctl_sweep_err_t ctl_sweep_point(ctl_sweep_t *s, uint8_t idx, uint32_t freq_mhz, 
         p->settle_cycles = settle_cycles;
         p->record_cycles = record_cycles;
         p->amp_q22 = amp_q22;
+        /* The generator's SINE constants (ctl_wave_segment) for a segment
+         * of period ticks, 4 <= period <= 2^31: inc = floor(2^32 / period)
+         * is 2 .. 2^30, and (period - 1) inc <= 2^32 - inc, so the 32-bit
+         * product is exact. The point lasts settle + record cycles, below
+         * 2^32 since (settle + record) period < 2^32 (checked above). */
+        p->inc_q32 = (uint32_t)(0x100000000ULL / period);
+        p->ph_last_q32 = ((uint32_t)period - 1U) * p->inc_q32;
+        p->end_cycles = (uint32_t)cycles;
         s->edit.npt = (uint8_t)(idx + 1U);
     }
     return e;
@@ -80,64 +87,55 @@ uint32_t ctl_sweep_point_freq_mhz(const ctl_sweep_t *s, uint8_t idx, uint32_t ra
     return f;
 }
 
-/* Program the generator with point s->pt: one SINE segment of one period
- * around off, repeated until the next point replaces it. The tick-side
- * generator picks it up at its next step, from phase 0. Returns 0 if the
- * generator refused it (cannot happen for a point ctl_sweep_point
- * accepted: the period is 4..2^31 ticks); the sweep then stops. */
-static int s_start_point(ctl_sweep_t *s, const ctl_sweep_prog_t *p)
+/* Point s->pt of p starts: its first cycle, phase 0. */
+static void s_start_point(ctl_sweep_t *s, const ctl_sweep_prog_t *p)
 {
     const ctl_sweep_point_t *q = &p->pt[s->pt];
-    int ok = 0;
+    s->cur = q;
     s->cyc = 0U;
-    s->k = 0U;
-    if ((ctl_wave_segment(&s->gen, 0U, (uint8_t)CTL_WAVE_SINE, q->amp_q22, p->off_q22,
-                          q->period_ticks, 0U) == CTL_WAVE_OK) &&
-        (ctl_wave_segment(&s->gen, 1U, (uint8_t)CTL_WAVE_OFF, 0, 0, 0U, 0U) == CTL_WAVE_OK)) {
-        s->state = (q->settle_cycles != 0U) ? CTL_SWEEP_SETTLING
-                                            : CTL_SWEEP_RECORDING;
-        ok = 1;
-    } else {
-        ctl_wave_stop(&s->gen);
-    }
-    return ok;
+    s->ph_q32 = 0U;
+    s->state = (q->settle_cycles != 0U) ? CTL_SWEEP_SETTLING : CTL_SWEEP_RECORDING;
 }
 
-/* End of a cycle of the point playing: settle -> record, next point, done. */
-static void s_cycle_done(ctl_sweep_t *s, const ctl_sweep_prog_t *p)
+/* The last tick of a cycle of the point playing has played: settle ->
+ * record, the next point of the schedule published as pub, or done (the
+ * reference then holds off). */
+static void s_cycle_done(ctl_sweep_t *s, unsigned pub)
 {
-    const ctl_sweep_point_t *q = &p->pt[s->pt];
-    s->k = 0U;
-    s->cyc++;
-    if (s->cyc == q->settle_cycles) {
+    const ctl_sweep_point_t *q = s->cur;
+    const uint32_t cyc = s->cyc + 1U;   /* <= end_cycles < 2^32 */
+    s->cyc = cyc;
+    s->ph_q32 = 0U;
+    if (cyc == q->settle_cycles) {
         s->state = CTL_SWEEP_RECORDING;
     }
-    /* settle + record < 2^32 (checked by ctl_sweep_point) */
-    if (s->cyc >= (q->settle_cycles + q->record_cycles)) {
+    if (cyc >= q->end_cycles) {
+        const ctl_sweep_prog_t *p = &s->prog[pub & 1U];
         if (((uint32_t)s->pt + 1U) >= (uint32_t)p->npt) {
             s->state = CTL_SWEEP_DONE;
-            ctl_wave_stop(&s->gen);
         } else {
             s->pt++;
-            if (s_start_point(s, p) == 0) {
-                s->state = CTL_SWEEP_DONE;
-            }
+            s_start_point(s, p);
         }
     }
 }
 
+/* Tick: the point's constants are read through s->cur (set by
+ * s_start_point), the program's header only when a schedule starts or a
+ * point ends. A tick is the generator's SINE step (isr_ctl_wave_step: the
+ * value, one phase add); a cycle's last tick adds a few loads and stores,
+ * a point change a few more. *point is the point this tick played. */
 uint8_t isr_ctl_sweep_run(ctl_sweep_t *s, unsigned pub, int32_t *ref_q22, uint8_t *point)
 {
-    const ctl_sweep_prog_t *p = &s->prog[pub & 1U];
     if ((pub | CTL_PUB_LIVE) != s->seen) {
         /* A new schedule (or a stop): start it from its first point. */
+        const ctl_sweep_prog_t *p = &s->prog[pub & 1U];
         s->seen = pub;
         s->pt = 0U;
         s->state = CTL_SWEEP_IDLE;
-        if ((p->npt == 0U) || (s_start_point(s, p) == 0)) {
-            s->state = CTL_SWEEP_IDLE;
-            ctl_wave_stop(&s->gen);
-        } else {
+        if (p->npt != 0U) {
+            s->off_q22 = p->off_q22;
+            s_start_point(s, p);
             s->seen = pub | CTL_PUB_LIVE;
         }
     }
@@ -146,13 +144,15 @@ uint8_t isr_ctl_sweep_run(ctl_sweep_t *s, unsigned pub, int32_t *ref_q22, uint8_
         *point = s->pt;
     }
     if (st == CTL_SWEEP_DONE) {
-        *ref_q22 = p->off_q22;
+        *ref_q22 = s->off_q22;
     } else if (st != CTL_SWEEP_IDLE) {
-        int32_t v = p->off_q22;
-        (void)isr_ctl_wave_step(&s->gen, &v); /* 1 while the point's program plays */
-        *ref_q22 = v;
-        if (++s->k >= p->pt[s->pt].period_ticks) {
-            s_cycle_done(s, p);
+        const ctl_sweep_point_t *q = s->cur;
+        const uint32_t ph = s->ph_q32;
+        *ref_q22 = q_add(s->off_q22, ctl_wave_sine(q->amp_q22, ph));
+        if (ph != q->ph_last_q32) {
+            s->ph_q32 = ph + q->inc_q32;
+        } else {
+            s_cycle_done(s, pub);
         }
     } else {
         /* IDLE: the setpoint stands, nothing written */

@@ -16,11 +16,18 @@
  * the rounding <= f / (2 rate): 1 % at 100 Hz and 5 kHz, where 100 Hz is
  * exact; 0.04 % at 7 Hz).
  *
- * The sine itself is ctl_wave's generator (one SINE segment of one period,
- * repeated): one sine table on the board. The main loop builds a schedule
- * in the slot the tick is not playing and publishes it with one atomic
- * store (the hand-over of ctl_wave.h / ctl_cfgbuf.h); the tick starts it at
- * point 0 on its next run. Pure C11, integer, no heap, no globals.
+ * The sine is ctl_wave's (ctl_wave_sine, ctl_wave.h: one sine table on the
+ * board), played as the generator plays one SINE segment of one period,
+ * repeated: at tick k of a cycle the value is off + amp sin(2 pi ph / 2^32)
+ * with ph = k floor(2^32 / period_ticks), saturated (q_add). The point's
+ * constants (phase step, last phase, length in cycles) are worked out where
+ * the point is received (ctl_sweep_point, main loop), so the tick's point
+ * change is a few loads and stores (no division, no copy: it used to
+ * program a ctl_wave_t, 2^32 / period in 64 bits and a 328-byte program
+ * copy inside the tick). The main loop builds a schedule in the slot the tick is not
+ * playing and publishes it with one atomic store (the hand-over of
+ * ctl_wave.h / ctl_cfgbuf.h); the tick starts it at point 0, phase 0 on its
+ * next run. Pure C11, integer, no heap, no globals.
  */
 #ifndef CTL_SWEEP_H
 #define CTL_SWEEP_H
@@ -38,10 +45,15 @@
 #define CTL_SWEEP_MIN_PERIOD_TICKS 4U
 
 typedef struct {
-    uint32_t period_ticks;   /* ticks per cycle, >= CTL_SWEEP_MIN_PERIOD_TICKS */
+    uint32_t period_ticks;   /* ticks per cycle, 4 .. 2^31 (CTL_SWEEP_MIN_PERIOD_TICKS) */
     uint32_t settle_cycles;  /* cycles played before the recorded part */
     uint32_t record_cycles;  /* recorded cycles, >= 1 */
     int32_t amp_q22;         /* b, >= 0, in the mode's unit (W open loop) */
+    /* Worked out by ctl_sweep_point for the tick (ctl_wave_segment's
+     * constants for a SINE segment of period_ticks ticks): */
+    uint32_t inc_q32;        /* floor(2^32 / period_ticks): phase step per tick, >= 2 */
+    uint32_t ph_last_q32;    /* (period_ticks - 1) inc_q32: a cycle's last tick */
+    uint32_t end_cycles;     /* settle + record: the point's length in cycles */
 } ctl_sweep_point_t;
 
 typedef struct {
@@ -63,13 +75,18 @@ typedef struct {
     ctl_sweep_prog_t edit;   /* schedule being received, point by point */
     atomic_uint published;   /* bit 0: slot index; bits 1..30 count publishes */
     /* tick side */
-    ctl_wave_t gen;          /* plays the current point's sine */
     uint32_t seen;           /* last publish the tick started, | CTL_PUB_LIVE
                               * unless it left the sweep IDLE */
     ctl_sweep_state_t state;
     uint8_t pt;              /* point playing */
     uint32_t cyc;            /* cycles completed in the point */
-    uint32_t k;              /* tick inside the cycle */
+    uint32_t ph_q32;         /* this tick's phase: k inc_q32, k the tick
+                              * inside the cycle (k < period: no wrap) */
+    const ctl_sweep_point_t *cur; /* the point playing, in the published
+                              * slot (which the main loop leaves alone until
+                              * it publishes the other): its constants at
+                              * fixed offsets, set when the point starts */
+    int32_t off_q22;         /* the schedule's mean, copied when it starts */
 } ctl_sweep_t;
 
 typedef enum {
@@ -86,7 +103,8 @@ void ctl_sweep_init(ctl_sweep_t *s);
 
 /* Main loop: point number idx of the schedule being received; idx 0
  * discards any half-received schedule. freq_mhz is the spot frequency in
- * mHz, rate_hz the control rate. On error nothing changes. */
+ * mHz, rate_hz the control rate. Works out the point's tick constants.
+ * On error nothing changes. */
 ctl_sweep_err_t ctl_sweep_point(ctl_sweep_t *s, uint8_t idx, uint32_t freq_mhz, uint32_t rate_hz,
                                 int32_t amp_q22, uint32_t settle_cycles, uint32_t record_cycles);
 

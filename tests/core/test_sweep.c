@@ -3,7 +3,8 @@
  * phase continuity at point changes, the settle/record states, the
  * double-buffered hand-over, and refused schedules changing nothing; the
  * `sweep` frame's handler (firmware/proto/sma_sweep_rx.c) from packed
- * frames. */
+ * frames; the tick bit-identical to the one that programmed a waveform
+ * generator at each point change, over random schedules. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -263,6 +264,225 @@ static void test_rx_frames(void **state)
     assert_int_equal(r, 5);
 }
 
+/* The tick as it was before its point constants moved to the main loop,
+ * kept as the reference: at each point change it programs a waveform
+ * generator (ctl_wave.h) with one SINE segment of one period, repeated,
+ * through ctl_wave_segment (the 64-bit division and the program copy the
+ * tick no longer does), plays the generator every tick with the mean as
+ * the value it writes over, and counts the ticks of a cycle against the
+ * period itself. The schedule is the model's own copy of what the main
+ * loop accepted. The new tick must agree with it on every tick: state,
+ * point and reference. */
+typedef struct {
+    uint32_t per, settle, record;
+    int32_t amp;
+} mpt_t;
+
+typedef struct {
+    mpt_t pt[CTL_SWEEP_POINTS];
+    uint8_t npt;
+    int32_t off;
+} msched_t;
+
+typedef struct {
+    msched_t sched;    /* the schedule published last (npt 0: a stop) */
+    uint8_t fresh;     /* published since the model's last tick */
+    ctl_wave_t gen;
+    uint8_t state, pt;
+    uint32_t cyc, k;
+} model_t;
+
+static void s_m_start_point(model_t *m)
+{
+    const mpt_t *q = &m->sched.pt[m->pt];
+    m->cyc = 0U;
+    m->k = 0U;
+    assert_int_equal(ctl_wave_segment(&m->gen, 0U, CTL_WAVE_SINE, q->amp, m->sched.off, q->per, 0U),
+                     CTL_WAVE_OK);
+    assert_int_equal(ctl_wave_segment(&m->gen, 1U, CTL_WAVE_OFF, 0, 0, 0U, 0U), CTL_WAVE_OK);
+    m->state = (q->settle != 0U) ? CTL_SWEEP_SETTLING : CTL_SWEEP_RECORDING;
+}
+
+static uint8_t s_m_step(model_t *m, int32_t *ref, uint8_t *point)
+{
+    if (m->fresh != 0U) {
+        m->fresh = 0U;
+        m->pt = 0U;
+        m->state = CTL_SWEEP_IDLE;
+        if (m->sched.npt == 0U) {
+            ctl_wave_stop(&m->gen);
+        } else {
+            s_m_start_point(m);
+        }
+    }
+    const uint8_t st = m->state;
+    if (st != CTL_SWEEP_IDLE) {
+        *point = m->pt;
+    }
+    if (st == CTL_SWEEP_DONE) {
+        *ref = m->sched.off;
+    } else if (st != CTL_SWEEP_IDLE) {
+        int32_t v = m->sched.off;
+        (void)isr_ctl_wave_step(&m->gen, &v);
+        *ref = v;
+        const mpt_t *q = &m->sched.pt[m->pt];
+        if (++m->k >= q->per) {
+            m->k = 0U;
+            m->cyc++;
+            if (m->cyc == q->settle) {
+                m->state = CTL_SWEEP_RECORDING;
+            }
+            if (m->cyc >= q->settle + q->record) {
+                if (m->pt + 1U >= m->sched.npt) {
+                    m->state = CTL_SWEEP_DONE;
+                    ctl_wave_stop(&m->gen);
+                } else {
+                    m->pt++;
+                    s_m_start_point(m);
+                }
+            }
+        }
+    }
+    return st;
+}
+
+static uint64_t s_rng = 0x2545F4914F6CDD1DULL;
+
+static uint32_t s_rand(void)
+{
+    s_rng ^= s_rng << 13;
+    s_rng ^= s_rng >> 7;
+    s_rng ^= s_rng << 17;
+    return (uint32_t)(s_rng >> 16);
+}
+
+/* Means and amplitudes: small, any, and the int32 extremes (off + b sin
+ * saturates at both ends). */
+static int32_t s_rand_off(void)
+{
+    switch (s_rand() % 5U) {
+    case 0: return INT32_MAX;
+    case 1: return INT32_MIN;
+    case 2: return (int32_t)s_rand();
+    default: return (int32_t)(s_rand() % 8388609U) - 4194304;
+    }
+}
+
+static int32_t s_rand_amp(void)
+{
+    switch (s_rand() % 5U) {
+    case 0: return INT32_MAX;
+    case 1: return 0;
+    case 2: return (int32_t)(s_rand() >> 1);
+    default: return (int32_t)(s_rand() % 4194305U);
+    }
+}
+
+/* A point the main loop accepts: mostly short periods (4 ticks, rate / 4,
+ * included) and few cycles, so that runs reach cycle ends, settle/record
+ * changes and point changes; sometimes a long period at a high control
+ * rate (up to 2^31 ticks, the generator's longest segment), cut short by
+ * the next event. Returns 0 if ctl_sweep_point refused it (then nothing
+ * changed and the model keeps nothing). */
+static int s_rand_point(ctl_sweep_t *s, uint8_t idx, mpt_t *q)
+{
+    uint32_t rate = RATE;
+    uint32_t f_mhz;
+    switch (s_rand() % 8U) {
+    case 0:
+        rate = 1U + s_rand() % 4000000U;
+        f_mhz = 1U + s_rand() % 1000U;
+        break;
+    case 1:
+        f_mhz = RATE * 250U; /* rate / 4: 4 ticks */
+        break;
+    case 2:
+        f_mhz = 1U + s_rand() % (RATE * 250U);
+        break;
+    default:
+        f_mhz = (RATE * 1000U) / (4U + s_rand() % 60U);
+        break;
+    }
+    const uint32_t settle = (s_rand() % 3U == 0U) ? 0U : s_rand() % 4U;
+    const uint32_t record = (s_rand() % 8U == 0U) ? 0U : 1U + s_rand() % 4U; /* 0: refused */
+    const int32_t amp = s_rand_amp();
+    if (ctl_sweep_point(s, idx, f_mhz, rate, amp, settle, record) != CTL_SWEEP_OK) {
+        return 0;
+    }
+    /* The period as the old main loop worked it out: round(rate / f). */
+    const uint64_t rate_mhz = (uint64_t)rate * 1000U;
+    q->per = (uint32_t)((rate_mhz + f_mhz / 2U) / f_mhz);
+    assert_int_equal(s->edit.pt[idx].period_ticks, q->per);
+    q->settle = settle;
+    q->record = record;
+    q->amp = amp;
+    return 1;
+}
+
+static void test_bit_identical_to_old_tick(void **state)
+{
+    (void)state;
+    static ctl_sweep_t s;
+    static model_t m;
+    ctl_sweep_init(&s);
+    memset(&m, 0, sizeof m);
+    ctl_wave_init(&m.gen);
+    msched_t edit;
+    memset(&edit, 0, sizeof edit);
+    long ticks = 0, playing = 0, changes = 0, dones = 0;
+    for (int ev = 0; ev < 20000; ++ev) {
+        const uint32_t what = s_rand() % 16U;
+        if (what < 9U) {
+            /* a whole schedule, 1..CTL_SWEEP_POINTS points, published */
+            const uint8_t n = (uint8_t)(1U + s_rand() % CTL_SWEEP_POINTS);
+            uint8_t got = 0U;
+            for (uint8_t i = 0; i < n; ++i) {
+                if (s_rand_point(&s, got, &edit.pt[got]) != 0) {
+                    got++;
+                }
+            }
+            if (got != 0U) {
+                edit.npt = got;
+                edit.off = s_rand_off();
+                assert_int_equal(ctl_sweep_publish(&s, edit.off), CTL_SWEEP_OK);
+                m.sched = edit;
+                m.fresh = 1U;
+            }
+        } else if (what < 10U) {
+            ctl_sweep_stop(&s);
+            m.sched.npt = 0U;
+            m.fresh = 1U;
+        } else if (what < 11U) {
+            /* half a schedule, not published: nothing changes */
+            mpt_t scratch;
+            (void)s_rand_point(&s, 0U, &scratch);
+        } else {
+            /* no event */
+        }
+        const uint32_t run = (s_rand() % 4U == 0U) ? s_rand() % 3000U : s_rand() % 120U;
+        for (uint32_t t = 0; t < run; ++t) {
+            int32_t a = 0x5A5A5A5A, b = 0x5A5A5A5A;
+            uint8_t pa = 0xA5U, pb = 0xA5U;
+            const uint8_t before = m.pt;
+            const uint8_t ra = isr_ctl_sweep_step(&s, &a, &pa);
+            const uint8_t rb = s_m_step(&m, &b, &pb);
+            if (ra != rb || a != b || pa != pb) {
+                fail_msg("event %d tick %u: sweep %u %d pt %u, old tick %u %d pt %u", ev, t, ra,
+                         (int)a, pa, rb, (int)b, pb);
+            }
+            ticks++;
+            playing += (ra == CTL_SWEEP_SETTLING || ra == CTL_SWEEP_RECORDING) ? 1 : 0;
+            changes += (m.pt == before + 1U) ? 1 : 0; /* a restart goes to point 0 */
+            dones += (rb != CTL_SWEEP_DONE && m.state == CTL_SWEEP_DONE) ? 1 : 0;
+        }
+    }
+    /* The runs must have reached the rare ticks, or the check says little. */
+    assert_true(changes > 1000);
+    assert_true(dones > 100);
+    print_message("%ld ticks, %ld playing, %ld point changes, %ld schedules done: "
+                  "bit-identical\n", ticks, playing, changes, dones);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -270,6 +490,7 @@ int main(void)
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_handover_and_stop),
         cmocka_unit_test(test_rx_frames),
+        cmocka_unit_test(test_bit_identical_to_old_tick),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
