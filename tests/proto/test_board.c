@@ -213,6 +213,37 @@ static void test_waveform_program(void **state)
     free(r);
 }
 
+/* The longest program the bus carries: segments 0..14 and the end frame at
+ * seg 15, the largest number the 4-bit field holds (the end takes a
+ * segment number, so 15 segments, not CTL_WAVE_SEGS = 16: smactl refuses
+ * a 16th). Each a 1 ms (5-tick) step of its own value, played once in
+ * order; then the last value holds. */
+static void test_waveform_longest_program(void **state)
+{
+    (void)state;
+    s_rig_t *r = s_rig();
+    sma_board_t *b = &r->b;
+    sma_frame_t out;
+    for (uint8_t g = 0; g < 15U; ++g) {
+        /* values g / 8 N, exact in Q8 and Q22 */
+        sma_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, g, 0.125 * g, 0.0, 0.001, 0);
+        assert_int_equal(sma_board_rx(b, &f, &out), 1);
+        assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
+    }
+    assert_int_equal(b->ref_set, 0);
+    sma_frame_t f = s_wave(SMA_WAVE_SHAPE_OFF, 15, 0.0, 0.0, 0.001, 1);
+    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
+    assert_int_equal(b->ref_set, 1);
+    for (int k = 0; k < 100; ++k) {
+        ctl_cmd_t c = b->cmd;
+        assert_int_equal(isr_sma_board_ref_q22(b, &c.ref_q22), 1);
+        const int g = k / 5 < 15 ? k / 5 : 14;
+        assert_int_equal(c.ref_q22, g * 524288); /* g / 8 N in Q22 */
+    }
+    free(r);
+}
+
 /* host_sim on a bus, in process: a sink plays the laptop. */
 typedef struct {
     int keepalive_until_ms;   /* send keepalives every 10 ms until then */
@@ -438,6 +469,7 @@ int main(void)
         cmocka_unit_test(test_mode_setpoint_requests),
         cmocka_unit_test(test_refused_change_nothing),
         cmocka_unit_test(test_waveform_program),
+        cmocka_unit_test(test_waveform_longest_program),
         cmocka_unit_test(test_host_sim_wave_stop_restores_setpoint),
         cmocka_unit_test(test_host_sim_on_a_bus),
         cmocka_unit_test(test_tare_deferred),
