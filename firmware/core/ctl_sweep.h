@@ -24,10 +24,10 @@
  * the point is received (ctl_sweep_point, main loop), so the tick's point
  * change is a few loads and stores (no division, no copy: it used to
  * program a ctl_wave_t, 2^32 / period in 64 bits and a 328-byte program
- * copy inside the tick). The main loop builds a schedule in the slot the tick is not
- * playing and publishes it with one atomic store (the hand-over of
- * ctl_wave.h / ctl_cfgbuf.h); the tick starts it at point 0, phase 0 on its
- * next run. Pure C11, integer, no heap, no globals.
+ * copy inside the tick). The main loop builds a schedule in the slot the
+ * tick is not playing and publishes it with one atomic store (the
+ * hand-over of ctl_wave.h / ctl_cfgbuf.h); the tick starts it at point 0,
+ * phase 0 on its next run. Pure C11, integer, no heap, no globals.
  */
 #ifndef CTL_SWEEP_H
 #define CTL_SWEEP_H
