@@ -39,7 +39,8 @@ static inline int32_t q_sat32(int64_t x)
     const uint32_t hi = (uint32_t)(ux >> 32U);
     const uint32_t lo_sign = 0U - (lo >> 31U);
     if (hi != lo_sign) {
-        return (int32_t)(0x7FFFFFFFU ^ (0U - (hi >> 31U)));
+        const uint32_t clipped = 0x7FFFFFFFU ^ (0U - (hi >> 31U));
+        return (int32_t)clipped;
     }
     return (int32_t)lo;
 }
@@ -128,8 +129,11 @@ static inline int64_t q_mul64_sym(int32_t a, int32_t b, unsigned sh)
     const uint32_t lo_init = ((uint32_t)1 << (sh - 1U)) - neg;
     const uint64_t bias = (uint64_t)1 << 63U; /* a multiple of 2^sh */
     const uint64_t init = bias | (uint64_t)lo_init;
-    const uint64_t u = init + (uint64_t)((int64_t)a * (int64_t)b);
-    return (int64_t)(u >> sh) - (int64_t)(bias >> sh);
+    const int64_t p = (int64_t)a * (int64_t)b;
+    const uint64_t u = init + (uint64_t)p;
+    const uint64_t floor_biased = u >> sh;
+    const uint64_t bias_out = bias >> sh;
+    return (int64_t)floor_biased - (int64_t)bias_out;
 }
 
 /* a (Qa) * b (Qb) -> Q(a+b-sh), rounded (ties away from zero), saturated

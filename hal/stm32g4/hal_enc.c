@@ -36,7 +36,7 @@ int32_t isr_hal_enc_read(void)
     /* Signed 16-bit difference from the last reading (the count's low
      * half): the shortest way round the wrap, sign-extended mod 2^32. */
     const uint16_t d = (uint16_t)(now - (uint16_t)s_count);
-    const uint32_t delta = (d >= 0x8000U) ? ((uint32_t)d | 0xFFFF0000UL) : (uint32_t)d;
+    const uint32_t delta = (d >= 0x8000U) ? ((uint32_t)d | 0xFFFF0000U) : (uint32_t)d;
     s_count += delta;
     /* Two's-complement reinterpretation without an implementation-defined
      * conversion: values above INT32_MAX map to negatives. */

@@ -26,7 +26,7 @@ static inline uint8_t isr_hal_adc_read_inline(uint16_t lc_code[2], uint16_t v_co
      * of ADC2's flags is the one the freshness test uses (one register
      * read fewer a tick). */
     uint32_t isr2 = ADC2->ISR;
-    for (uint32_t n = 0; n < 64U && (isr2 & ADC_ISR_JEOS) == 0U; ++n) {
+    for (uint32_t n = 0; (n < 64U) && ((isr2 & ADC_ISR_JEOS) == 0U); ++n) {
         SMA_HAL_POLL();
         isr2 = ADC2->ISR;
     }
@@ -63,8 +63,8 @@ static inline void isr_hal_amp_enable_inline(uint8_t on)
  * XOR, the field taken in one shift and mask, and rotated by one so the
  * e-stop lands in bit 0 (HAL_IN_*): five instructions instead of a test
  * and a branch-free OR per pin. */
-_Static_assert((BOARD_LIM_HI_PIN == BOARD_LIM_LO_PIN + 1U) &&
-               (BOARD_ESTOP_PIN == BOARD_LIM_LO_PIN + 2U),
+_Static_assert((BOARD_LIM_HI_PIN == (BOARD_LIM_LO_PIN + 1U)) &&
+               (BOARD_ESTOP_PIN == (BOARD_LIM_LO_PIN + 2U)),
                "isr_hal_inputs_inline reads the three inputs as one field");
 _Static_assert((HAL_IN_ESTOP == 1U) && (HAL_IN_LIMIT_LO == 2U) && (HAL_IN_LIMIT_HI == 4U),
                "isr_hal_inputs_inline's rotation gives e-stop, low, high in bits 0..2");
