@@ -44,8 +44,13 @@ static inline int32_t ctl_cal_angle(const ctl_cal_coef_t *c, int32_t count)
      * range, Q30 < 2^31): |product| < 2^63 - 2^32, inside
      * q_rshift64_sym_fast's precondition. (Where |d| >= 2^31 the result
      * saturates: deg/count >= 360/1e6, Q30 > 2^18, puts it above 2^41.) */
-    const int64_t d = (int64_t)count - (int64_t)c->enc_zero;
-    return q_sat32(q_rshift64_sym_fast(d * (int64_t)c->deg_per_count_q30, 8U));
+    /* The product d * deg/count formed as count * deg - zero * deg: two
+     * int32 x int32 products (each below 2^62 in magnitude, two SMULLs)
+     * whose exact difference is the same integer, where the 33-bit d took
+     * a 64 x 32-bit multiply (three multiplies and the widening). */
+    const int64_t x = ((int64_t)count * (int64_t)c->deg_per_count_q30) -
+                      ((int64_t)c->enc_zero * (int64_t)c->deg_per_count_q30);
+    return q_sat32(q_rshift64_sym_fast(x, 8U));
 }
 
 /* Power (Q22 W, >= 0) -> DAC code for I = sqrt(P / Rnom), rounded (the

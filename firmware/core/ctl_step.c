@@ -255,11 +255,8 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
          * (0.044 deg) steps the outer PID's output, and the inner loop's
          * 70 W/N would turn those steps into power spikes on alternate
          * wires (co-contraction through eq. 6.2). */
-        /* |dref| < 2^32 and alpha = Ts / (tf + Ts) <= 1 (Q30 <= 2^30): the
-         * product is below 2^62, inside q_rshift64_sym_fast's precondition. */
-        const int64_t dref = (int64_t)po.u_q22 - (int64_t)s->pos_ref_q22;
-        s->pos_ref_q22 = q_sat32((int64_t)s->pos_ref_q22 +
-                                 q_rshift64_sym_fast(dref * cfg->pos_ref_alpha_q30, 30U));
+        s->pos_ref_q22 = ctl_pos_ref_lowpass(s->pos_ref_q22, po.u_q22,
+                                             cfg->pos_ref_alpha_q30);
         tlm->f_ref_q22 = s->pos_ref_q22;
         diff = 1U;
         diff_ref_q22 = s->pos_ref_q22;

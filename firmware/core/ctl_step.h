@@ -15,6 +15,7 @@
 #include "ctl_io.h"
 #include "ctl_filter.h"
 #include "ctl_pid.h"
+#include "q.h"
 
 typedef enum {
     CTL_MODE_OFF = 0,
@@ -58,6 +59,27 @@ void ctl_init(ctl_state_t *s);
 static inline void ctl_clear_fault(ctl_state_t *s)
 {
     s->fault = CTL_FAULT_NONE;
+}
+
+/* The position loop's reference low-pass (fig. 7.3's outer output,
+ * ctl_step): ref + round(alpha (u - ref) / 2^30), alpha = Ts / (tf + Ts)
+ * in Q30, in [0, 2^30] (pos.reftf >= 0). dref = u - ref has |dref| < 2^32,
+ * so |dref alpha| < 2^62, inside q_rshift64_sym_fast's precondition; the
+ * product is formed as u alpha - ref alpha, two SMULLs whose exact
+ * difference is the same integer, instead of widening dref to 64 bits (a
+ * 64 x 32-bit multiply). The step q = round(dref alpha / 2^30) has
+ * |q| <= |dref| (a value of magnitude at most the integer |dref|, rounded)
+ * and dref's sign, so ref + q lies between ref and u: an int32, so the
+ * saturation q_sat32(ref + q) is the identity, and the sum is the low
+ * words' sum (taken as uint32, no signed overflow). tests/core/test_step.c
+ * checks it against the widened, saturated form. */
+static inline int32_t ctl_pos_ref_lowpass(int32_t ref_q22, int32_t u_q22,
+                                          int32_t alpha_q30)
+{
+    const int64_t dref_alpha = ((int64_t)u_q22 * (int64_t)alpha_q30) -
+                               ((int64_t)ref_q22 * (int64_t)alpha_q30);
+    const uint32_t step = (uint32_t)(uint64_t)q_rshift64_sym_fast(dref_alpha, 30U);
+    return (int32_t)((uint32_t)ref_q22 + step);
 }
 
 /* The control law for one tick. Its own 9 N trip (fault latched in s) is a

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 #include <setjmp.h>
 #include <cmocka.h>
 
@@ -141,6 +142,50 @@ static void test_angle(void **state)
     }
 }
 
+/* ctl_cal_angle forms (count - zero) * deg/count as count * deg -
+ * zero * deg; bit for bit the widened form it replaces,
+ * q_sat32(q_rshift64_sym_fast((count - zero) * deg, 8)), over every
+ * combination of the int32 corners of count, the ends of cal.enc_zero's
+ * range ([-1e6, 1e6]) and of deg/count's (360/1e6 to 360/256 degrees, Q30),
+ * then 2 000 000 random triples in those ranges. */
+static int32_t s_angle_widened(const ctl_cal_coef_t *c, int32_t count)
+{
+    const int64_t d = (int64_t)count - (int64_t)c->enc_zero;
+    return q_sat32(q_rshift64_sym_fast(d * (int64_t)c->deg_per_count_q30, 8U));
+}
+
+static void test_angle_equals_widened_form(void **state)
+{
+    (void)state;
+    ctl_cal_coef_t c;
+    memset(&c, 0, sizeof c);
+    const int32_t deg_lo = tq(360.0 / 1.0e6, 30);
+    const int32_t deg_hi = tq(360.0 / 256.0, 30);
+    const int32_t counts[] = {INT32_MIN, INT32_MIN + 1, -1000001, -1000000, -1, 0, 1,
+                              999999, 1000000, INT32_MAX - 1, INT32_MAX};
+    const int32_t zeros[] = {-1000000, -1, 0, 1, 1000000};
+    const int32_t degs[] = {deg_lo, deg_lo + 1, tq(360.0 / 8192.0, 30), deg_hi - 1, deg_hi};
+    for (size_t z = 0; z < sizeof zeros / sizeof zeros[0]; ++z) {
+        for (size_t g = 0; g < sizeof degs / sizeof degs[0]; ++g) {
+            c.enc_zero = zeros[z];
+            c.deg_per_count_q30 = degs[g];
+            for (size_t i = 0; i < sizeof counts / sizeof counts[0]; ++i) {
+                assert_int_equal(ctl_cal_angle(&c, counts[i]), s_angle_widened(&c, counts[i]));
+            }
+        }
+    }
+    uint64_t seed = 0xD1B54A32D192ED03ULL;
+    for (unsigned k = 0U; k < 2000000U; ++k) {
+        c.enc_zero = (int32_t)(tu_rand(&seed) % 2000001U) - 1000000;
+        c.deg_per_count_q30 = deg_lo + (int32_t)(tu_rand(&seed) % (uint64_t)(deg_hi - deg_lo + 1));
+        /* counts near the zero (in range) and over the whole int32 range */
+        const int32_t count = ((k & 1U) != 0U)
+                                  ? (int32_t)(uint32_t)tu_rand(&seed)
+                                  : c.enc_zero + (int32_t)(tu_rand(&seed) % 2000001U) - 1000000;
+        assert_int_equal(ctl_cal_angle(&c, count), s_angle_widened(&c, count));
+    }
+}
+
 /* Power -> code: code = sqrt(P / Rnom) / FS * 4095, rounded. Tolerance
  * against that exact value, DAC_TOL: 0.5 code (the 12-bit rounding) +
  * the Q4 square root's floor (< 1/16 code) + the Q8 rounding of code^2
@@ -247,6 +292,7 @@ int main(void)
         cmocka_unit_test(test_force_negative_gain_and_offset),
         cmocka_unit_test(test_voltage),
         cmocka_unit_test(test_angle),
+        cmocka_unit_test(test_angle_equals_widened_form),
         cmocka_unit_test(test_dac_code),
         cmocka_unit_test(test_dac_round_trip),
         cmocka_unit_test(test_dac_small_full_scale),

@@ -365,6 +365,46 @@ static void test_openloop_rapid_heating_path(void **state)
     assert_int_equal(r.tlm.pmax_q22[0], r.cfg.rapid.plo_q22);
 }
 
+/* ctl_pos_ref_lowpass against the form it replaces, the widened
+ * difference times alpha rounded by q_rshift64_sym_fast and the sum
+ * saturated (bit for bit): every pair of the int32 corners and near-corner
+ * values of ref and u at the ends and middle of alpha's range [0, 2^30],
+ * then 2 000 000 random triples (ref and u over the whole int32 range or
+ * near each other, alpha over [0, 2^30]). */
+static int32_t s_pos_ref_widened(int32_t ref, int32_t u, int32_t alpha)
+{
+    const int64_t dref = (int64_t)u - (int64_t)ref;
+    return q_sat32((int64_t)ref + q_rshift64_sym_fast(dref * alpha, 30U));
+}
+
+static void test_pos_ref_lowpass_equals_widened_form(void **state)
+{
+    (void)state;
+    const int32_t edge[] = {INT32_MIN, INT32_MIN + 1, -(1 << 30), -2, -1, 0, 1, 2,
+                            1 << 30, INT32_MAX - 1, INT32_MAX};
+    const int32_t alphas[] = {0, 1, 2, 3, 1 << 29, (1 << 30) - 1, 1 << 30};
+    const size_t ne = sizeof edge / sizeof edge[0];
+    for (size_t a = 0; a < sizeof alphas / sizeof alphas[0]; ++a) {
+        for (size_t i = 0; i < ne; ++i) {
+            for (size_t j = 0; j < ne; ++j) {
+                assert_int_equal(ctl_pos_ref_lowpass(edge[i], edge[j], alphas[a]),
+                                 s_pos_ref_widened(edge[i], edge[j], alphas[a]));
+            }
+        }
+    }
+    uint64_t seed = 0x9E3779B97F4A7C15ULL;
+    for (unsigned k = 0U; k < 2000000U; ++k) {
+        const int32_t ref = (int32_t)(uint32_t)tu_rand(&seed);
+        int32_t u = (int32_t)(uint32_t)tu_rand(&seed);
+        if ((k & 1U) != 0U) {
+            /* near the reference: the rounding of small steps and ties */
+            u = q_add(ref, (int32_t)(tu_rand(&seed) % 4097U) - 2048);
+        }
+        const int32_t alpha = (int32_t)(tu_rand(&seed) % ((1ULL << 30) + 1U));
+        assert_int_equal(ctl_pos_ref_lowpass(ref, u, alpha), s_pos_ref_widened(ref, u, alpha));
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -377,6 +417,7 @@ int main(void)
         cmocka_unit_test(test_diff_antioverload_thesis_mode),
         cmocka_unit_test(test_diff_antioverload_inside_mode),
         cmocka_unit_test(test_openloop_rapid_heating_path),
+        cmocka_unit_test(test_pos_ref_lowpass_equals_widened_form),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
