@@ -67,10 +67,15 @@ static inline uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22)
     /* code = sqrt(P / Rnom) * 4095 / I_fs, i.e. code^2 = P * (4095/I_fs)^2
      * / Rnom. Below full scale code^2 < 4095^2 < 2^24, so code^2 in Q8
      * fits 32 bits and a 32-bit square root gives the code in Q4:
-     * P (Q22) * C (Q16) = Q38, >> 30 -> Q8; P_fs * C = 4095^2 * 2^38 < 2^63,
-     * and positive, so q_rshift64_fast's half up is ties away from zero. */
-    const uint32_t code2_q8 =
-        (uint32_t)q_rshift64_fast((int64_t)p_q22 * c->code2_per_w_q16, 30U);
+     * P (Q22) * C (Q16) = Q38, >> 30 -> Q8, rounded half up (for this
+     * positive value the same as ties away from zero). P_fs * C =
+     * 4095^2 * 2^38 < 2^62 and both factors are positive (P > 0 here, C > 0
+     * by construction), so the product and its rounding are taken
+     * unsigned: one UMULL and one MLA for C's high word, without the
+     * signed form's sign extension of P (an ASR and an MLA more), and the
+     * same bits as q_rshift64_fast of the signed product. */
+    const uint64_t code2_q38 = (uint64_t)(uint32_t)p_q22 * (uint64_t)c->code2_per_w_q16;
+    const uint32_t code2_q8 = (uint32_t)((code2_q38 + ((uint64_t)1 << 29)) >> 30);
     const uint32_t code_q4 = q_isqrt32(code2_q8);
     return (uint16_t)q_min((int32_t)((code_q4 + 8U) >> 4), 4095);
 }

@@ -144,7 +144,11 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
      * ctl_tick. The references and the law's terms are written by the
      * mode that sets them and zeroed by the others (section 4), once
      * each. */
-    tlm->tick = s->tick;
+    /* The tick count is read nowhere else in the tick: advanced here, with
+     * its value still in a register, instead of reloaded at the end. */
+    const uint32_t tick = s->tick;
+    tlm->tick = tick;
+    s->tick = tick + 1U;
     tlm->limits = 0U;
     tlm->sup_state = 0U;
     tlm->faults = 0U;
@@ -294,5 +298,4 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     tlm->p_q22[1] = p.p_r;
     tlm->mode = mode;
     tlm->fault = s->fault;
-    s->tick++;
 }

@@ -238,6 +238,66 @@ static void test_dac_code(void **state)
     }
 }
 
+/* The DAC code's unsigned product and rounding against the signed form it
+ * replaced, bit for bit: code2 = q_rshift64_fast(P * C, 30) (ties away
+ * from zero for this positive product). At the corners of cal.dac_fs_a
+ * ([0.1, 2] A) and drive.rnom ([10, 1000] ohm), and the defaults: every
+ * power from 1 LSB to 4096 LSB, the 4096 below full scale, then 200 000
+ * random powers in (0, P_fs), plus the branches' own ends; all nine
+ * sets compile. */
+static uint16_t s_dac_code_signed(const ctl_cal_coef_t *c, int32_t p_q22)
+{
+    if (p_q22 <= 0) {
+        return 0U;
+    }
+    if (p_q22 >= c->p_fs_q22) {
+        return 4095U;
+    }
+    const uint32_t code2_q8 =
+        (uint32_t)q_rshift64_fast((int64_t)p_q22 * c->code2_per_w_q16, 30U);
+    const uint32_t code_q4 = q_isqrt32(code2_q8);
+    return (uint16_t)q_min((int32_t)((code_q4 + 8U) >> 4), 4095);
+}
+
+static void test_dac_code_equals_signed_form(void **state)
+{
+    (void)state;
+    const float fss[] = {0.1f, 0.8f, 2.0f};
+    const float rnoms[] = {10.0f, 90.0f, 1000.0f};
+    uint64_t seed = 0x2545F4914F6CDD1DULL;
+    unsigned sets = 0U;
+    for (size_t a = 0; a < sizeof fss / sizeof fss[0]; ++a) {
+        for (size_t b = 0; b < sizeof rnoms / sizeof rnoms[0]; ++b) {
+            ctl_params_t p;
+            ctl_cfg_t cfg;
+            int bad = -1;
+            ctl_params_defaults(&p);
+            assert_int_equal(ctl_params_set(&p, "cal.dac_fs_a", fss[a]), PRM_OK);
+            assert_int_equal(ctl_params_set(&p, "drive.rnom", rnoms[b]), PRM_OK);
+            if (ctl_config_compile(&p, &cfg, &bad) != PRM_OK) {
+                continue; /* a set the other parameters refuse (not a DAC case) */
+            }
+            ++sets;
+            const ctl_cal_coef_t *c = &cfg.cal;
+            const int32_t ends[] = {INT32_MIN, -1, 0, c->p_fs_q22, INT32_MAX};
+            for (size_t i = 0; i < sizeof ends / sizeof ends[0]; ++i) {
+                assert_int_equal(ctl_cal_dac_code(c, ends[i]), s_dac_code_signed(c, ends[i]));
+            }
+            for (int32_t q = 1; q <= 4096; ++q) {
+                assert_int_equal(ctl_cal_dac_code(c, q), s_dac_code_signed(c, q));
+                const int32_t top = c->p_fs_q22 - q;
+                assert_int_equal(ctl_cal_dac_code(c, top), s_dac_code_signed(c, top));
+            }
+            for (unsigned k = 0U; k < 200000U; ++k) {
+                const int32_t q = 1 + (int32_t)(tu_rand(&seed) % (uint64_t)(c->p_fs_q22 - 1));
+                assert_int_equal(ctl_cal_dac_code(c, q), s_dac_code_signed(c, q));
+            }
+        }
+    }
+    print_message("ctl_cal_dac_code: %u parameter sets equal to the signed form\n", sets);
+    assert_int_equal(sets, 9U);
+}
+
 /* Code -> current: a_per_code Q32 rounding 0.5 * 2^-32 A * 4095 = 4.8e-7
  * A = 8 Q24 LSB, plus 0.5 LSB. Round trip P -> code -> I -> I^2 Rnom:
  * dI <= DAC_TOL codes * FS/4095 + that, dP = 2 I Rnom dI + Rnom dI^2. */
@@ -294,6 +354,7 @@ int main(void)
         cmocka_unit_test(test_angle),
         cmocka_unit_test(test_angle_equals_widened_form),
         cmocka_unit_test(test_dac_code),
+        cmocka_unit_test(test_dac_code_equals_signed_form),
         cmocka_unit_test(test_dac_round_trip),
         cmocka_unit_test(test_dac_small_full_scale),
     };
