@@ -38,8 +38,10 @@ static inline int32_t ctl_softsat(const ctl_softsat_coef_t *c, int32_t p_q22)
     const int32_t t2 = q_mul_pos(t, t, 22U);
     const int32_t s = q_mul_pos(t2, c->inv_16a_q30, 30U);
     /* Rounding can put s a hair above p near p = 4a or below 0 near -4a;
-     * keep the spline inside its bounds so S stays monotone. */
-    return q_clamp(s, 0, q_max(p_q22, c->four_a_q22));
+     * keep the spline inside its bounds so S stays monotone. The upper
+     * bound max(p, 4a) is 4a here (p <= 4a on this path), so it is 4a
+     * itself, without the max. */
+    return q_clamp(s, 0, c->four_a_q22);
 }
 
 /* S(p) for one wire and S(-p) for the other (fig. 6.3's split of the

@@ -177,6 +177,49 @@ static void test_lower_bound_max_p_0(void **state)
     assert_true(worst >= 0);
 }
 
+/* The interior's upper clamp is 4a itself (p <= 4a there): bit for bit
+ * the form with max(p, 4a) it replaced, for a at the ends and middle of
+ * its range (0.032, 0.3, 2.5 W): every p within 4096 LSB of -4a and of
+ * 4a, both int32 ends, then 1 000 000 random p over (-4a - 2^20, 4a +
+ * 2^20) and 1 000 000 over the whole int32 range. */
+static int32_t s_softsat_max_form(const ctl_softsat_coef_t *c, int32_t p_q22)
+{
+    if (p_q22 <= -c->four_a_q22) {
+        return 0;
+    }
+    if (p_q22 > c->four_a_q22) {
+        return p_q22;
+    }
+    const int32_t t = p_q22 + c->four_a_q22;
+    const int32_t t2 = q_mul_pos(t, t, 22U);
+    const int32_t sv = q_mul_pos(t2, c->inv_16a_q30, 30U);
+    return q_clamp(sv, 0, q_max(p_q22, c->four_a_q22));
+}
+
+static void test_equals_max_form(void **state)
+{
+    (void)state;
+    const double as[] = {0.032, 0.3, 2.5};
+    uint64_t seed = 0x853C49E6748FEA9BULL;
+    for (size_t k = 0; k < sizeof as / sizeof as[0]; ++k) {
+        const ctl_softsat_coef_t c = s_coef(as[k]);
+        const int32_t fa = c.four_a_q22;
+        for (int32_t d = -4096; d <= 4096; ++d) {
+            assert_int_equal(ctl_softsat(&c, -fa + d), s_softsat_max_form(&c, -fa + d));
+            assert_int_equal(ctl_softsat(&c, fa + d), s_softsat_max_form(&c, fa + d));
+        }
+        assert_int_equal(ctl_softsat(&c, INT32_MIN), s_softsat_max_form(&c, INT32_MIN));
+        assert_int_equal(ctl_softsat(&c, INT32_MAX), s_softsat_max_form(&c, INT32_MAX));
+        const uint64_t span = 2U * (uint64_t)fa + (2U << 20) + 1U;
+        for (unsigned i = 0U; i < 1000000U; ++i) {
+            const int32_t p = -fa - (1 << 20) + (int32_t)(tu_rand(&seed) % span);
+            assert_int_equal(ctl_softsat(&c, p), s_softsat_max_form(&c, p));
+            const int32_t w = (int32_t)(uint32_t)tu_rand(&seed);
+            assert_int_equal(ctl_softsat(&c, w), s_softsat_max_form(&c, w));
+        }
+    }
+}
+
 static void test_design_range(void **state)
 {
     (void)state;
@@ -215,6 +258,7 @@ int main(void)
         cmocka_unit_test(test_accuracy_sweep),
         cmocka_unit_test(test_split_preserves_difference),
         cmocka_unit_test(test_lower_bound_max_p_0),
+        cmocka_unit_test(test_equals_max_form),
         cmocka_unit_test(test_design_range),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
