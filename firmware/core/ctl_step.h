@@ -79,7 +79,8 @@ static inline int32_t ctl_pos_ref_lowpass(int32_t ref_q22, int32_t u_q22,
     const int64_t dref_alpha = ((int64_t)u_q22 * (int64_t)alpha_q30) -
                                ((int64_t)ref_q22 * (int64_t)alpha_q30);
     const uint32_t step = (uint32_t)(uint64_t)q_rshift64_sym_fast(dref_alpha, 30U);
-    return (int32_t)((uint32_t)ref_q22 + step);
+    const uint32_t sum = (uint32_t)ref_q22 + step;
+    return (int32_t)sum;
 }
 
 /* The control law for one tick. Its own 9 N trip (fault latched in s) is a
