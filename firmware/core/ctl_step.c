@@ -144,7 +144,11 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
      * ctl_tick. The references and the law's terms are written by the
      * mode that sets them and zeroed by the others (section 4), once
      * each. */
-    tlm->tick = s->tick;
+    /* The tick count is read nowhere else in the tick: advanced here, with
+     * its value still in a register, instead of reloaded at the end. */
+    const uint32_t tick = s->tick;
+    tlm->tick = tick;
+    s->tick = tick + 1U;
     tlm->limits = 0U;
     tlm->sup_state = 0U;
     tlm->faults = 0U;
@@ -255,11 +259,8 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
          * (0.044 deg) steps the outer PID's output, and the inner loop's
          * 70 W/N would turn those steps into power spikes on alternate
          * wires (co-contraction through eq. 6.2). */
-        /* |dref| < 2^32 and alpha = Ts / (tf + Ts) <= 1 (Q30 <= 2^30): the
-         * product is below 2^62, inside q_rshift64_sym_fast's precondition. */
-        const int64_t dref = (int64_t)po.u_q22 - (int64_t)s->pos_ref_q22;
-        s->pos_ref_q22 = q_sat32((int64_t)s->pos_ref_q22 +
-                                 q_rshift64_sym_fast(dref * cfg->pos_ref_alpha_q30, 30U));
+        s->pos_ref_q22 = ctl_pos_ref_lowpass(s->pos_ref_q22, po.u_q22,
+                                             cfg->pos_ref_alpha_q30);
         tlm->f_ref_q22 = s->pos_ref_q22;
         diff = 1U;
         diff_ref_q22 = s->pos_ref_q22;
@@ -297,5 +298,4 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     tlm->p_q22[1] = p.p_r;
     tlm->mode = mode;
     tlm->fault = s->fault;
-    s->tick++;
 }

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 #include <setjmp.h>
 #include <cmocka.h>
 
@@ -141,6 +142,50 @@ static void test_angle(void **state)
     }
 }
 
+/* ctl_cal_angle forms (count - zero) * deg/count as count * deg -
+ * zero * deg; bit for bit the widened form it replaces,
+ * q_sat32(q_rshift64_sym_fast((count - zero) * deg, 8)), over every
+ * combination of the int32 corners of count, the ends of cal.enc_zero's
+ * range ([-1e6, 1e6]) and of deg/count's (360/1e6 to 360/256 degrees, Q30),
+ * then 2 000 000 random triples in those ranges. */
+static int32_t s_angle_widened(const ctl_cal_coef_t *c, int32_t count)
+{
+    const int64_t d = (int64_t)count - (int64_t)c->enc_zero;
+    return q_sat32(q_rshift64_sym_fast(d * (int64_t)c->deg_per_count_q30, 8U));
+}
+
+static void test_angle_equals_widened_form(void **state)
+{
+    (void)state;
+    ctl_cal_coef_t c;
+    memset(&c, 0, sizeof c);
+    const int32_t deg_lo = tq(360.0 / 1.0e6, 30);
+    const int32_t deg_hi = tq(360.0 / 256.0, 30);
+    const int32_t counts[] = {INT32_MIN, INT32_MIN + 1, -1000001, -1000000, -1, 0, 1,
+                              999999, 1000000, INT32_MAX - 1, INT32_MAX};
+    const int32_t zeros[] = {-1000000, -1, 0, 1, 1000000};
+    const int32_t degs[] = {deg_lo, deg_lo + 1, tq(360.0 / 8192.0, 30), deg_hi - 1, deg_hi};
+    for (size_t z = 0; z < sizeof zeros / sizeof zeros[0]; ++z) {
+        for (size_t g = 0; g < sizeof degs / sizeof degs[0]; ++g) {
+            c.enc_zero = zeros[z];
+            c.deg_per_count_q30 = degs[g];
+            for (size_t i = 0; i < sizeof counts / sizeof counts[0]; ++i) {
+                assert_int_equal(ctl_cal_angle(&c, counts[i]), s_angle_widened(&c, counts[i]));
+            }
+        }
+    }
+    uint64_t seed = 0xD1B54A32D192ED03ULL;
+    for (unsigned k = 0U; k < 2000000U; ++k) {
+        c.enc_zero = (int32_t)(tu_rand(&seed) % 2000001U) - 1000000;
+        c.deg_per_count_q30 = deg_lo + (int32_t)(tu_rand(&seed) % (uint64_t)(deg_hi - deg_lo + 1));
+        /* counts near the zero (in range) and over the whole int32 range */
+        const int32_t count = ((k & 1U) != 0U)
+                                  ? (int32_t)(uint32_t)tu_rand(&seed)
+                                  : c.enc_zero + (int32_t)(tu_rand(&seed) % 2000001U) - 1000000;
+        assert_int_equal(ctl_cal_angle(&c, count), s_angle_widened(&c, count));
+    }
+}
+
 /* Power -> code: code = sqrt(P / Rnom) / FS * 4095, rounded. Tolerance
  * against that exact value, DAC_TOL: 0.5 code (the 12-bit rounding) +
  * the Q4 square root's floor (< 1/16 code) + the Q8 rounding of code^2
@@ -191,6 +236,66 @@ static void test_dac_code(void **state)
         assert_true(c >= prev);
         prev = c;
     }
+}
+
+/* The DAC code's unsigned product and rounding against the signed form it
+ * replaced, bit for bit: code2 = q_rshift64_fast(P * C, 30) (ties away
+ * from zero for this positive product). At the corners of cal.dac_fs_a
+ * ([0.1, 2] A) and drive.rnom ([10, 1000] ohm), and the defaults: every
+ * power from 1 LSB to 4096 LSB, the 4096 below full scale, then 200 000
+ * random powers in (0, P_fs), plus the branches' own ends; all nine
+ * sets compile. */
+static uint16_t s_dac_code_signed(const ctl_cal_coef_t *c, int32_t p_q22)
+{
+    if (p_q22 <= 0) {
+        return 0U;
+    }
+    if (p_q22 >= c->p_fs_q22) {
+        return 4095U;
+    }
+    const uint32_t code2_q8 =
+        (uint32_t)q_rshift64_fast((int64_t)p_q22 * c->code2_per_w_q16, 30U);
+    const uint32_t code_q4 = q_isqrt32(code2_q8);
+    return (uint16_t)q_min((int32_t)((code_q4 + 8U) >> 4), 4095);
+}
+
+static void test_dac_code_equals_signed_form(void **state)
+{
+    (void)state;
+    const float fss[] = {0.1f, 0.8f, 2.0f};
+    const float rnoms[] = {10.0f, 90.0f, 1000.0f};
+    uint64_t seed = 0x2545F4914F6CDD1DULL;
+    unsigned sets = 0U;
+    for (size_t a = 0; a < sizeof fss / sizeof fss[0]; ++a) {
+        for (size_t b = 0; b < sizeof rnoms / sizeof rnoms[0]; ++b) {
+            ctl_params_t p;
+            ctl_cfg_t cfg;
+            int bad = -1;
+            ctl_params_defaults(&p);
+            assert_int_equal(ctl_params_set(&p, "cal.dac_fs_a", fss[a]), PRM_OK);
+            assert_int_equal(ctl_params_set(&p, "drive.rnom", rnoms[b]), PRM_OK);
+            if (ctl_config_compile(&p, &cfg, &bad) != PRM_OK) {
+                continue; /* a set the other parameters refuse (not a DAC case) */
+            }
+            ++sets;
+            const ctl_cal_coef_t *c = &cfg.cal;
+            const int32_t ends[] = {INT32_MIN, -1, 0, c->p_fs_q22, INT32_MAX};
+            for (size_t i = 0; i < sizeof ends / sizeof ends[0]; ++i) {
+                assert_int_equal(ctl_cal_dac_code(c, ends[i]), s_dac_code_signed(c, ends[i]));
+            }
+            for (int32_t q = 1; q <= 4096; ++q) {
+                assert_int_equal(ctl_cal_dac_code(c, q), s_dac_code_signed(c, q));
+                const int32_t top = c->p_fs_q22 - q;
+                assert_int_equal(ctl_cal_dac_code(c, top), s_dac_code_signed(c, top));
+            }
+            for (unsigned k = 0U; k < 200000U; ++k) {
+                const int32_t q = 1 + (int32_t)(tu_rand(&seed) % (uint64_t)(c->p_fs_q22 - 1));
+                assert_int_equal(ctl_cal_dac_code(c, q), s_dac_code_signed(c, q));
+            }
+        }
+    }
+    print_message("ctl_cal_dac_code: %u parameter sets equal to the signed form\n", sets);
+    assert_int_equal(sets, 9U);
 }
 
 /* Code -> current: a_per_code Q32 rounding 0.5 * 2^-32 A * 4095 = 4.8e-7
@@ -247,7 +352,9 @@ int main(void)
         cmocka_unit_test(test_force_negative_gain_and_offset),
         cmocka_unit_test(test_voltage),
         cmocka_unit_test(test_angle),
+        cmocka_unit_test(test_angle_equals_widened_form),
         cmocka_unit_test(test_dac_code),
+        cmocka_unit_test(test_dac_code_equals_signed_form),
         cmocka_unit_test(test_dac_round_trip),
         cmocka_unit_test(test_dac_small_full_scale),
     };
