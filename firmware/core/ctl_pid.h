@@ -100,13 +100,24 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
         s->e_prev_q22 = ed_q22;
         s->primed = 1U;
     }
-    /* D[n] = ad D[n-1] + kd de, held in int32 (the output's own range):
-     * |D| <= 2^31 and ad <= 2^30 (Q30 of a value <= 1), |de| <= 2^31 (saturated) and
-     * kd < 2^30 (ctl_pid_design): both products at most 2^61. */
+    /* D[n] = ad D[n-1] + kd de, each product rounded half up on its own,
+     * held in int32 (the output's own range). The decay term
+     * dec = floor((D ad + 2^29) / 2^30) fits int32: 0 <= ad <= 2^30
+     * (Q30 of Tf / (Tf + Ts) <= 1), so dec lies between D and 0 (for
+     * D >= 0, D ad / 2^30 + 1/2 <= D + 1/2, whose floor is D; for D < 0,
+     * >= D + 1/2, floor >= D). So its low word is all of it: the low 32
+     * bits of a logical shift by 30 <= 32 are those of the arithmetic one,
+     * and no bias is needed. The second rounding takes dec in as a
+     * multiple of 2^16, floor((dec 2^16 + kd de + 2^15) / 2^16) =
+     * dec + floor((kd de + 2^15) / 2^16): the same two roundings, one
+     * 64-bit add fewer. |D ad| <= 2^61, |de| <= 2^31 (saturated) and
+     * kd < 2^30 (ctl_pid_design): |dec 2^16 + kd de| < 2^47 + 2^61. */
     const int32_t de = q_sub(ed_q22, s->e_prev_q22);
     s->e_prev_q22 = ed_q22;
-    const int32_t d = q_sat32(q_rshift64_fast((int64_t)s->d_q22 * c->ad_q30, CTL_PID_AD_Q) +
-                              q_rshift64_fast((int64_t)de * c->kd_q16, CTL_PID_KD_Q));
+    const uint64_t dec_biased = (uint64_t)((int64_t)s->d_q22 * c->ad_q30) + ((uint64_t)1 << (CTL_PID_AD_Q - 1U));
+    const int32_t dec = (int32_t)(uint32_t)(dec_biased >> CTL_PID_AD_Q);
+    const int32_t d = q_sat32(q_rshift64_fast((int64_t)dec * 65536 + (int64_t)de * c->kd_q16,
+                                              CTL_PID_KD_Q));
     s->d_q22 = d;
 
     /* Conditional integration (ctl_pid.h): with room = (limit - pd) in
@@ -115,21 +126,22 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
      * exactly up to the limit, and never below what was held -- and one
      * towards lo at max(i + di, min(room, i)). The same min/max values as
      * testing whether the output would pass the limit, without the test.
-     * |i| <= 2^59 (clamped below), |di| < 2^62, |hi - pd| < 2^33 (so
-     * room < 2^61): no sum overflows. */
-    const int64_t di = (int64_t)c->ki_q28 * e_q22;
+     * ki >= 0 (ctl_pid_design), so di = ki e has e's sign or is 0, and
+     * with di = 0 both forms give i: the branch tests e (one word), not
+     * di. The limits' Q50 forms are computed once, for room and for the
+     * clamp below (room = limit50 - pd50, exact).
+     * |i| <= 2^59 (clamped below), |di| < 2^62, |pd| <= 2^32, so
+     * |pd50| <= 2^60 and |limit50 - pd50| < 2^61: no sum overflows. */
     const int64_t i_held = s->i_acc;
-    const int64_t i_try = i_held + di;
+    const int64_t i_try = i_held + (int64_t)c->ki_q28 * e_q22;
     const int64_t pd = (int64_t)p + d;
-    int64_t i_acc = i_try;
-    if (di > 0) {
-        const int64_t room = ((int64_t)hi_q22 - pd) * CTL_PID_KI_ONE;
-        i_acc = q_min64(i_try, q_max64(room, i_held));
-    } else if (di < 0) {
+    int64_t i_acc;
+    if (e_q22 < 0) {
         const int64_t room = ((int64_t)lo_q22 - pd) * CTL_PID_KI_ONE;
         i_acc = q_max64(i_try, q_min64(room, i_held));
     } else {
-        /* no increment: i_acc = i_held */
+        const int64_t room = ((int64_t)hi_q22 - pd) * CTL_PID_KI_ONE;
+        i_acc = q_min64(i_try, q_max64(room, i_held));
     }
     /* Moving limits: the integral alone never exceeds what can be output
      * (an int32 limit times 2^28 is below 2^59). */
@@ -137,20 +149,19 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
                       (int64_t)hi_q22 * CTL_PID_KI_ONE);
     s->i_acc = i_acc;
 
-    /* i_acc in [lo 2^28, hi 2^28] rounds into [lo, hi]: no saturation. */
-    const int32_t i = (int32_t)q_rshift64_fast(i_acc, CTL_PID_KI_Q);
+    /* i_acc in [lo 2^28, hi 2^28] rounds half up into [lo, hi]: int32,
+     * so (as dec above) the low word of the logical shift is the value. */
+    const int32_t i =
+        (int32_t)(uint32_t)(((uint64_t)i_acc + ((uint64_t)1 << (CTL_PID_KI_Q - 1U))) >> CTL_PID_KI_Q);
     const int64_t u = pd + i;
-    int32_t u_out;
-    uint8_t sat = 0U;
-    if (u >= hi_q22) {
-        u_out = hi_q22;
-        sat = (u > hi_q22) ? 1U : 0U;
-    } else if (u <= lo_q22) {
-        u_out = lo_q22;
-        sat = (u < lo_q22) ? 2U : 0U;
-    } else {
-        u_out = (int32_t)u;
-    }
+    /* clamp(u, lo, hi), and which limit cut it: u = hi (or lo) exactly is
+     * not saturated; u > hi and u < lo exclude each other (lo <= hi). */
+    const uint32_t above = (u > hi_q22) ? 1U : 0U;
+    const uint32_t below = (u < lo_q22) ? 1U : 0U;
+    int32_t u_out = (int32_t)(uint32_t)(uint64_t)u; /* replaced unless it fits */
+    u_out = (above != 0U) ? hi_q22 : u_out;
+    u_out = (below != 0U) ? lo_q22 : u_out;
+    const uint8_t sat = (uint8_t)(above | (below << 1U));
     out->p_q22 = p;
     out->i_q22 = i;
     out->d_q22 = d;

@@ -340,6 +340,314 @@ static void test_design_rejects_overflow(void **state)
     assert_int_equal(ctl_pid_design(&c, INFINITY, TI, TD, 0.0, RATE), CTL_PID_E_ARG);
 }
 
+/* The PID step as the core computed it before its tick path was arranged
+ * for the Cortex-M4 (commit 0eb5b8c's ctl_pid_step_2dof), written out in
+ * plain int64 arithmetic without q.h's helpers: the core must equal it bit
+ * for bit, outputs and state, for every input the step admits (lo <= hi,
+ * ctl_pid_state_valid, coefficients from ctl_pid_design). Every sum below
+ * is in range for those inputs (the bounds in ctl_pid.h). */
+static int32_t s_ref_sat32(int64_t x)
+{
+    return (x > INT32_MAX) ? INT32_MAX : ((x < INT32_MIN) ? INT32_MIN : (int32_t)x);
+}
+
+/* floor((x + 2^(sh-1)) / 2^sh), by exact division of x minus its residue. */
+static int64_t s_ref_round_half_up(int64_t x, unsigned sh)
+{
+    const int64_t one = (int64_t)1 << sh;
+    const int64_t xh = x + one / 2;
+    const int64_t r = ((xh % one) + one) % one;
+    return (xh - r) / one;
+}
+
+static void s_ref_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e, int32_t ed,
+                            int32_t lo, int32_t hi, ctl_pid_out_t *out)
+{
+    const int32_t p = s_ref_sat32(s_ref_round_half_up((int64_t)c->kp_q16 * e, 16U));
+    if (s->primed == 0U) {
+        s->e_prev_q22 = ed;
+        s->primed = 1U;
+    }
+    const int32_t de = s_ref_sat32((int64_t)ed - s->e_prev_q22);
+    s->e_prev_q22 = ed;
+    const int32_t d = s_ref_sat32(s_ref_round_half_up((int64_t)s->d_q22 * c->ad_q30, 30U) +
+                                  s_ref_round_half_up((int64_t)de * c->kd_q16, 16U));
+    s->d_q22 = d;
+    const int64_t one = (int64_t)1 << 28;
+    const int64_t di = (int64_t)c->ki_q28 * e;
+    const int64_t i_held = s->i_acc;
+    const int64_t i_try = i_held + di;
+    const int64_t pd = (int64_t)p + d;
+    int64_t i_acc = i_try;
+    if (di > 0) {
+        const int64_t room = ((int64_t)hi - pd) * one;
+        const int64_t m = (room > i_held) ? room : i_held;
+        i_acc = (i_try < m) ? i_try : m;
+    } else if (di < 0) {
+        const int64_t room = ((int64_t)lo - pd) * one;
+        const int64_t m = (room < i_held) ? room : i_held;
+        i_acc = (i_try > m) ? i_try : m;
+    }
+    if (i_acc < (int64_t)lo * one) {
+        i_acc = (int64_t)lo * one;
+    } else if (i_acc > (int64_t)hi * one) {
+        i_acc = (int64_t)hi * one;
+    }
+    s->i_acc = i_acc;
+    const int32_t i = (int32_t)s_ref_round_half_up(i_acc, 28U);
+    const int64_t u = pd + i;
+    int32_t u_out;
+    uint8_t sat = 0U;
+    if (u >= hi) {
+        u_out = hi;
+        sat = (u > hi) ? 1U : 0U;
+    } else if (u <= lo) {
+        u_out = lo;
+        sat = (u < lo) ? 2U : 0U;
+    } else {
+        u_out = (int32_t)u;
+    }
+    out->p_q22 = p;
+    out->i_q22 = i;
+    out->d_q22 = d;
+    out->u_q22 = u_out;
+    out->saturated = sat;
+}
+
+/* A random int32: an edge value one time in 16/7, else uniform over a
+ * random number of bits (so small and large magnitudes both occur). */
+static int32_t s_rand_i32_edge(uint64_t *seed)
+{
+    static const int32_t edge[] = {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX - 1, INT32_MAX};
+    const uint64_t k = tu_rand(seed) % 16U;
+    if (k < sizeof edge / sizeof edge[0]) {
+        return edge[k];
+    }
+    const int64_t v = (int64_t)(tu_rand(seed) >> 32) - 2147483648LL;
+    return (int32_t)(v / ((int64_t)1 << (tu_rand(seed) % 32U)));
+}
+
+/* A coefficient in [0, max]: 0, 1, max or max - 1 at times, else uniform
+ * over a random number of bits. */
+static int32_t s_rand_coef(uint64_t *seed, int32_t max)
+{
+    const uint64_t k = tu_rand(seed) % 12U;
+    switch (k) {
+    case 0U:
+        return 0;
+    case 1U:
+        return 1;
+    case 2U:
+        return max;
+    case 3U:
+        return max - 1;
+    default:
+        break;
+    }
+    const int64_t v = (int64_t)(tu_rand(seed) % ((uint64_t)max + 1U));
+    return (int32_t)(v / ((int64_t)1 << (tu_rand(seed) % 31U)));
+}
+
+/* Coefficients across the whole of what ctl_pid_design can produce:
+ * kp, ki in [0, 2^31 - 1], kd in [0, 2^30 - 1], ad in [0, 2^30]. */
+static ctl_pid_coef_t s_rand_coefs(uint64_t *seed)
+{
+    ctl_pid_coef_t c;
+    c.kp_q16 = s_rand_coef(seed, INT32_MAX);
+    c.ki_q28 = s_rand_coef(seed, INT32_MAX);
+    c.kd_q16 = s_rand_coef(seed, (int32_t)(1L << 30) - 1);
+    c.ad_q30 = s_rand_coef(seed, (int32_t)(1L << 30));
+    return c;
+}
+
+/* Limits lo <= hi: two random values ordered, at times equal, at times
+ * the thesis's signed ceilings. */
+static void s_rand_limits(uint64_t *seed, int32_t *lo, int32_t *hi)
+{
+    int32_t a = s_rand_i32_edge(seed);
+    int32_t b = s_rand_i32_edge(seed);
+    const uint64_t k = tu_rand(seed) % 8U;
+    if (k == 0U) {
+        b = a;
+    } else if (k == 1U) {
+        a = tq(-14.4, 22);
+        b = tq(2.92, 22);
+    } else if (k == 2U && a != INT32_MIN) {
+        b = (a < 0) ? -a : a; /* symmetric, as the position loop's */
+        a = -b;
+    }
+    *lo = (a < b) ? a : b;
+    *hi = (a < b) ? b : a;
+}
+
+static const int64_t s_i_max = INT64_C(576460752303423488); /* 2^59 */
+
+/* An integrator anywhere ctl_pid_state_valid admits: its edges, a
+ * multiple of 2^28 near one of the limits, or random. */
+static int64_t s_rand_i_acc(uint64_t *seed, int32_t lo, int32_t hi)
+{
+    const int64_t one = CTL_PID_KI_ONE;
+    const int64_t jitter = (int64_t)(tu_rand(seed) % 5U) - 2;
+    int64_t v;
+    switch (tu_rand(seed) % 8U) {
+    case 0U:
+        v = ((tu_rand(seed) & 1U) != 0U) ? s_i_max : -s_i_max;
+        return v - ((v > 0) ? 1 : -1) * (int64_t)(tu_rand(seed) % 2U);
+    case 1U:
+        v = (int64_t)lo * one + jitter * (one / 2) + jitter;
+        break;
+    case 2U:
+        v = (int64_t)hi * one + jitter * (one / 2) + jitter;
+        break;
+    case 3U:
+        v = 0;
+        break;
+    default:
+        v = (int64_t)(tu_rand(seed) % (2U * (uint64_t)s_i_max + 1U)) - s_i_max;
+        v /= (int64_t)1 << (tu_rand(seed) % 40U);
+        break;
+    }
+    return (v > s_i_max) ? s_i_max : ((v < -s_i_max) ? -s_i_max : v);
+}
+
+static void s_assert_same(const ctl_pid_state_t *a, const ctl_pid_out_t *oa,
+                          const ctl_pid_state_t *r, const ctl_pid_out_t *or_)
+{
+    ASSERT_I64_EQ(a->i_acc, r->i_acc);
+    assert_int_equal(a->d_q22, r->d_q22);
+    assert_int_equal(a->e_prev_q22, r->e_prev_q22);
+    assert_int_equal(a->primed, r->primed);
+    assert_int_equal(oa->p_q22, or_->p_q22);
+    assert_int_equal(oa->i_q22, or_->i_q22);
+    assert_int_equal(oa->d_q22, or_->d_q22);
+    assert_int_equal(oa->u_q22, or_->u_q22);
+    assert_int_equal(oa->saturated, or_->saturated);
+}
+
+/* One step of the core and of the reference from the same state; both
+ * states and outputs compared. Returns the reference's output. */
+static ctl_pid_out_t s_check_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, int32_t e,
+                                  int32_t ed, int32_t lo, int32_t hi)
+{
+    assert_true(ctl_pid_state_valid(s) != 0 && lo <= hi);
+    ctl_pid_state_t a = *s;
+    ctl_pid_state_t r = *s;
+    ctl_pid_out_t oa;
+    ctl_pid_out_t orf;
+    ctl_pid_step_2dof(&a, c, e, ed, lo, hi, &oa);
+    s_ref_step_2dof(&r, c, e, ed, lo, hi, &orf);
+    if (a.i_acc != r.i_acc || oa.u_q22 != orf.u_q22 || oa.saturated != orf.saturated ||
+        a.d_q22 != r.d_q22 || oa.i_q22 != orf.i_q22 || oa.p_q22 != orf.p_q22) {
+        print_error("kp %d ki %d kd %d ad %d e %d ed %d lo %d hi %d i_acc %" PRId64
+                    " d %d e_prev %d primed %u\n",
+                    c->kp_q16, c->ki_q28, c->kd_q16, c->ad_q30, e, ed, lo, hi, s->i_acc,
+                    s->d_q22, s->e_prev_q22, (unsigned)s->primed);
+    }
+    s_assert_same(&a, &oa, &r, &orf);
+    *s = r;
+    return orf;
+}
+
+/* The step equals the reference bit for bit: 2 M single steps from random
+ * valid states with random coefficients, inputs and limits; half of them
+ * with the integrator placed where the cases meet (the output pd + i at
+ * hi or lo and one LSB either side, i + di at room and 1/2^28 LSB either
+ * side, the held integral at room, e = 0 and di = 0), and 1 M steps of
+ * runs of 100 from such states with limits that jump each tick. Counts
+ * check that the boundaries were hit on both sides. */
+static void test_step_equals_reference_any_state(void **state)
+{
+    (void)state;
+    uint64_t seed = 2024U;
+    long n_sat[3] = {0, 0, 0};
+    long n_at_limit = 0;
+    long n_room_cut = 0;
+    for (long n = 0; n < 2000000L; ++n) {
+        const ctl_pid_coef_t c = s_rand_coefs(&seed);
+        int32_t lo;
+        int32_t hi;
+        s_rand_limits(&seed, &lo, &hi);
+        ctl_pid_state_t s;
+        s.d_q22 = s_rand_i32_edge(&seed);
+        s.e_prev_q22 = s_rand_i32_edge(&seed);
+        s.primed = (uint8_t)(tu_rand(&seed) % 2U);
+        int32_t e = s_rand_i32_edge(&seed);
+        if (tu_rand(&seed) % 8U == 0U) {
+            e = 0;
+        }
+        const int32_t ed = ((tu_rand(&seed) % 4U) == 0U) ? e : s_rand_i32_edge(&seed);
+        s.i_acc = s_rand_i_acc(&seed, lo, hi);
+        if ((n % 2) == 1) {
+            /* p and d do not depend on the integrator: the reference's,
+             * then an integrator at one of the boundaries. */
+            ctl_pid_state_t t = s;
+            ctl_pid_out_t o;
+            s_ref_step_2dof(&t, &c, e, ed, lo, hi, &o);
+            const int64_t pd = (int64_t)o.p_q22 + o.d_q22;
+            const int64_t one = CTL_PID_KI_ONE;
+            const int64_t di = (int64_t)c.ki_q28 * e;
+            const int64_t lim = (e < 0) ? lo : hi;
+            const int64_t room = (lim - pd) * one;
+            const int64_t j = (int64_t)(tu_rand(&seed) % 3U) - 1;
+            int64_t v;
+            switch (tu_rand(&seed) % 4U) {
+            case 0U: /* u = pd + i at the limit, +-1 */
+                v = (lim - pd + j) * one + (int64_t)(tu_rand(&seed) % 3U) * (one / 2 - 1) - (one / 2 - 1);
+                break;
+            case 1U: /* i + di at room, +-1 */
+                v = room - di + j;
+                break;
+            case 2U: /* the held integral at room, +-1 */
+                v = room + j;
+                break;
+            default: /* u at the other limit */
+                v = (((e < 0) ? hi : lo) - pd + j) * one;
+                break;
+            }
+            if (v > s_i_max || v < -s_i_max) {
+                continue;
+            }
+            s.i_acc = v;
+        }
+        const int64_t i_held = s.i_acc;
+        const int64_t i_try = i_held + (int64_t)c.ki_q28 * e;
+        const ctl_pid_out_t o = s_check_step(&s, &c, e, ed, lo, hi);
+        n_sat[o.saturated] += 1;
+        n_at_limit += (o.saturated == 0U && (o.u_q22 == hi || o.u_q22 == lo) && lo != hi) ? 1 : 0;
+        /* the increment cut short by room, strictly inside it */
+        n_room_cut += ((s.i_acc > i_held && s.i_acc < i_try) ||
+                       (s.i_acc < i_held && s.i_acc > i_try)) ? 1 : 0;
+    }
+    for (long run = 0; run < 10000L; ++run) {
+        const ctl_pid_coef_t c = s_rand_coefs(&seed);
+        int32_t lo;
+        int32_t hi;
+        s_rand_limits(&seed, &lo, &hi);
+        ctl_pid_state_t s;
+        s.d_q22 = s_rand_i32_edge(&seed);
+        s.e_prev_q22 = s_rand_i32_edge(&seed);
+        s.primed = (uint8_t)(tu_rand(&seed) % 2U);
+        s.i_acc = s_rand_i_acc(&seed, lo, hi);
+        const int32_t e_base = s_rand_i32_edge(&seed);
+        for (int k = 0; k < 100; ++k) {
+            /* limits that jump (a new pair one tick in four) and errors
+             * near a base value that change sign */
+            if (tu_rand(&seed) % 4U == 0U) {
+                s_rand_limits(&seed, &lo, &hi);
+            }
+            int32_t e = e_base / ((int32_t)1 << (tu_rand(&seed) % 4U));
+            if (tu_rand(&seed) % 3U == 0U) {
+                e = q_neg(e);
+            }
+            e = q_add(e, (int32_t)(tu_rand(&seed) % 2001U) - 1000);
+            (void)s_check_step(&s, &c, e, ((k % 3) == 0) ? e : s_rand_i32_edge(&seed), lo, hi);
+        }
+    }
+    /* both sides of every boundary were reached */
+    assert_true(n_sat[0] > 100000 && n_sat[1] > 100000 && n_sat[2] > 100000);
+    assert_true(n_at_limit > 10000 && n_room_cut > 10000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -352,6 +660,7 @@ int main(void)
         cmocka_unit_test(test_moving_limits),
         cmocka_unit_test(test_preload_bumpless),
         cmocka_unit_test(test_design_rejects_overflow),
+        cmocka_unit_test(test_step_equals_reference_any_state),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
