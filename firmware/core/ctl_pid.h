@@ -93,9 +93,6 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
      * and the shift, no sign test), 0.5 LSB at most as before; every
      * operand's bound below keeps it inside that function's precondition
      * (docs/firmware.md, ISR cost round 4). */
-    /* P: |kp e| < 2^31 * 2^31 = 2^62. */
-    const int32_t p = q_sat32(q_rshift64_fast((int64_t)c->kp_q16 * e_q22, CTL_PID_KP_Q));
-
     if (s->primed == 0U) {
         s->e_prev_q22 = ed_q22;
         s->primed = 1U;
@@ -114,11 +111,14 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
      * kd < 2^30 (ctl_pid_design): |dec 2^16 + kd de| < 2^47 + 2^61. */
     const int32_t de = q_sub(ed_q22, s->e_prev_q22);
     s->e_prev_q22 = ed_q22;
-    const uint64_t dec_biased = (uint64_t)((int64_t)s->d_q22 * c->ad_q30) + ((uint64_t)1 << (CTL_PID_AD_Q - 1U));
+    const uint64_t dec_biased =
+        (uint64_t)((int64_t)s->d_q22 * c->ad_q30) + ((uint64_t)1 << (CTL_PID_AD_Q - 1U));
     const int32_t dec = (int32_t)(uint32_t)(dec_biased >> CTL_PID_AD_Q);
     const int32_t d = q_sat32(q_rshift64_fast((int64_t)dec * 65536 + (int64_t)de * c->kd_q16,
                                               CTL_PID_KD_Q));
     s->d_q22 = d;
+    /* P: |kp e| < 2^31 * 2^31 = 2^62. */
+    const int32_t p = q_sat32(q_rshift64_fast((int64_t)c->kp_q16 * e_q22, CTL_PID_KP_Q));
 
     /* Conditional integration (ctl_pid.h): with room = (limit - pd) in
      * the integrator's Q50, an increment towards hi ends at
@@ -128,20 +128,24 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
      * testing whether the output would pass the limit, without the test.
      * ki >= 0 (ctl_pid_design), so di = ki e has e's sign or is 0, and
      * with di = 0 both forms give i: the branch tests e (one word), not
-     * di. The limits' Q50 forms are computed once, for room and for the
-     * clamp below (room = limit50 - pd50, exact).
-     * |i| <= 2^59 (clamped below), |di| < 2^62, |pd| <= 2^32, so
-     * |pd50| <= 2^60 and |limit50 - pd50| < 2^61: no sum overflows. */
+     * di. The held value's bound (stop) is taken before the increment,
+     * so the sum i + di can reuse i's registers (GCC then keeps fewer
+     * 64-bit values live; P is computed after D for the same reason:
+     * docs/firmware.md, ISR cost).
+     * |i| <= 2^59 (clamped below), |di| < 2^62, |pd| <= 2^32 (so
+     * |limit - pd| < 2^33, room < 2^61): no sum overflows. */
     const int64_t i_held = s->i_acc;
-    const int64_t i_try = i_held + (int64_t)c->ki_q28 * e_q22;
+    const int64_t di = (int64_t)c->ki_q28 * e_q22;
     const int64_t pd = (int64_t)p + d;
     int64_t i_acc;
     if (e_q22 < 0) {
         const int64_t room = ((int64_t)lo_q22 - pd) * CTL_PID_KI_ONE;
-        i_acc = q_max64(i_try, q_min64(room, i_held));
+        const int64_t stop = q_min64(room, i_held);
+        i_acc = q_max64(i_held + di, stop);
     } else {
         const int64_t room = ((int64_t)hi_q22 - pd) * CTL_PID_KI_ONE;
-        i_acc = q_min64(i_try, q_max64(room, i_held));
+        const int64_t stop = q_max64(room, i_held);
+        i_acc = q_min64(i_held + di, stop);
     }
     /* Moving limits: the integral alone never exceeds what can be output
      * (an int32 limit times 2^28 is below 2^59). */
