@@ -129,23 +129,24 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
      * ki >= 0 (ctl_pid_design), so di = ki e has e's sign or is 0, and
      * with di = 0 both forms give i: the branch tests e (one word), not
      * di. The held value's bound (stop) is taken before the increment,
-     * so the sum i + di can reuse i's registers (GCC then keeps fewer
-     * 64-bit values live; P is computed after D for the same reason:
-     * docs/firmware.md, ISR cost).
+     * and ki e is formed inside the branch, so the sum i + di can reuse
+     * i's registers (GCC then keeps fewer 64-bit values live through
+     * ctl_step; P is computed after D and the output's tests are an
+     * if/else for the same reason: each measured, docs/firmware.md, ISR
+     * cost).
      * |i| <= 2^59 (clamped below), |di| < 2^62, |pd| <= 2^32 (so
      * |limit - pd| < 2^33, room < 2^61): no sum overflows. */
     const int64_t i_held = s->i_acc;
-    const int64_t di = (int64_t)c->ki_q28 * e_q22;
     const int64_t pd = (int64_t)p + d;
     int64_t i_acc;
     if (e_q22 < 0) {
         const int64_t room = ((int64_t)lo_q22 - pd) * CTL_PID_KI_ONE;
         const int64_t stop = q_min64(room, i_held);
-        i_acc = q_max64(i_held + di, stop);
+        i_acc = q_max64(i_held + (int64_t)c->ki_q28 * e_q22, stop);
     } else {
         const int64_t room = ((int64_t)hi_q22 - pd) * CTL_PID_KI_ONE;
         const int64_t stop = q_max64(room, i_held);
-        i_acc = q_min64(i_held + di, stop);
+        i_acc = q_min64(i_held + (int64_t)c->ki_q28 * e_q22, stop);
     }
     /* Moving limits: the integral alone never exceeds what can be output
      * (an int32 limit times 2^28 is below 2^59). */
@@ -160,12 +161,17 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
     const int64_t u = pd + i;
     /* clamp(u, lo, hi), and which limit cut it: u = hi (or lo) exactly is
      * not saturated; u > hi and u < lo exclude each other (lo <= hi). */
-    const uint32_t above = (u > hi_q22) ? 1U : 0U;
-    const uint32_t below = (u < lo_q22) ? 1U : 0U;
     int32_t u_out = (int32_t)(uint32_t)(uint64_t)u; /* replaced unless it fits */
-    u_out = (above != 0U) ? hi_q22 : u_out;
-    u_out = (below != 0U) ? lo_q22 : u_out;
-    const uint8_t sat = (uint8_t)(above | (below << 1U));
+    uint8_t sat = 0U;
+    if (u > hi_q22) {
+        u_out = hi_q22;
+        sat = 1U;
+    } else if (u < lo_q22) {
+        u_out = lo_q22;
+        sat = 2U;
+    } else {
+        /* inside or at a limit: u itself */
+    }
     out->p_q22 = p;
     out->i_q22 = i;
     out->d_q22 = d;
