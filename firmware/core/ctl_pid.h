@@ -111,10 +111,10 @@ static inline void ctl_pid_step_2dof(ctl_pid_state_t *s, const ctl_pid_coef_t *c
      * kd < 2^30 (ctl_pid_design): |dec 2^16 + kd de| < 2^47 + 2^61. */
     const int32_t de = q_sub(ed_q22, s->e_prev_q22);
     s->e_prev_q22 = ed_q22;
-    const uint64_t dec_biased =
-        (uint64_t)((int64_t)s->d_q22 * c->ad_q30) + ((uint64_t)1 << (CTL_PID_AD_Q - 1U));
+    const int64_t dec_prod = (int64_t)s->d_q22 * c->ad_q30;
+    const uint64_t dec_biased = (uint64_t)dec_prod + ((uint64_t)1 << (CTL_PID_AD_Q - 1U));
     const int32_t dec = (int32_t)(uint32_t)(dec_biased >> CTL_PID_AD_Q);
-    const int32_t d = q_sat32(q_rshift64_fast((int64_t)dec * 65536 + (int64_t)de * c->kd_q16,
+    const int32_t d = q_sat32(q_rshift64_fast(((int64_t)dec * 65536) + ((int64_t)de * c->kd_q16),
                                               CTL_PID_KD_Q));
     s->d_q22 = d;
     /* P: |kp e| < 2^31 * 2^31 = 2^62. */
