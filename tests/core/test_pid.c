@@ -555,6 +555,18 @@ static ctl_pid_out_t s_check_step(ctl_pid_state_t *s, const ctl_pid_coef_t *c, i
  * side, the held integral at room, e = 0 and di = 0), and 1 M steps of
  * runs of 100 from such states with limits that jump each tick. Counts
  * check that the boundaries were hit on both sides. */
+/* Random coefficients, limits and the state's D, previous error and
+ * priming (the integrator is set by the caller). */
+static void s_rand_case(uint64_t *seed, ctl_pid_coef_t *c, int32_t *lo, int32_t *hi,
+                        ctl_pid_state_t *s)
+{
+    *c = s_rand_coefs(seed);
+    s_rand_limits(seed, lo, hi);
+    s->d_q22 = s_rand_i32_edge(seed);
+    s->e_prev_q22 = s_rand_i32_edge(seed);
+    s->primed = (uint8_t)(tu_rand(seed) % 2U);
+}
+
 static void test_step_equals_reference_any_state(void **state)
 {
     (void)state;
@@ -563,14 +575,11 @@ static void test_step_equals_reference_any_state(void **state)
     long n_at_limit = 0;
     long n_room_cut = 0;
     for (long n = 0; n < 2000000L; ++n) {
-        const ctl_pid_coef_t c = s_rand_coefs(&seed);
+        ctl_pid_coef_t c;
         int32_t lo;
         int32_t hi;
-        s_rand_limits(&seed, &lo, &hi);
         ctl_pid_state_t s;
-        s.d_q22 = s_rand_i32_edge(&seed);
-        s.e_prev_q22 = s_rand_i32_edge(&seed);
-        s.primed = (uint8_t)(tu_rand(&seed) % 2U);
+        s_rand_case(&seed, &c, &lo, &hi, &s);
         int32_t e = s_rand_i32_edge(&seed);
         if (tu_rand(&seed) % 8U == 0U) {
             e = 0;
@@ -619,14 +628,11 @@ static void test_step_equals_reference_any_state(void **state)
                        (s.i_acc < i_held && s.i_acc > i_try)) ? 1 : 0;
     }
     for (long run = 0; run < 10000L; ++run) {
-        const ctl_pid_coef_t c = s_rand_coefs(&seed);
+        ctl_pid_coef_t c;
         int32_t lo;
         int32_t hi;
-        s_rand_limits(&seed, &lo, &hi);
         ctl_pid_state_t s;
-        s.d_q22 = s_rand_i32_edge(&seed);
-        s.e_prev_q22 = s_rand_i32_edge(&seed);
-        s.primed = (uint8_t)(tu_rand(&seed) % 2U);
+        s_rand_case(&seed, &c, &lo, &hi, &s);
         s.i_acc = s_rand_i_acc(&seed, lo, hi);
         const int32_t e_base = s_rand_i32_edge(&seed);
         for (int k = 0; k < 100; ++k) {
