@@ -29,7 +29,7 @@ ctl_sweep_err_t ctl_sweep_point(ctl_sweep_t *s, uint8_t idx, uint32_t freq_mhz, 
     } else if (rate_hz == 0U) {
         e = CTL_SWEEP_E_RATE;
     } else if ((f_mhz == 0U) || ((f_mhz * (uint64_t)CTL_SWEEP_MIN_PERIOD_TICKS) > rate_mhz) ||
-               (period > 0x80000000U)) {  /* the last: ctl_wave's segment limit */
+               (period > 0x80000000U)) {  /* the last: keeps inc_q32 >= 2 */
         e = CTL_SWEEP_E_FREQ;
     } else if ((record_cycles == 0U) || ((cycles * period) > 0xFFFFFFFFU)) {
         e = CTL_SWEEP_E_CYCLES;
@@ -42,7 +42,6 @@ ctl_sweep_err_t ctl_sweep_point(ctl_sweep_t *s, uint8_t idx, uint32_t freq_mhz, 
         ctl_sweep_point_t *p = &s->edit.pt[idx];
         p->period_ticks = (uint32_t)period;
         p->settle_cycles = settle_cycles;
-        p->record_cycles = record_cycles;
         p->amp_q22 = amp_q22;
         /* The generator's SINE constants (ctl_wave_segment) for a segment
          * of period ticks, 4 <= period <= 2^31: inc = floor(2^32 / period)

@@ -23,7 +23,7 @@
  * constants (phase step, last phase, length in cycles) are worked out where
  * the point is received (ctl_sweep_point, main loop), so the tick's point
  * change is a few loads and stores (no division, no copy: it used to
- * program a ctl_wave_t, 2^32 / period in 64 bits and a 328-byte program
+ * program a ctl_wave_t, 2^32 / period in 64 bits and a 324-byte program
  * copy inside the tick). The main loop builds a schedule in the slot the
  * tick is not playing and publishes it with one atomic store (the
  * hand-over of ctl_wave.h / ctl_cfgbuf.h); the tick starts it at point 0,
@@ -47,13 +47,12 @@
 typedef struct {
     uint32_t period_ticks;   /* ticks per cycle, 4 .. 2^31 (CTL_SWEEP_MIN_PERIOD_TICKS) */
     uint32_t settle_cycles;  /* cycles played before the recorded part */
-    uint32_t record_cycles;  /* recorded cycles, >= 1 */
     int32_t amp_q22;         /* b, >= 0, in the mode's unit (W open loop) */
     /* Worked out by ctl_sweep_point for the tick (ctl_wave_segment's
      * constants for a SINE segment of period_ticks ticks): */
     uint32_t inc_q32;        /* floor(2^32 / period_ticks): phase step per tick, >= 2 */
     uint32_t ph_last_q32;    /* (period_ticks - 1) inc_q32: a cycle's last tick */
-    uint32_t end_cycles;     /* settle + record: the point's length in cycles */
+    uint32_t end_cycles;     /* settle + record (>= 1 recorded): the point's length in cycles */
 } ctl_sweep_point_t;
 
 typedef struct {

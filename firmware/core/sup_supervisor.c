@@ -91,6 +91,8 @@ void sup_cfg_derive(sup_cfg_t *c)
     c->wire_checks = s_checks(c->wire_ticks);
     c->hot_checks = s_checks(c->hot_ticks);
     c->resp_checks = s_checks(c->resp_ticks);
+    c->fover_m1 = (uint32_t)c->fover_q22 - 1U;
+    c->fover_win = (2U * (uint32_t)c->fover_q22) - 1U;
 }
 
 void sup_count_event(sup_t *s, unsigned ev)
@@ -486,8 +488,8 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
      * (s_enc_bad). */
     const uint32_t lc = (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
     const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
-    const uint32_t fm1 = (uint32_t)c->fover_q22 - 1U;
-    const uint32_t fwin = (2U * (uint32_t)c->fover_q22) - 1U;
+    const uint32_t fm1 = c->fover_m1;
+    const uint32_t fwin = c->fover_win;
     uint32_t cause = 0U;
     if ((((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
                     (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO |

@@ -14,7 +14,7 @@
  * The checks that need a condition held over many ticks and read a level
  * (wire open/short, over-temperature, no response, keepalive, supply) run
  * in rotation, one group per tick, each group every SUP_ROT_TICKS ticks,
- * with their bounds widened by at most the rotation period
+ * with their bounds widened by at most 2 SUP_ROT_TICKS - 2 ticks
  * (sup_supervisor.c, docs/safety.md). The others run every tick: the
  * 1-tick checks (overforce, load-cell rails, encoder, inputs, bus-off,
  * overrun), ADC stale (stale samples blind the overforce check) and ADC
@@ -132,6 +132,11 @@ typedef struct {
     uint32_t wire_checks;
     uint32_t hot_checks;
     uint32_t resp_checks;
+    /* Derived from fover_q22 (> 0, sup.fover >= 0.5 N): the 1-tick chain's
+     * window test |F| >= fover as (uint32)(F + fover_m1) >= fover_win,
+     * fover_m1 = fover - 1, fover_win = 2 fover - 1. */
+    uint32_t fover_m1;
+    uint32_t fover_win;
 } sup_cfg_t;
 
 /* What the tick hands the supervisor: where the tick keeps the data, not

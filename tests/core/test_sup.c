@@ -437,6 +437,10 @@ static void test_keepalive_only_when_armed(void **state)
 static void test_rotation_counts(void **state)
 {
     (void)state;
+    /* w over every debounce up to 4 s at 5 kHz: all of sup.wire_ticks'
+     * range (at most 1000, ctl_params.h) and the defaults of sup.hot_s and
+     * sup.resp_s (0.5 s and 2 s: 2 500 and 10 000 ticks). Their ranges go
+     * on to 60 s x 20 kHz; s_checks is the same closed form there. */
     for (unsigned w = 1U; w <= 20000U; ++w) {
         sup_cfg_t c;
         memset(&c, 0, sizeof c);

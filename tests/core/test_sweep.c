@@ -476,7 +476,10 @@ static void test_bit_identical_to_old_tick(void **state)
             dones += (rb != CTL_SWEEP_DONE && m.state == CTL_SWEEP_DONE) ? 1 : 0;
         }
     }
-    /* The runs must have reached the rare ticks, or the check says little. */
+    /* The runs must have reached the rare ticks, or the check says little:
+     * floors at about a tenth of what this seed reaches (17 383 point
+     * changes and 1 707 finished schedules over the 20 000 events), so a
+     * generator of events that stopped producing them fails. */
     assert_true(changes > 1000);
     assert_true(dones > 100);
     print_message("%ld ticks, %ld playing, %ld point changes, %ld schedules done: "
