@@ -17,6 +17,16 @@ branch taken, +2 cycles per load/store for peripheral bus wait states: in
 the handler, whose register accesses are inline, every one not on the
 stack), and
 exception entry and return add 12 cycles each (TRM 3.3.1 and 5.5.1).
+
+Two penalties of the TRM's load/store timing rules (DDI 0439B 3.3.2, the
+same text as the Cortex-M3 TRM DDI 0337I 3.3.2) are charged on top of the
+table: a load or store whose address register was written by the
+instruction just before it, a data-processing one, stalls one cycle (no
+forwarding path), and a PC-relative load may take one more (contention
+with the fetch unit). The same section's pipelining of neighbouring
+loads and stores ("normally", on zero-wait memory) is not credited in the
+budget figure; a second figure that credits it is printed for
+information (what the board's DWT counter is likelier to show).
 """
 import argparse
 import concurrent.futures
@@ -126,6 +136,75 @@ def weight(mnem, ops, taken):
     return 2  # anything else: conservative
 
 
+NO_DEST = {"cmp", "cmn", "tst", "teq", "nop", "cpsid", "cpsie", "msr", "dsb", "dmb", "isb"}
+MEM_MULTI = ("ldm", "ldmia", "ldmdb", "stm", "stmia", "stmdb", "push", "pop")
+
+
+def regs(text):
+    """Register names in an operand text, as r0..r15/sp/lr/pc."""
+    text = re.sub(r"\bsl\b", "r10", re.sub(r"\bfp\b", "r11", re.sub(r"\bip\b", "r12", text)))
+    return set(re.findall(r"\b(r\d+|sp|lr|pc)\b", text))
+
+
+def is_mem(m):
+    return m.startswith(("ldr", "str")) or m in MEM_MULTI
+
+
+def addr_regs(m, ops):
+    """Registers that form a load/store's address (TRM: base and offset)."""
+    if m in ("push", "pop"):
+        return {"sp"}
+    if m in MEM_MULTI:
+        return regs(ops.split(",")[0])
+    return regs(ops[ops.find("["):ops.find("]") + 1]) if "[" in ops else set()
+
+
+def dp_dests(m, ops):
+    """Registers a data-processing instruction writes (empty for loads,
+    stores, branches, compares and IT)."""
+    if is_mem(m) or m in BRANCH or m in NO_DEST or m.startswith("it"):
+        return set()
+    parts = ops.split(",")
+    if m in ("smull", "umull", "smlal", "umlal", "umaal") and len(parts) > 1:
+        return regs(parts[0]) | regs(parts[1])
+    return regs(parts[0])
+
+
+def penalty(prev, cur):
+    """Cycles the TRM's load/store rules (3.3.2) add to cur after prev
+    (each (mnemonic, operands), prev None after a taken branch or at an
+    entry): the address-dependency stall and the PC-relative load's
+    possible fetch contention. Upper-bound additions, both."""
+    m, _ = split_mnem(cur[0])
+    if not is_mem(m):
+        return 0
+    extra = 1 if m.startswith("ldr") and "[pc" in cur[1] else 0
+    if prev is not None:
+        pm, _ = split_mnem(prev[0])
+        if dp_dests(pm, prev[1]) & addr_regs(m, cur[1]):
+            extra += 1
+    return extra
+
+
+def pipelined_credit(prev, cur):
+    """Cycles the TRM's pipelining rules (3.3.2, "normally") take off cur:
+    a STR with an immediate offset is one cycle; a single load or store
+    right after a single LDR whose destination is not in its address is one
+    cycle less. LDRD/STRD and the multiples pipeline with nothing."""
+    m, _ = split_mnem(cur[0])
+    single = m.startswith(("ldr", "str")) and m not in ("ldrd", "strd", "ldrex", "strex")
+    if not single:
+        return 0
+    if m.startswith("str") and not re.search(r"\[\w+, (r\d+|ip|sl|fp|lr)\b", cur[1]):
+        return 1  # STR Rx,[Ry,#imm]: 2 in the table, always 1 cycle
+    if prev is not None:
+        pm, _ = split_mnem(prev[0])
+        if pm.startswith("ldr") and pm not in ("ldrd", "ldrex") and "pc" not in prev[1].split(",")[0]:
+            if not (regs(prev[1].split(",")[0]) & addr_regs(m, cur[1])):
+                return 1
+    return 0
+
+
 def is_branch(mnem, ops):
     m, _ = split_mnem(mnem)
     return m in BRANCH or (m == "pop" and "pc" in ops) or (m.startswith("ldr") and ops.startswith("pc"))
@@ -181,15 +260,21 @@ def glue_cost(objdump, fw_elf):
         callee = re.search(r"<([^>+]+)>", ops)
         if split_mnem(mnem)[0] in ("bl", "blx") and callee and callee.group(1) != "isr_app_tick":
             parts.append(callee.group(1))
-    n = cyc = 0
+    n = cyc = credit = 0
     for f in parts:
         hal = f != "ADC1_2_IRQHandler"
+        prev = None
         for a in funcs.get(f, []):
             mnem, ops, _ = insn[a]
             n += 1
-            cyc += weight(mnem, ops, True)
+            cyc += weight(mnem, ops, True) + penalty(prev, (mnem, ops))
+            cr = pipelined_credit(prev, (mnem, ops))
+            # in address order; every branch is charged taken, so nothing
+            # runs on after one
+            prev = None if is_branch(mnem, ops) else (mnem, ops)
             m, _ = split_mnem(mnem)
             if not m.startswith(("ldr", "str")) or "pc" in ops:
+                credit += cr
                 continue
             # Peripheral bus wait states: every load/store of a HAL function,
             # and in the handler every one not on the stack (its inlined
@@ -197,8 +282,10 @@ def glue_cost(objdump, fw_elf):
             # upper bound like the rest of the weights).
             base = ops[ops.find("[") + 1:].split(",")[0].split("]")[0].strip() if "[" in ops else ""
             if hal or base != "sp":
-                cyc += PERIPH_WAIT
-    return n, cyc + EXC_ENTRY + EXC_EXIT
+                cyc += PERIPH_WAIT  # and no pipelining credit: a bus with wait states
+            else:
+                credit += cr
+    return n, cyc + EXC_ENTRY + EXC_EXIT, credit
 
 
 def run_one(a, scn, work):
@@ -228,11 +315,12 @@ def run_one(a, scn, work):
     tb = {}           # start pc -> [addr...] (from the in_asm log)
     info = {}         # start pc -> (n, cycles but last, fallthrough, w_taken, w_not)
     beg, end = sym["qh_mark_begin"], sym["qh_mark_end"]
-    ticks = []        # (insns, cycles)
+    ticks = []        # (insns, cycles, cycles with the pipelining credit)
+    entry = {}        # (last pc of a block, first pc of the next) -> entry_extra
     prof = {}         # per TB start pc -> [executions, cycles] in this tick
     worst = (-1, {})  # (cycles, prof) of the most expensive tick
     counting = False
-    ni = nc = 0
+    ni = nc = ncr = 0
     prev = None
     cur_in = None
 
@@ -240,32 +328,57 @@ def run_one(a, scn, work):
         addrs = tb.get(pc)
         if addrs is None:
             raise SystemExit(f"isr_cost: no translation logged for 0x{pc:x}")
-        base = sum(weight(insn[ad][0], insn[ad][1], False) for ad in addrs[:-1])
+        # Each instruction after the first sees the one before it in the
+        # block (penalty, pipelined_credit); the first's predecessor is
+        # added at the block's entry (entry_extra).
+        base = credit = 0
+        for k, ad in enumerate(addrs):
+            cur = insn[ad][:2]
+            prev = insn[addrs[k - 1]][:2] if k > 0 else None
+            extra = penalty(prev, cur) if k > 0 else 0
+            credit += pipelined_credit(prev, cur) if k > 0 else 0
+            if k < len(addrs) - 1:
+                base += weight(cur[0], cur[1], False) + extra
         mn, op, sz = insn[addrs[-1]]
+        last_extra = penalty(insn[addrs[-2]][:2], (mn, op)) if len(addrs) > 1 else 0
         if is_branch(mn, op):
             w_t = weight(mn, op, True)
             w_n = w_t if is_uncond_branch(mn, op) else weight(mn, op, False)
         else:
             w_t = w_n = weight(mn, op, False)
-        r = (len(addrs), base, addrs[-1] + sz, w_t, w_n)
+        r = (len(addrs), base, addrs[-1] + sz, w_t + last_extra, w_n + last_extra,
+             credit, addrs[0], addrs[-1])
         info[pc] = r
         return r
+
+    def entry_extra(prev_r, r):
+        """(penalty, credit) of a block's first instruction when it is
+        entered by falling through from prev_r (its last instruction ran
+        just before); after a taken branch there is none."""
+        key = (prev_r[7], r[6])
+        e = entry.get(key)
+        if e is None:
+            before, first = insn[prev_r[7]][:2], insn[r[6]][:2]
+            e = entry[key] = (penalty(before, first), pipelined_credit(before, first))
+        return e
 
     with open(fifo) as log:
         for line in log:
             if line[0] == "T" and line.startswith("Trace"):
                 j = line.index("[")
                 pc = int(line[j + 10:j + 18], 16)
+                fell = None
                 if prev is not None:
-                    w = prev[4] if pc == prev[2] else prev[3]
+                    fell = prev if pc == prev[2] else None
+                    w = prev[4] if fell is not None else prev[3]
                     nc += w
                     prof[prev_pc][1] += w
                     prev = None
                 if pc == beg:
-                    counting, ni, nc, prof = True, 0, 0, {}
+                    counting, ni, nc, ncr, prof = True, 0, 0, 0, {}
                 elif pc == end:
                     if counting:
-                        ticks.append((ni, nc))
+                        ticks.append((ni, nc, nc - ncr))
                         if nc > worst[0]:
                             worst = (nc, prof)
                     counting = False
@@ -273,11 +386,17 @@ def run_one(a, scn, work):
                     r = info.get(pc) or tb_info(pc)
                     ni += r[0]
                     nc += r[1]
+                    ncr += r[5]
                     e = prof.get(pc)
                     if e is None:
                         e = prof[pc] = [0, 0]
                     e[0] += 1
                     e[1] += r[1]
+                    if fell is not None:
+                        pen, cr = entry_extra(fell, r)
+                        nc += pen
+                        ncr += cr
+                        e[1] += pen
                     prev, prev_pc = r, pc
                 continue
             if line.startswith("IN:"):
@@ -327,8 +446,9 @@ def line_profile(objdump, harness, insn, prof, top):
     per_addr = {}
     for pc, (addrs, n, c) in prof.items():
         rest = c
-        for ad in addrs[:-1]:
-            w = weight(insn[ad][0], insn[ad][1], False) * n
+        for k, ad in enumerate(addrs[:-1]):
+            prev = insn[addrs[k - 1]][:2] if k > 0 else None
+            w = (weight(insn[ad][0], insn[ad][1], False) + penalty(prev, insn[ad][:2])) * n
             per_addr[ad] = per_addr.get(ad, 0) + w
             rest -= w
         per_addr[addrs[-1]] = per_addr.get(addrs[-1], 0) + rest
@@ -374,7 +494,7 @@ def main():
     a = p.parse_args()
     for k in ("record", "harness", "firmware", "scenarios", "work"):
         setattr(a, k, os.path.abspath(getattr(a, k)))  # QEMU runs in the work dir
-    g_n, g_c = glue_cost(a.objdump, a.firmware)
+    g_n, g_c, g_credit = glue_cost(a.objdump, a.firmware)
     scenarios = SCENARIOS
     if a.only:
         want = a.only.split(",")
@@ -385,6 +505,7 @@ def main():
             return 2
     ok = True
     worst = None
+    worst_p = 0  # the worst tick body with the pipelining credit, any mode
     # One process per scenario: QEMU's log and its parsing run in parallel.
     with concurrent.futures.ProcessPoolExecutor(max_workers=len(scenarios)) as pool:
         futs = [pool.submit(run_one, a, scn, os.path.join(a.work, scn)) for scn, _, _, _ in scenarios]
@@ -399,6 +520,7 @@ def main():
             continue
         mi = max(t[0] for t in ticks)
         mc = max(t[1] for t in ticks)
+        mp = max(t[2] for t in ticks)
         mean = sum(t[1] for t in ticks) / len(ticks)
         print(f"isr_cost: {scn} ({mode}): {len(ticks)} ticks; tick body max {mi} instructions, "
               f"max {mc} / mean {mean:.0f} est. cycles; QEMU vs host: "
@@ -412,6 +534,7 @@ def main():
                     print(f"isr_cost:   {scn} worst tick line: {loc:60s} {c:6d} est. cycles")
         if worst is None or mc > worst[2]:
             worst = (scn, mi, mc, mode)
+        worst_p = max(worst_p, mp)
     if worst is None:
         return 1
     scn, mi, mc, mode = worst
@@ -421,6 +544,10 @@ def main():
           f"entry/exit {g_c} ({g_n} instructions, static) est. cycles")
     print(f"ISR cost: {tot_i} instructions, {tot_c} est. cycles per tick "
           f"({pct:.2f} % CPU at 5 kHz, 170 MHz)")
+    tot_p = worst_p + g_c - g_credit
+    print(f"isr_cost: for information, with the TRM's load/store pipelining credited "
+          f"(3.3.2, \"normally\", zero-wait memory; not the budget figure): {tot_p} est. cycles "
+          f"per tick ({100.0 * tot_p * RATE_HZ / CORE_HZ:.2f} % CPU)")
     if tot_c > a.budget:
         # Over budget is reported on every run; it fails the test only with
         # SMA_ISR_BUDGET_ENFORCE=1 until the core is made cheap enough
