@@ -89,6 +89,56 @@ static void s_sink(void *vctx, const sim_tick_t *tk)
     }
 }
 
+int sysid_sweep_frames(const scenario_t *scn, double t_end_s,
+                       sma_sweep_msg_t msg[CTL_SWEEP_POINTS], double *off_w, char *err,
+                       size_t errlen)
+{
+    int n = 0;
+    double off = 0.0;
+    for (int i = 0; i < scn->ref.n; ++i) {
+        const scn_seg_t *g = &scn->ref.seg[i];
+        if (g->kind != SCN_SINE || g->b == 0.0) {
+            continue;
+        }
+        const double t1 = (i + 1 < scn->ref.n) ? scn->ref.seg[i + 1].t0 : t_end_s;
+        const double cyc = (t1 - g->t0) * g->c;
+        if (n >= (int)CTL_SWEEP_POINTS - 1) {
+            snprintf(err, errlen, "more than %u sine segments: the sweep holds %u points",
+                     CTL_SWEEP_POINTS - 1U, CTL_SWEEP_POINTS - 1U);
+            return -1;
+        }
+        if (n > 0 && g->a != off) {
+            snprintf(err, errlen, "the sine segments have different means: the sweep has one, a");
+            return -1;
+        }
+        if (g->d != 0.0 || fabs(cyc - round(cyc)) > 1e-6 * cyc || cyc < 1.0 || cyc > 65535.0) {
+            snprintf(err, errlen, "the segment at %g s is not 1..65535 whole cycles from phase 0 "
+                     "(%.6g cycles)", g->t0, cyc);
+            return -1;
+        }
+        if (g->b < 0.0 || g->b * 4096.0 > 65535.0 || g->c * 100.0 > 65535.0) {
+            snprintf(err, errlen, "the segment at %g s (b %g, f %g Hz) does not fit the sweep "
+                     "frame", g->t0, g->b, g->c);
+            return -1;
+        }
+        off = g->a;
+        memset(&msg[n], 0, sizeof msg[n]);
+        msg[n].point = (uint8_t)n;
+        msg[n].freq = (uint16_t)lround(g->c * 100.0);
+        msg[n].amplitude = (uint16_t)lround(g->b * 4096.0);
+        msg[n].record = (uint16_t)lround(cyc);
+        ++n;
+    }
+    if (n == 0) {
+        snprintf(err, errlen, "no ref sine segment: no sweep to play");
+        return -1;
+    }
+    memset(&msg[n], 0, sizeof msg[n]);
+    msg[n].point = (uint8_t)n;   /* end: publish around a */
+    *off_w = off;
+    return n;
+}
+
 static int s_bad(const char *msg, const char *arg)
 {
     fprintf(stderr, "error: sysid: %s%s\n", msg, arg != NULL ? arg : "");
@@ -179,46 +229,13 @@ int sysid_cmd_main(int argc, char **argv)
     }
     /* The scenario's sine segments -> sweep frames (bus units). */
     static sma_sweep_msg_t msg[CTL_SWEEP_POINTS];
-    int n = 0;
     double off = 0.0;
     const double rate = (double)su.ctl.v[CTL_P_RATE];
-    for (int i = 0; i < su.scn.ref.n; ++i) {
-        const scn_seg_t *g = &su.scn.ref.seg[i];
-        if (g->kind != SCN_SINE || g->b == 0.0) {
-            continue;
-        }
-        const double t1 = (i + 1 < su.scn.ref.n) ? su.scn.ref.seg[i + 1].t0 : su.duration;
-        const double cyc = (t1 - g->t0) * g->c;
-        if (n >= (int)CTL_SWEEP_POINTS - 1) {
-            return s_bad("more than 15 sine segments: the sweep holds 15 points", NULL);
-        }
-        if (n > 0 && g->a != off) {
-            return s_bad("the sine segments have different means: the sweep has one, a", NULL);
-        }
-        if (g->d != 0.0 || fabs(cyc - round(cyc)) > 1e-6 * cyc || cyc < 1.0 || cyc > 65535.0) {
-            fprintf(stderr, "error: sysid: %s: the segment at %g s is not 1..65535 whole cycles "
-                    "from phase 0 (%.6g cycles)\n", su.scn.path, g->t0, cyc);
-            return EXIT_BAD_INPUT;
-        }
-        if (g->b < 0.0 || g->b * 4096.0 > 65535.0 || g->c * 100.0 > 65535.0) {
-            fprintf(stderr, "error: sysid: %s: the segment at %g s (b %g, f %g Hz) does not fit "
-                    "the sweep frame\n", su.scn.path, g->t0, g->b, g->c);
-            return EXIT_BAD_INPUT;
-        }
-        off = g->a;
-        msg[n].point = (uint8_t)n;
-        msg[n].settle = 0U;
-        msg[n].freq = (uint16_t)lround(g->c * 100.0);
-        msg[n].amplitude = (uint16_t)lround(g->b * 4096.0);
-        msg[n].record = (uint16_t)lround(cyc);
-        ++n;
-    }
-    if (n == 0) {
-        fprintf(stderr, "error: sysid: %s has no ref sine segment: no sweep to play\n", su.scn.path);
+    const int n = sysid_sweep_frames(&su.scn, su.duration, msg, &off, err, sizeof err);
+    if (n < 0) {
+        fprintf(stderr, "error: sysid: %s: %s\n", su.scn.path, err);
         return EXIT_BAD_INPUT;
     }
-    memset(&msg[n], 0, sizeof msg[n]);
-    msg[n].point = (uint8_t)n;   /* end: publish around a */
     static s_ctx_t ctx;
     memset(&ctx, 0, sizeof ctx);
     ctl_sweep_init(&ctx.sweep);

@@ -70,6 +70,29 @@ class SimSysidTest(unittest.TestCase):
             with open(fast, "w") as fh:
                 fh.write("name = fast\nmode = openloop\nduration = 10\nset plant.pulley = 0\n"
                          "set ctl.rate_hz = 1000\nref 0 sine 0.6 0.2 300\n")
+            # the segment rules (sysid_sweep_frames, shared with sma_record)
+            def scn(name, refs):
+                path = os.path.join(d, name + ".scn")
+                with open(path, "w") as fh:
+                    fh.write("name = %s\nmode = openloop\nduration = 10\nset plant.pulley = 0\n"
+                             % name + refs)
+                return path
+            part = scn("part", "ref 0 sine 0.6 0.2 1.25\n")          # 12.5 cycles in 10 s
+            means = scn("means", "ref 0 sine 0.6 0.2 1\nref 5 sine 0.7 0.2 1\n")
+            none = scn("none", "ref 0 hold 0.6\n")
+            many = scn("many", "".join("ref %g sine 0.6 0.2 2\n" % (0.5 * k)
+                                       for k in range(16)))   # 16 points of 1 cycle, 0.5 s each
+            wide = scn("wide", "ref 0 sine 0.6 20 1\n")              # b 20 W: > 65535 / 4096
+            for path, want in ((part, "whole cycles"), (means, "different means"),
+                               (none, "no ref sine segment"), (many, "more than 15"),
+                               (wide, "does not fit the sweep frame")):
+                p = subprocess.run([SIM, "sysid", "--scenario", path, "--csv", csv],
+                                   capture_output=True, text=True)
+                self.assertEqual(p.returncode, 2, p.stderr)
+                lines = p.stderr.strip().splitlines()
+                self.assertEqual(len(lines), 1, p.stderr)
+                self.assertIn(want, lines[0])
+                self.assertFalse(os.path.exists(csv), "bad input wrote the CSV")
             for args, want in ((["--scenario", os.path.join(SCN_DIR, "fig5.4.scn"), "--csv", csv],
                                 "not an open-loop"),
                                (["--scenario", os.path.join(SCN_DIR, "fig4.12.scn")], "usage"),

@@ -18,6 +18,7 @@
 #include "rec_format.h"
 #include "rec_sweep.h"
 #include "sim.h"
+#include "sysid_cmd.h"
 
 void __real_isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                          const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm);
@@ -55,41 +56,27 @@ void __wrap_isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *
     s_n++;
 }
 
-/* The scenario's sine segments as sweep frames into s_h, by sma_sim
- * sysid's rules (host_sim/sysid_cmd.c): each lasts until the next segment
- * (the last until the scenario's own end, whatever --duration records) and
- * must be whole cycles of one mean. Returns 0, or -1 with err set. */
+/* The scenario's sine segments as sweep frames into s_h, as sma_sim sysid
+ * builds them (sysid_sweep_frames; the last point lasts until the
+ * scenario's own end, whatever --duration records). Returns 0, or -1 with
+ * err set. */
 static int s_sweep_frames(const sim_setup_t *su, char *err, size_t errlen)
 {
-    const scn_wave_t *ref = &su->scn.ref;
-    uint32_t n = 0U;
+    static sma_sweep_msg_t msg[CTL_SWEEP_POINTS];
     double off = 0.0;
-    for (int i = 0; i < ref->n; ++i) {
-        const scn_seg_t *g = &ref->seg[i];
-        if (g->kind != SCN_SINE || g->b == 0.0) {
-            continue;
-        }
-        const double t1 = (i + 1 < ref->n) ? ref->seg[i + 1].t0 : su->scn.duration;
-        const double cyc = (t1 - g->t0) * g->c;
-        if (n >= REC_SWEEP_POINTS - 1U || (n > 0U && g->a != off) || g->d != 0.0 ||
-            fabs(cyc - round(cyc)) > 1e-6 * cyc || cyc < 1.0 || cyc > 65535.0 || g->b < 0.0 ||
-            g->b * 4096.0 > 65535.0 || g->c * 100.0 > 65535.0) {
-            snprintf(err, errlen, "--sweep: the sine segment at %g s is not a sweep point "
-                     "(sma_sim sysid's rules)", g->t0);
-            return -1;
-        }
-        off = g->a;
-        s_h.sweep_freq[n] = (uint16_t)lround(g->c * 100.0);
-        s_h.sweep_amp[n] = (uint16_t)lround(g->b * 4096.0);
-        s_h.sweep_record[n] = (uint16_t)lround(cyc);
-        s_h.sweep_settle[n] = 0U;
-        ++n;
-    }
-    if (n == 0U || su->scn.mode != (uint8_t)CTL_MODE_OPENLOOP) {
-        snprintf(err, errlen, "--sweep: no sine segment, or not an open-loop scenario");
+    char why[256];
+    const int n = sysid_sweep_frames(&su->scn, su->scn.duration, msg, &off, why, sizeof why);
+    if (n < 0 || su->scn.mode != (uint8_t)CTL_MODE_OPENLOOP) {
+        snprintf(err, errlen, "--sweep: %s", (n < 0) ? why : "not an open-loop scenario");
         return -1;
     }
-    s_h.sweep_n = n;
+    for (int i = 0; i < n; ++i) {
+        s_h.sweep_freq[i] = msg[i].freq;
+        s_h.sweep_amp[i] = msg[i].amplitude;
+        s_h.sweep_record[i] = msg[i].record;
+        s_h.sweep_settle[i] = msg[i].settle;
+    }
+    s_h.sweep_n = (uint32_t)n;
     s_h.sweep_off_q22 = (int32_t)lround(off * 4194304.0);
     s_h.sweep_rate_hz = (uint32_t)lround((double)su->ctl.v[CTL_P_RATE]);
     return 0;
