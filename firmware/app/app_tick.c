@@ -43,29 +43,35 @@ void app_set_cmd(const ctl_cmd_t *cmd)
 
 void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
 {
-    uint32_t cfg_gen;
-    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &cfg_gen);
-    const unsigned ci = ctl_sync_load_acquire(&g_app.cmd_active);
+    app_t *const a = &g_app;
     /* The core writes its snapshot straight into the ring slot (no copy in
      * the 5 kHz path); slots are zeroed at init, so padding stays zero. */
-    app_tlm_t *slot = isr_tlm_ring_claim(&g_app.ring);
-    app_tlm_t *rec = (slot != NULL) ? slot : &g_app.scratch;
+    app_tlm_t *slot = isr_tlm_ring_claim(&a->ring);
+    app_tlm_t *rec = (slot != NULL) ? slot : &a->scratch;
     /* The tick runs the command as its record keeps it: the published one
      * copied once into the record, the waveform generator's reference
      * written over the copy's (the published slot is the main loop's). */
-    rec->cmd = g_app.cmd_slot[ci];
-    if (g_app.bus != NULL) {
-        (void)isr_sma_board_ref_q22(g_app.bus, &rec->cmd.ref_q22);
-    }
-    isr_ctl_tick(&g_app.board, cfg, &rec->cmd, raw, out, &rec->tlm);
-    rec->isr_cycles_last = g_app.cycles_last;
-    rec->isr_cycles_max = g_app.cycles_max;
-    rec->cfg_generation = cfg_gen;
-    /* rec->dropped was set by the claim; the scratch record's is never read
-     * (the main loop takes only its command, for a keyframe). */
+    const unsigned ci = ctl_sync_load_acquire(&a->cmd_active);
+    rec->cmd = a->cmd_slot[ci];
+    /* The board's fields before the tick, which touches none of them (nor
+     * the sources: the cycle counts are the handler's, written after the
+     * tick): fewer values kept across the calls. rec->dropped was set by
+     * the claim; the scratch record's is never read (the main loop takes
+     * only its command, for a keyframe). */
     rec->raw = *raw;
-    g_app.last_rec = rec;
+    rec->isr_cycles_last = a->cycles_last;
+    rec->isr_cycles_max = a->cycles_max;
+    /* The main loop reads the record only between ticks. */
+    a->last_rec = rec;
+    if (a->bus != NULL) {
+        (void)isr_sma_board_ref_q22(a->bus, &rec->cmd.ref_q22);
+    }
+    uint32_t cfg_gen;
+    const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&a->cfg, &cfg_gen);
+    rec->cfg_generation = cfg_gen;
+    /* The tick reads the samples from the record's copy: the same bytes. */
+    isr_ctl_tick(&a->board, cfg, &rec->cmd, &rec->raw, out, &rec->tlm);
     if (slot != NULL) {
-        isr_tlm_ring_commit(&g_app.ring);
+        isr_tlm_ring_commit(&a->ring);
     }
 }

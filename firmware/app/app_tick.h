@@ -16,12 +16,16 @@
 #include "tlm_ring.h"
 
 typedef struct {
-    ctl_board_t board;
-    ctl_cfgbuf_t cfg;
-    ctl_cmd_t cmd_slot[2];     /* published by the main loop, read by the ISR */
+    /* The fields the tick reads and writes every time first, the large
+     * arrays after them: every one lies within a load's 12-bit immediate
+     * offset of &g_app, so the tick reaches them all from one base register
+     * (docs/firmware.md, ISR cost round 7). */
+    /* The bus's command state (firmware/proto/sma_board.h), for its
+     * waveform generator: the tick plays b->wave (isr_sma_board_ref_q22) and
+     * touches nothing else of it. A plain pointer set once before the
+     * first tick (app_attach_bus); NULL = no generator. */
+    sma_board_t *bus;
     atomic_uint cmd_active;
-    tlm_ring_t ring;
-    app_tlm_t scratch;         /* the tick's record when the ring is full */
     const app_tlm_t *last_rec; /* the last tick's record (ring slot or scratch):
                                 * the replay stream's keyframe reads its command */
     /* The last tick's cycles and the period side by side: the handler's
@@ -29,11 +33,11 @@ typedef struct {
     uint32_t cycles_last;
     uint32_t isr_period_cycles; /* core clock cycles per tick (board) */
     uint32_t cycles_max;
-    /* The bus's command state (firmware/proto/sma_board.h), for its
-     * waveform generator: the tick plays b->wave (isr_sma_board_ref_q22) and
-     * touches nothing else of it. A plain pointer set once before the
-     * first tick (app_attach_bus); NULL = no generator (QEMU harness). */
-    sma_board_t *bus;
+    ctl_cmd_t cmd_slot[2];     /* published by the main loop, read by the ISR */
+    ctl_cfgbuf_t cfg;          /* its index and generations first */
+    tlm_ring_t ring;           /* its indices first */
+    ctl_board_t board;
+    app_tlm_t scratch;         /* the tick's record when the ring is full */
 } app_t;
 
 extern app_t g_app;

@@ -28,11 +28,13 @@ typedef struct {
 
 #define TLM_RING_LEN 32U /* power of two */
 
+/* The indices before the records: the tick reaches them at small offsets
+ * (app_tick.h). */
 typedef struct {
-    app_tlm_t rec[TLM_RING_LEN];
     atomic_uint head; /* next slot the producer writes */
     atomic_uint tail; /* next slot the consumer reads */
     uint32_t dropped;
+    app_tlm_t rec[TLM_RING_LEN];
 } tlm_ring_t;
 
 void tlm_ring_init(tlm_ring_t *r);

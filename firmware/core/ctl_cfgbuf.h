@@ -19,11 +19,13 @@
 #include "ctl_params.h"
 #include "ctl_sync.h"
 
+/* The index and generations before the sets: the tick reaches them at
+ * small offsets from the structure (firmware/app/app_tick.h). */
 typedef struct {
-    ctl_cfg_t slot[2];
-    uint32_t slot_gen[2]; /* generation of the set in each slot */
     atomic_uint active;   /* index of the published slot */
+    uint32_t slot_gen[2]; /* generation of the set in each slot */
     uint32_t generation;  /* number of sets published, for telemetry */
+    ctl_cfg_t slot[2];
 } ctl_cfgbuf_t;
 
 /* Compile p into slot 0 and publish it. Returns the validation result;
