@@ -61,6 +61,23 @@ void ctl_wave_init(ctl_wave_t *w)
     atomic_init(&w->published, 0U);
 }
 
+/* The inline tick's constants of segment s (ctl_wave.h): a SINE of
+ * |amp| < 2^29 plays inline up to its last tick; any other segment's stop
+ * is its phase, 0 at the start. */
+static void s_inline_consts(ctl_wave_seg_t *s)
+{
+    const int32_t lim = CTL_WAVE_AMP_INLINE_Q22;
+    if ((s->shape == (uint8_t)CTL_WAVE_SINE) && (s->amp_q22 > -lim) && (s->amp_q22 < lim)) {
+        s->amp_q24[0] = s->amp_q22 * 4;
+        s->amp_q24[1] = -(s->amp_q22 * 4);
+        s->ph_stop_q32 = s->ph_last_q32;
+    } else {
+        s->amp_q24[0] = 0;
+        s->amp_q24[1] = 0;
+        s->ph_stop_q32 = 0U;
+    }
+}
+
 ctl_wave_err_t ctl_wave_segment(ctl_wave_t *w, uint8_t seg, uint8_t shape, int32_t amp_q22,
                                 int32_t off_q22, uint32_t dur_ticks, uint8_t repeat)
 {
@@ -103,6 +120,7 @@ ctl_wave_err_t ctl_wave_segment(ctl_wave_t *w, uint8_t seg, uint8_t shape, int32
      * (len - 1) inc < 2^32 included. */
     s->inc_q32 = (dur_ticks == 1U) ? 0xFFFFFFFFU : (uint32_t)(0x100000000ULL / dur_ticks);
     s->ph_last_q32 = (dur_ticks - 1U) * s->inc_q32;
+    s_inline_consts(s);
     w->edit.nseg = (uint8_t)(seg + 1U);
     return CTL_WAVE_OK;
 }
@@ -195,6 +213,7 @@ static void s_segment_end(ctl_wave_t *w, int32_t last_q22)
         w->cur.off_q22 = last_q22;
         w->cur.inc_q32 = 0U;
         w->cur.ph_last_q32 = 1U;
+        s_inline_consts(&w->cur);
         w->ph_q32 = 0U;
     } else {
         s_enter(w, p, next);
@@ -209,7 +228,8 @@ static void s_segment_end(ctl_wave_t *w, int32_t last_q22)
  * the tick's copy (s_enter), the program only when a segment ends; off + g
  * saturates as one QADD on the board (q_add: the same value as q_sat32 of
  * the 64-bit sum). isr_ctl_wave_step does the common case itself, the
- * same steps as the SINE branch here. */
+ * SINE branch's value (ctl_wave_sine_q24, equal to ctl_wave_sine for the
+ * amplitudes it plays) and phase add. */
 uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22)
 {
     uint8_t r = 1U;
@@ -225,6 +245,12 @@ uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22)
         if (ph == w->cur.ph_last_q32) {
             s_segment_end(w, v);
         } else {
+            /* A segment the inline tick does not play has its stop at its
+             * phase, and it moves along; an inline SINE's stop is its
+             * ph_last, not this ph. */
+            if (w->cur.ph_stop_q32 == ph) {
+                w->cur.ph_stop_q32 = ph + w->cur.inc_q32;
+            }
             w->ph_q32 = ph + w->cur.inc_q32;
         }
     }

@@ -44,15 +44,27 @@ typedef enum {
  *   RAMP       off_q22 + amp_q22 ph / 2^32
  *   TRAPEZOID  off_q22 + the piecewise form above, of ph
  * A STEP is stored as a SINE of amplitude 0 around the saturated sum of
- * its offset and amplitude: the same value, off + amp, on the same path. */
+ * its offset and amplitude: the same value, off + amp, on the same path.
+ * The inline tick (isr_ctl_wave_step) plays a SINE with |amp_q22| < 2^29
+ * (every amplitude the bus carries but -128 units) from amp_q24 and stops
+ * at ph_stop_q32 = ph_last_q32, its last tick; for every other segment
+ * ph_stop_q32 is the phase itself (0 at the start, isr_ctl_wave_run moves
+ * it along), so the inline test fails on each of its ticks. The fields the
+ * inline tick reads come first, after ctl_wave_t.ph_q32. */
 typedef struct {
-    uint8_t shape;        /* SINE (also a STEP's), RAMP or TRAPEZOID */
-    int32_t amp_q22;
+    uint32_t ph_stop_q32; /* see above */
     int32_t off_q22;
     uint32_t inc_q32;     /* floor(2^32 / len): phase step per tick */
+    int32_t amp_q24[2];   /* 4 amp_q22 and -4 amp_q22 (the half wave's sign),
+                           * for an inline SINE; else 0, unused */
+    int32_t amp_q22;
     uint32_t ph_last_q32; /* (len - 1) inc_q32: the last tick's phase */
+    uint8_t shape;        /* SINE (also a STEP's), RAMP or TRAPEZOID */
 } ctl_wave_seg_t;
 
+/* A SINE's amplitude bound for the inline tick: |amp_q22| < 2^29 keeps 4
+ * amp_q22 and its negation in int32 (ctl_wave_sine_q24). */
+#define CTL_WAVE_AMP_INLINE_Q22 0x20000000
 typedef struct {
     ctl_wave_seg_t seg[CTL_WAVE_SEGS];
     uint8_t nseg;         /* 0 = generator stopped */
@@ -67,12 +79,12 @@ typedef struct {
     /* tick side */
     uint32_t seen;          /* last publish the tick started, | CTL_PUB_LIVE
                              * while it plays or holds a program */
+    uint32_t ph_q32;        /* this tick's phase in cur: k * inc_q32, k the
+                             * tick inside the segment */
     ctl_wave_seg_t cur;     /* the segment playing, copied from the program
                              * when it starts; once the program has played,
                              * a SINE of amplitude 0 and phase step 0 around
                              * the last value (it holds) */
-    uint32_t ph_q32;        /* this tick's phase in it: k * inc_q32, k the
-                             * tick inside the segment */
     uint8_t seg;            /* segment playing */
     uint8_t reps;           /* repetitions completed */
 } ctl_wave_t;
@@ -161,6 +173,30 @@ static inline int32_t ctl_wave_sine(int32_t amp_q22, uint32_t ph_q32)
     return (int32_t)(uint32_t)((uint64_t)p >> 30);
 }
 
+/* ctl_wave_sine for |amp| < 2^29, from amp_q24 = {4 amp, -4 amp}: the same
+ * interpolated table value a + di (>= 0), times the amplitude signed by the
+ * half wave (amp (-v) = (-amp) v), and the result the high word of the
+ * product: floor(4 amp v / 2^32) = floor(amp v / 2^30), which is
+ * ctl_wave_sine's value, since |amp v / 2^30| < 2^29 leaves nothing for its
+ * low-word truncation to cut. One load picks the signed amplitude instead of
+ * a compare and a negation, and the high word needs no shift.
+ * tests/core/test_wave.c checks it against ctl_wave_sine. */
+static inline int32_t ctl_wave_sine_q24(const int32_t amp_q24[2], uint32_t ph_q32)
+{
+    uint32_t x = ph_q32 & 0x3FFFFFFFU;                /* position in the quadrant, Q30 */
+    if ((ph_q32 & 0x40000000U) != 0U) {
+        x = 0x40000000U - x;                          /* mirror: sin(pi - a) */
+    }
+    const int32_t *t = &ctl_wave_sin_q30[x >> 22];    /* entry 0..256 */
+    const uint32_t f_q32 = x << 10;                   /* fraction between entries */
+    const int32_t a = t[0];
+    const uint32_t d = (uint32_t)t[1] - (uint32_t)a;   /* both >= 0 */
+    const uint32_t di = (uint32_t)(((uint64_t)d * f_q32) >> 32); /* < 2^23 */
+    const int32_t v = a + (int32_t)di;                /* 0..2^30 */
+    const int64_t p = (int64_t)amp_q24[ph_q32 >> 31] * v;
+    return (int32_t)(uint32_t)((uint64_t)p >> 32);
+}
+
 /* Tick, out of line: isr_ctl_wave_step's work once it has loaded the
  * published index pub and found it is not the common case (a new
  * publish, a shape other than SINE, a segment's last tick). */
@@ -172,21 +208,23 @@ uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22);
  * Inline: the idle case, nearly every tick in most modes, costs one load
  * and one compare (seen equals the published index exactly when the tick
  * has started that publish and it holds no program: CTL_PUB_LIVE marks one
- * that does, and a new publish differs in its count); and the common
- * playing case, a SINE segment (also a STEP's and the hold's) not at its
- * last tick, is isr_ctl_wave_run's SINE branch in line: the value, one
- * phase add (docs/firmware.md, ISR cost: inline, this costs less than the
- * call). Acquire pairs with the main loop's release store: the program is
- * whole before its index is seen. */
+ * that does, and a new publish differs in its count; the published index
+ * never has bit 31, so pub ^ seen is CTL_PUB_LIVE exactly when the tick
+ * plays the publish it started); and the common playing case, a SINE
+ * segment (also a STEP's and the hold's) of |amp| < 2^29 not at its last
+ * tick, is isr_ctl_wave_run's SINE branch in line: the value, one phase
+ * add (docs/firmware.md, ISR cost: inline, this costs less than the call).
+ * Acquire pairs with the main loop's release store: the program is whole
+ * before its index is seen. */
 static inline uint8_t isr_ctl_wave_step(ctl_wave_t *w, int32_t *ref_q22)
 {
     const unsigned pub = ctl_sync_load_acquire(&w->published);
+    const uint32_t d = pub ^ w->seen;
     uint8_t r = 0U;
-    if (pub != w->seen) {
+    if (d != 0U) {
         const uint32_t ph = w->ph_q32;
-        if (((pub | CTL_PUB_LIVE) == w->seen) && (w->cur.shape == (uint8_t)CTL_WAVE_SINE) &&
-            (ph != w->cur.ph_last_q32)) {
-            *ref_q22 = q_add(w->cur.off_q22, ctl_wave_sine(w->cur.amp_q22, ph));
+        if ((d == CTL_PUB_LIVE) && (ph != w->cur.ph_stop_q32)) {
+            *ref_q22 = q_add(w->cur.off_q22, ctl_wave_sine_q24(w->cur.amp_q24, ph));
             w->ph_q32 = ph + w->cur.inc_q32;
             r = 1U;
         } else {

@@ -265,14 +265,22 @@ static uint32_t s_rand(void)
 
 /* Amplitudes and offsets: small, any, and the int32 extremes (off + amp
  * saturates; the sine's INT32_MIN * -2^30 / 2^30 = 2^31 converts to int32
- * as the generator's does). */
+ * as the generator's does), and either side of the inline tick's bound
+ * |amp| < 2^29 (CTL_WAVE_AMP_INLINE_Q22: a sine inside it plays inline,
+ * one at or beyond it through isr_ctl_wave_run). */
 static int32_t s_rand_q22(void)
 {
-    switch (s_rand() % 6U) {
+    switch (s_rand() % 7U) {
     case 0: return INT32_MAX;
     case 1: return INT32_MIN;
     case 2: return (int32_t)s_rand();
     case 3: return (int32_t)(s_rand() % 2000001U) - 1000000;
+    case 4: {
+        static const int32_t edge[6] = {CTL_WAVE_AMP_INLINE_Q22 - 1, CTL_WAVE_AMP_INLINE_Q22,
+                                        -CTL_WAVE_AMP_INLINE_Q22 + 1, -CTL_WAVE_AMP_INLINE_Q22,
+                                        CTL_WAVE_AMP_INLINE_Q22 + 1, -CTL_WAVE_AMP_INLINE_Q22 - 1};
+        return edge[s_rand() % 6U];
+    }
     default: return (int32_t)(s_rand() >> 1) - (int32_t)(s_rand() >> 1);
     }
 }
@@ -349,6 +357,49 @@ static void test_bit_identical_to_model(void **state)
                   played);
 }
 
+/* The inline tick's sine (ctl_wave_sine_q24, from {4 amp, -4 amp}) against
+ * ctl_wave_sine, the run's, bit for bit over the amplitudes it is used for,
+ * |amp| < 2^29 (ctl_wave_segment hands it no others): the bound's ends and
+ * their neighbours, 0 and +-1, and random amplitudes; at every phase within
+ * 4 of each quadrant and each table entry's boundary of the first quadrant
+ * mirrored into the other three, and at random phases. */
+static void s_check_sine_q24(int32_t amp, uint32_t ph)
+{
+    const int32_t a24[2] = {amp * 4, -(amp * 4)};
+    const int32_t want = ctl_wave_sine(amp, ph);
+    const int32_t got = ctl_wave_sine_q24(a24, ph);
+    if (want != got) {
+        fail_msg("amp %d ph 0x%08x: ctl_wave_sine %d, ctl_wave_sine_q24 %d", (int)amp,
+                 (unsigned)ph, (int)want, (int)got);
+    }
+}
+
+static void test_sine_q24_equals_sine(void **state)
+{
+    (void)state;
+    const int32_t lim = CTL_WAVE_AMP_INLINE_Q22;
+    const int32_t amps[] = {lim - 1, -(lim - 1), lim - 2, -(lim - 2), 0, 1, -1, 0x00400000,
+                            -0x00400000, 12345678, -12345678};
+    for (size_t i = 0; i < sizeof amps / sizeof amps[0]; ++i) {
+        for (uint32_t q = 0; q < 4U; ++q) {
+            for (uint32_t e = 0; e <= 256U; ++e) {
+                for (int32_t dx = -4; dx <= 4; ++dx) {
+                    const uint32_t ph = (q << 30) + (e << 22) + (uint32_t)dx;
+                    s_check_sine_q24(amps[i], ph);
+                    s_check_sine_q24(amps[i], (q << 30) + 0x40000000U - (e << 22) + (uint32_t)dx);
+                }
+            }
+        }
+        for (int k = 0; k < 20000; ++k) {
+            s_check_sine_q24(amps[i], s_rand());
+        }
+    }
+    for (long k = 0; k < 2000000L; ++k) {
+        const int32_t amp = (int32_t)(s_rand() % (2U * (uint32_t)lim - 1U)) - (lim - 1);
+        s_check_sine_q24(amp, s_rand());
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -357,6 +408,7 @@ int main(void)
         cmocka_unit_test(test_forever_and_restart),
         cmocka_unit_test(test_refusals_change_nothing),
         cmocka_unit_test(test_bit_identical_to_model),
+        cmocka_unit_test(test_sine_q24_equals_sine),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
