@@ -48,19 +48,20 @@ void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
      * the 5 kHz path); slots are zeroed at init, so padding stays zero. */
     app_tlm_t *slot = isr_tlm_ring_claim(&a->ring);
     app_tlm_t *rec = (slot != NULL) ? slot : &a->scratch;
+    /* The board's fields go in before the generator and the tick, which
+     * touch none of them (nor their sources: the cycle counts are the
+     * handler's, written after the tick), so fewer values are kept across
+     * those; the order is what GCC schedules best (docs/firmware.md, ISR
+     * cost round 7). rec->dropped was set by the claim; the scratch record's
+     * is never read (the main loop takes only its command, for a keyframe). */
+    rec->isr_cycles_last = a->cycles_last;
+    rec->isr_cycles_max = a->cycles_max;
     /* The tick runs the command as its record keeps it: the published one
      * copied once into the record, the waveform generator's reference
      * written over the copy's (the published slot is the main loop's). */
     const unsigned ci = ctl_sync_load_acquire(&a->cmd_active);
     rec->cmd = a->cmd_slot[ci];
-    /* The board's fields before the tick, which touches none of them (nor
-     * the sources: the cycle counts are the handler's, written after the
-     * tick): fewer values kept across the calls. rec->dropped was set by
-     * the claim; the scratch record's is never read (the main loop takes
-     * only its command, for a keyframe). */
     rec->raw = *raw;
-    rec->isr_cycles_last = a->cycles_last;
-    rec->isr_cycles_max = a->cycles_max;
     /* The main loop reads the record only between ticks. */
     a->last_rec = rec;
     if (a->bus != NULL) {

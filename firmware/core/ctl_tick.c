@@ -48,7 +48,9 @@ void isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
         b->p_prev_q22[ch] = tlm->p_q22[ch];
         b->dac_prev[ch] = out->dac_code[ch];
     }
-    if ((cmd->link & SUP_LINK_UNCAL) != 0U) {
+    /* Uncalibrated is a bench state (the board refuses to arm): out of
+     * line, so the common tick falls through (no taken branch). */
+    if (__builtin_expect(((cmd->link & SUP_LINK_UNCAL) != 0U) ? 1 : 0, 0) != 0) {
         tlm->limits |= (uint8_t)CTL_LIM_UNCAL;
     }
     /* The snapshot's mode is the one the supervisor admits from here on,
