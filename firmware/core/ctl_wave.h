@@ -142,16 +142,16 @@ ctl_wave_err_t ctl_wave_load_one(ctl_wave_t *w, uint8_t shape, int32_t amp_q22, 
  * branch; 1 KB of flash (ctl_wave.c). */
 extern const int32_t ctl_wave_sin_q30[258];
 
-/* amp sin(2 pi ph / 2^32), Q22: the table value in Q30 interpolated
- * linearly (error below (pi/512)^2 / 8 = 4.7e-6 of the amplitude, under
- * the 2^-8 resolution of the amplitude on the bus), signed by the half
- * wave, times amp, shifted down 30 (floor). The entries rise (sin on
- * [0, pi/2]), so the difference d of two neighbours is 0..6 588 356 < 2^23;
- * with the fraction as Q32 (the 22 bits below the index shifted up 10)
- * the interpolation term floor(d frac / 2^22) is the high word of one
- * unsigned 32 x 32 multiply, d f / 2^32. The index is at most 256 (x <=
- * 2^30 after the mirror), where f = 0 and entry 257 gives d = 0. */
-static inline int32_t ctl_wave_sine(int32_t amp_q22, uint32_t ph_q32)
+/* |sin(2 pi ph / 2^32)| in Q30, 0..2^30: the table value interpolated
+ * linearly (error below (pi/512)^2 / 8 = 4.7e-6 of full scale, under the
+ * 2^-8 resolution of the amplitude on the bus) at the phase mirrored into
+ * the first quadrant. The entries rise (sin on [0, pi/2]), so the
+ * difference d of two neighbours is 0..6 588 356 < 2^23; with the fraction
+ * as Q32 (the 22 bits below the index shifted up 10) the interpolation term
+ * floor(d frac / 2^22) is the high word of one unsigned 32 x 32 multiply,
+ * d f / 2^32. The index is at most 256 (x <= 2^30 after the mirror), where
+ * f = 0 and entry 257 gives d = 0. */
+static inline int32_t ctl_wave_sin_abs_q30(uint32_t ph_q32)
 {
     uint32_t x = ph_q32 & 0x3FFFFFFFU;                /* position in the quadrant, Q30 */
     if ((ph_q32 & 0x40000000U) != 0U) {
@@ -162,7 +162,14 @@ static inline int32_t ctl_wave_sine(int32_t amp_q22, uint32_t ph_q32)
     const int32_t a = t[0];
     const uint32_t d = (uint32_t)t[1] - (uint32_t)a;   /* both >= 0 */
     const uint32_t di = (uint32_t)(((uint64_t)d * f_q32) >> 32); /* < 2^23 */
-    int32_t v = a + (int32_t)di;
+    return a + (int32_t)di;
+}
+
+/* amp sin(2 pi ph / 2^32), Q22: ctl_wave_sin_abs_q30 signed by the half
+ * wave, times amp, shifted down 30 (floor). */
+static inline int32_t ctl_wave_sine(int32_t amp_q22, uint32_t ph_q32)
+{
+    int32_t v = ctl_wave_sin_abs_q30(ph_q32);
     if ((ph_q32 & 0x80000000U) != 0U) {
         v = -v;                                       /* sin(a + pi) = -sin(a) */
     }
@@ -174,8 +181,8 @@ static inline int32_t ctl_wave_sine(int32_t amp_q22, uint32_t ph_q32)
 }
 
 /* ctl_wave_sine for |amp| < 2^29, from amp_q24 = {4 amp, -4 amp}: the same
- * interpolated table value a + di (>= 0), times the amplitude signed by the
- * half wave (amp (-v) = (-amp) v), and the result the high word of the
+ * table value v = ctl_wave_sin_abs_q30 (>= 0), times the amplitude signed by
+ * the half wave (amp (-v) = (-amp) v), and the result the high word of the
  * product: floor(4 amp v / 2^32) = floor(amp v / 2^30), which is
  * ctl_wave_sine's value, since |amp v / 2^30| < 2^29 leaves nothing for its
  * low-word truncation to cut. One load picks the signed amplitude instead of
@@ -183,16 +190,7 @@ static inline int32_t ctl_wave_sine(int32_t amp_q22, uint32_t ph_q32)
  * tests/core/test_wave.c checks it against ctl_wave_sine. */
 static inline int32_t ctl_wave_sine_q24(const int32_t amp_q24[2], uint32_t ph_q32)
 {
-    uint32_t x = ph_q32 & 0x3FFFFFFFU;                /* position in the quadrant, Q30 */
-    if ((ph_q32 & 0x40000000U) != 0U) {
-        x = 0x40000000U - x;                          /* mirror: sin(pi - a) */
-    }
-    const int32_t *t = &ctl_wave_sin_q30[x >> 22];    /* entry 0..256 */
-    const uint32_t f_q32 = x << 10;                   /* fraction between entries */
-    const int32_t a = t[0];
-    const uint32_t d = (uint32_t)t[1] - (uint32_t)a;   /* both >= 0 */
-    const uint32_t di = (uint32_t)(((uint64_t)d * f_q32) >> 32); /* < 2^23 */
-    const int32_t v = a + (int32_t)di;                /* 0..2^30 */
+    const int32_t v = ctl_wave_sin_abs_q30(ph_q32);
     const int64_t p = (int64_t)amp_q24[ph_q32 >> 31] * v;
     return (int32_t)(uint32_t)((uint64_t)p >> 32);
 }
