@@ -44,6 +44,9 @@ void app_set_cmd(const ctl_cmd_t *cmd)
 void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
 {
     app_t *const a = &g_app;
+    /* The published command's index first (app_tick.h: its address is the
+     * base the tick reaches the rest of g_app from). */
+    const unsigned ci = ctl_sync_load_acquire(&a->cmd_active);
     /* The core writes its snapshot straight into the ring slot (no copy in
      * the 5 kHz path); slots are zeroed at init, so padding stays zero. */
     app_tlm_t *slot = isr_tlm_ring_claim(&a->ring);
@@ -59,7 +62,6 @@ void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
     /* The tick runs the command as its record keeps it: the published one
      * copied once into the record, the waveform generator's reference
      * written over the copy's (the published slot is the main loop's). */
-    const unsigned ci = ctl_sync_load_acquire(&a->cmd_active);
     rec->cmd = a->cmd_slot[ci];
     rec->raw = *raw;
     /* The main loop reads the record only between ticks. */

@@ -17,15 +17,18 @@
 
 typedef struct {
     /* The fields the tick reads and writes every time first, the large
-     * arrays after them: every one lies within a load's 12-bit immediate
-     * offset of &g_app, so the tick reaches them all from one base register
-     * (docs/firmware.md, ISR cost round 7). */
+     * arrays after them: each of those scalars, up to the ring's indices,
+     * lies within a load's 12-bit immediate offset of &g_app, so the tick
+     * reaches them all from one base register (docs/firmware.md, ISR cost
+     * round 7). */
+    /* First, and the tick's first access: GCC takes an atomic's address as
+     * a constant of its own, and this one is &g_app itself, the base. */
+    atomic_uint cmd_active;
     /* The bus's command state (firmware/proto/sma_board.h), for its
      * waveform generator: the tick plays b->wave (isr_sma_board_ref_q22) and
      * touches nothing else of it. A plain pointer set once before the
      * first tick (app_attach_bus); NULL = no generator. */
     sma_board_t *bus;
-    atomic_uint cmd_active;
     const app_tlm_t *last_rec; /* the last tick's record (ring slot or scratch):
                                 * the replay stream's keyframe reads its command */
     /* The last tick's cycles and the period side by side: the handler's
