@@ -65,6 +65,7 @@ typedef struct {
 /* A SINE's amplitude bound for the inline tick: |amp_q22| < 2^29 keeps 4
  * amp_q22 and its negation in int32 (ctl_wave_sine_q24). */
 #define CTL_WAVE_AMP_INLINE_Q22 0x20000000
+
 typedef struct {
     ctl_wave_seg_t seg[CTL_WAVE_SEGS];
     uint8_t nseg;         /* 0 = generator stopped */
@@ -197,7 +198,8 @@ static inline int32_t ctl_wave_sine_q24(const int32_t amp_q24[2], uint32_t ph_q3
 
 /* Tick, out of line: isr_ctl_wave_step's work once it has loaded the
  * published index pub and found it is not the common case (a new
- * publish, a shape other than SINE, a segment's last tick). */
+ * publish, a shape other than SINE or a SINE of |amp| >= 2^29, a
+ * segment's last tick). */
 uint8_t isr_ctl_wave_run(ctl_wave_t *w, unsigned pub, int32_t *ref_q22);
 
 /* Tick: the reference for this tick. Returns 1 and sets *ref_q22 while a
