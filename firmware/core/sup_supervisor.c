@@ -188,51 +188,71 @@ S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in
     return cause;
 }
 
-/* Both wires' counts of a rotated check. Each group first tests whether
- * any wire shows its condition, as one expression (GCC chains the compares
- * with IT), and counts only then: on a healthy board a group is that test
- * and a double store of the zero counts. */
-static uint32_t s_pair(uint32_t n[2], bool cond0, bool cond1, uint32_t k, uint32_t bit)
+/* The rotated groups are written without branches: a taken branch costs a
+ * pipeline refill, and a group that counts (a wire heated at p_resp before
+ * its force rises, every tick of a move) is the worst tick's. A condition
+ * is a word whose bit 31 says whether it holds, built from saturating
+ * differences (QSUB on the M4), whose sign is exact for any operands:
+ * a < b iff q_sub(a, b) < 0. */
+static uint32_t s_lt(int32_t a, int32_t b)
+{
+    return (uint32_t)q_sub(a, b);
+}
+
+/* 0 <= r < lim, for 0 < lim < 2^31 (sup.r_short >= 0.1 ohm, rapid.rt >= 1
+ * ohm, both below 2^15 ohm, by their ranges, ctl_params.h): the unsigned
+ * compare (uint32_t)r < lim, which keeps R = -1 (a current too small to
+ * measure R) from counting. For r >= 0, r - lim lies in (-2^31, 2^31) and
+ * its bit 31 is its sign; for r < 0, ~r clears the bit. */
+static uint32_t s_below(int32_t r_q16, int32_t lim_q16)
+{
+    const uint32_t r = (uint32_t)r_q16;
+    return ~r & (r - (uint32_t)lim_q16);
+}
+
+/* Both wires' counts of a rotated check: s_seen's count for each wire
+ * (n = cond ? min(n + 1, k) : 0, fault f once a count has reached k), as
+ * arithmetic. Exact because 1 <= k < 2^30 (s_checks of a uint32 tick count)
+ * and a count never exceeds the largest k it was counted against: n < k is
+ * the sign of n - k, n >= k the sign of k - 1 - n. */
+static uint32_t s_count(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
+{
+    const uint32_t m0 = 0U - (cond0 >> 31); /* all ones where it holds */
+    const uint32_t m1 = 0U - (cond1 >> 31);
+    uint32_t v0 = n[0];
+    uint32_t v1 = n[1];
+    v0 = (v0 + ((v0 - k) >> 31)) & m0;
+    v1 = (v1 + ((v1 - k) >> 31)) & m1;
+    n[0] = v0;
+    n[1] = v1;
+    return (((k - 1U - v0) | (k - 1U - v1)) >> 31) << f;
+}
+
+/* The same for a check whose condition a healthy board never shows (a
+ * fault's own): then the counts are two zeros, without the arithmetic. */
+static uint32_t s_pair(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
 {
     uint32_t cause = 0U;
-    if (S_USUALLY(!cond0 && !cond1)) {
+    if (S_USUALLY(((cond0 | cond1) >> 31) == 0U)) {
         n[0] = 0U;
         n[1] = 0U;
     } else {
-        cause = s_seen(&n[0], cond0, k, bit) | s_seen(&n[1], cond1, k, bit);
+        cause = s_count(n, cond0, cond1, k, f);
     }
     return cause;
 }
 
-/* A current too small to measure R gives R = -1, which must not count:
- * R >= 0 && R < r is the one unsigned compare (uint32_t)R < r for r > 0,
- * and R > r_open implies R >= 0 for r_open > 0 (sup.r_short >= 0.1 ohm,
- * rapid.rt >= 1 ohm, sup.r_open >= 10 ohm by their ranges, ctl_params.h). */
-static bool s_below(int32_t r_q16, int32_t lim_q16)
-{
-    return (uint32_t)r_q16 < (uint32_t)lim_q16;
-}
-
 /* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
- * current large enough to measure R flows. */
+ * current large enough to measure R flows (R > r_open implies R >= 0 for
+ * r_open > 0, sup.r_open >= 10 ohm). */
 static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const tlm_snapshot_t *tlm)
 {
     const int32_t r0 = tlm->r_fresh_q16[0];
     const int32_t r1 = tlm->r_fresh_q16[1];
-    uint32_t cause = 0U;
-    if (S_USUALLY((r0 <= c->r_open_q16) && (r1 <= c->r_open_q16) &&
-                  !s_below(r0, c->r_short_q16) && !s_below(r1, c->r_short_q16))) {
-        s->wire_open_n[0] = 0U;
-        s->wire_open_n[1] = 0U;
-        s->wire_short_n[0] = 0U;
-        s->wire_short_n[1] = 0U;
-    } else {
-        cause = s_pair(s->wire_open_n, r0 > c->r_open_q16, r1 > c->r_open_q16, c->wire_checks,
-                       s_bit(SUP_F_WIRE_OPEN)) |
-                s_pair(s->wire_short_n, s_below(r0, c->r_short_q16), s_below(r1, c->r_short_q16),
-                       c->wire_checks, s_bit(SUP_F_WIRE_SHORT));
-    }
-    return cause;
+    return s_pair(s->wire_open_n, s_lt(c->r_open_q16, r0), s_lt(c->r_open_q16, r1),
+                  c->wire_checks, (uint32_t)SUP_F_WIRE_OPEN) |
+           s_pair(s->wire_short_n, s_below(r0, c->r_short_q16), s_below(r1, c->r_short_q16),
+                  c->wire_checks, (uint32_t)SUP_F_WIRE_SHORT);
 }
 
 /* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504: the
@@ -242,9 +262,9 @@ static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const tlm_snapshot_t *tlm)
  * temperature can only climb. */
 static uint32_t s_hot(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, const int32_t *p_q22)
 {
-    const bool hot0 = s_below(r_q16[0], c->r_hot_q16) && (p_q22[0] > c->p_hot_q22);
-    const bool hot1 = s_below(r_q16[1], c->r_hot_q16) && (p_q22[1] > c->p_hot_q22);
-    return s_pair(s->hot_n, hot0, hot1, c->hot_checks, s_bit(SUP_F_OVERTEMP));
+    const uint32_t hot0 = s_below(r_q16[0], c->r_hot_q16) & s_lt(c->p_hot_q22, p_q22[0]);
+    const uint32_t hot1 = s_below(r_q16[1], c->r_hot_q16) & s_lt(c->p_hot_q22, p_q22[1]);
+    return s_pair(s->hot_n, hot0, hot1, c->hot_checks, (uint32_t)SUP_F_OVERTEMP);
 }
 
 /* Group 2. No response, bound B(sup.resp_s x rate) = 10004: at the
@@ -252,12 +272,13 @@ static uint32_t s_hot(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, const 
  * room temperature in about 1 s (thesis table 6.1); held at >= sup.p_resp
  * for twice that, a wire whose force is still below sup.f_resp is broken
  * or has slipped. (A lower power need not pull at all: a cold wire at 1 W
- * stays below As.) */
+ * stays below As.) A healthy wire shows the condition too, at the start of
+ * every pull (heated, its force not yet up): counted without a branch. */
 static uint32_t s_resp(sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22, const int32_t *p_q22)
 {
-    const bool dead0 = (p_q22[0] >= c->p_resp_q22) && (fm_q22[0] < c->f_resp_q22);
-    const bool dead1 = (p_q22[1] >= c->p_resp_q22) && (fm_q22[1] < c->f_resp_q22);
-    return s_pair(s->resp_n, dead0, dead1, c->resp_checks, s_bit(SUP_F_NO_RESPONSE));
+    const uint32_t dead0 = ~s_lt(p_q22[0], c->p_resp_q22) & s_lt(fm_q22[0], c->f_resp_q22);
+    const uint32_t dead1 = ~s_lt(p_q22[1], c->p_resp_q22) & s_lt(fm_q22[1], c->f_resp_q22);
+    return s_count(s->resp_n, dead0, dead1, c->resp_checks, (uint32_t)SUP_F_NO_RESPONSE);
 }
 
 /* Keepalive: no new keepalive_seq for sup.keepalive_s (0 = off), counted
