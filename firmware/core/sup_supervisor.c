@@ -121,14 +121,14 @@ static uint32_t s_seen(uint32_t *n, bool cond, uint32_t k, uint32_t bit)
 
 /* Encoder step d = count - last beyond sup.enc_max_step, |d| > max, exactly
  * in 32 bits: d + max > 2 max (unsigned) when d fits in 32 bits, else
- * count - last overflowed and |d| >= 2^31 > max. */
+ * count - last overflowed and |d| >= 2^31 > max (the subtraction's own
+ * overflow flag). */
 static bool s_enc_bad(int32_t count, int32_t last, int32_t max)
 {
-    const uint32_t e = (uint32_t)count;
-    const uint32_t l = (uint32_t)last;
-    const uint32_t step = e - l;
+    int32_t d;
+    const bool wide = __builtin_sub_overflow(count, last, &d);
     const uint32_t m = (uint32_t)max;
-    return ((step + m) > (2U * m)) || ((((e ^ l) & (e ^ step)) & 0x80000000UL) != 0U);
+    return wide || (((uint32_t)d + m) > (2U * m));
 }
 
 /* The 1-tick checks, classified: called only on a tick where the fast
@@ -228,43 +228,74 @@ static uint32_t s_count(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t 
     return (((k - 1U - v0) | (k - 1U - v1)) >> 31) << f;
 }
 
-/* The same for a check whose condition a healthy board never shows (a
- * fault's own): then the counts are two zeros, without the arithmetic. */
-static uint32_t s_pair(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
-{
-    uint32_t cause = 0U;
-    if (S_USUALLY(((cond0 | cond1) >> 31) == 0U)) {
-        n[0] = 0U;
-        n[1] = 0U;
-    } else {
-        cause = s_count(n, cond0, cond1, k, f);
-    }
-    return cause;
-}
-
 /* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
  * current large enough to measure R flows (R > r_open implies R >= 0 for
- * r_open > 0, sup.r_open >= 10 ohm). */
-static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const tlm_snapshot_t *tlm)
+ * r_open > 0, sup.r_open >= 10 ohm). On a healthy board no wire shows
+ * either condition: the counts are zeros, and s_wire_count, which counts,
+ * stays out of line (its registers would be saved on every tick). */
+static uint32_t s_open(const sup_cfg_t *c, int32_t r_q16)
 {
-    const int32_t r0 = tlm->r_fresh_q16[0];
-    const int32_t r1 = tlm->r_fresh_q16[1];
-    return s_pair(s->wire_open_n, s_lt(c->r_open_q16, r0), s_lt(c->r_open_q16, r1),
-                  c->wire_checks, (uint32_t)SUP_F_WIRE_OPEN) |
-           s_pair(s->wire_short_n, s_below(r0, c->r_short_q16), s_below(r1, c->r_short_q16),
-                  c->wire_checks, (uint32_t)SUP_F_WIRE_SHORT);
+    return s_lt(c->r_open_q16, r_q16);
+}
+
+static uint32_t s_short(const sup_cfg_t *c, int32_t r_q16)
+{
+    return s_below(r_q16, c->r_short_q16);
+}
+
+S_COLD static uint32_t s_wire_count(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
+{
+    return s_count(s->wire_open_n, s_open(c, r_q16[0]), s_open(c, r_q16[1]), c->wire_checks,
+                   (uint32_t)SUP_F_WIRE_OPEN) |
+           s_count(s->wire_short_n, s_short(c, r_q16[0]), s_short(c, r_q16[1]),
+                   c->wire_checks, (uint32_t)SUP_F_WIRE_SHORT);
+}
+
+static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
+{
+    uint32_t cause = 0U;
+    const uint32_t any = s_open(c, r_q16[0]) | s_open(c, r_q16[1]) | s_short(c, r_q16[0]) |
+                         s_short(c, r_q16[1]);
+    if (S_USUALLY((any >> 31) == 0U)) {
+        s->wire_open_n[0] = 0U;
+        s->wire_open_n[1] = 0U;
+        s->wire_short_n[0] = 0U;
+        s->wire_short_n[1] = 0U;
+    } else {
+        cause = s_wire_count(s, c, r_q16);
+    }
+    return cause;
 }
 
 /* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504: the
  * resistance says the wire has transformed (R < Rt, eq. 6.3's threshold)
  * and it is still being driven above the power that is safe indefinitely
  * (Plo, 0.18 A: eq. 6.3 itself caps a hot wire at exactly that), so its
- * temperature can only climb. */
+ * temperature can only climb. A healthy board never shows it (eq. 6.3
+ * caps a hot wire at Plo = sup.p_hot): counted out of line, as the wire's. */
+static uint32_t s_hot1(const sup_cfg_t *c, int32_t r_q16, int32_t p_q22)
+{
+    return s_below(r_q16, c->r_hot_q16) & s_lt(c->p_hot_q22, p_q22);
+}
+
+S_COLD static uint32_t s_hot_count(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16,
+                                   const int32_t *p_q22)
+{
+    return s_count(s->hot_n, s_hot1(c, r_q16[0], p_q22[0]), s_hot1(c, r_q16[1], p_q22[1]),
+                   c->hot_checks, (uint32_t)SUP_F_OVERTEMP);
+}
+
 static uint32_t s_hot(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, const int32_t *p_q22)
 {
-    const uint32_t hot0 = s_below(r_q16[0], c->r_hot_q16) & s_lt(c->p_hot_q22, p_q22[0]);
-    const uint32_t hot1 = s_below(r_q16[1], c->r_hot_q16) & s_lt(c->p_hot_q22, p_q22[1]);
-    return s_pair(s->hot_n, hot0, hot1, c->hot_checks, (uint32_t)SUP_F_OVERTEMP);
+    uint32_t cause = 0U;
+    if (S_USUALLY(((s_hot1(c, r_q16[0], p_q22[0]) | s_hot1(c, r_q16[1], p_q22[1])) >> 31) ==
+                  0U)) {
+        s->hot_n[0] = 0U;
+        s->hot_n[1] = 0U;
+    } else {
+        cause = s_hot_count(s, c, r_q16, p_q22);
+    }
+    return cause;
 }
 
 /* Group 2. No response, bound B(sup.resp_s x rate) = 10004: at the
@@ -467,6 +498,14 @@ static void s_boot(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t ca
  * fault: latch, requests, then the state and the output decision. */
 S_COLD static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
 {
+    if (s->primed == 0U) {
+        /* The first tick after sup_init (always here: it is a BOOT tick)
+         * has no last codes: isr_sup_step compared them with the zeros of
+         * sup_init and may have counted; the count stays 0 and no stuck
+         * fault comes of it. */
+        s->stuck = 0U;
+        cause &= ~s_bit(SUP_F_ADC_STUCK);
+    }
     if (cause != 0U) {
         s_latch(s, cause);
     }
@@ -492,6 +531,49 @@ S_COLD static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, u
     return (st == (uint8_t)SUP_RUNNING) ? 1U : 0U;
 }
 
+/* The DAC codes of the previous tick, two to a word. */
+static uint32_t s_dac(const sup_in_t *in)
+{
+    return (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16);
+}
+
+/* ADC stuck, a tick with every code frozen (out of line: a live board's
+ * codes change every tick): n = min(n + 1, k) and the DAC-moved flag (bit
+ * 31 of d | -d, d nonzero when the DAC codes changed since the last tick),
+ * as arithmetic; fault once n >= k with the flag set. n <= k <= 65535
+ * (sup.stuck_ticks is 16-bit), so n < k is the sign of n - k and n >= k
+ * that of k - 1 - n. k = 0: the check is off, the state stays. */
+static uint32_t s_frozen(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+{
+    const uint32_t k = c->stuck_ticks;
+    const uint32_t dw = s_dac(in);
+    const uint32_t d = dw ^ s->prev_codes[2];
+    uint32_t cause = 0U;
+    s->prev_codes[2] = dw;
+    if (k != 0U) {
+        const uint32_t st = s->stuck;
+        uint32_t n = st & S_STUCK_N;
+        n += (n - k) >> 31;
+        const uint32_t moved = (st | d | (0U - d)) & S_STUCK_MOVED;
+        s->stuck = n | moved;
+        cause = ((k - 1U - n) & moved) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
+    }
+    return cause;
+}
+
+/* Either load-cell code of the pair lc (two 16-bit codes) on a rail, 0 or
+ * 0xFFFF: a code with all its 16 bits equal. y = lc ^ (lc << 1) has bit i
+ * = bit i ^ bit i - 1, so each half's bits 1-15 are zero exactly for a
+ * rail code; with each half's bit 0 cleared (z), a rail half is a zero
+ * half, and (z - 0x00010001) & ~z has bit 15 of a half set exactly when
+ * that half is zero (a borrow from a zero low half only reaches the high
+ * half when the low one already answers). */
+static bool s_rail(uint32_t lc)
+{
+    const uint32_t z = (lc ^ (lc << 1)) & ~0x00010001UL;
+    return ((z - 0x00010001UL) & ~z & 0x80008000UL) != 0U;
+}
+
 uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     const ctl_raw_t *raw = in->raw;
@@ -503,10 +585,9 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     /* The 1-tick checks as one chain of tests, each clear on a healthy
      * tick: HAL flags (stale, overrun) and inputs (e-stop, limits) in one
      * word; the stale count (nonzero until a clean tick resets it); bus-off;
-     * either load-cell code on a rail (code - 1 >= 0xFFFE unsigned: 0 or
-     * 0xFFFF); either unfiltered force with |F| >= fover (F + fover - 1
-     * outside [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
-     * (s_enc_bad). */
+     * either load-cell code on a rail (s_rail); either unfiltered force
+     * with |F| >= fover (F + fover - 1 outside [0, 2 fover - 2] unsigned;
+     * fover >= 0.5 N); the encoder step (s_enc_bad). */
     const uint32_t lc = (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
     const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
     const uint32_t fm1 = c->fover_m1;
@@ -517,8 +598,7 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
                       (uint32_t)SUP_DIN_LIMIT_HI)
                      << 8U))) |
           s->stale_n) != 0U) ||
-        ((cmd->link & SUP_LINK_BUS_OFF) != 0U) ||
-        (((lc & 0xFFFFU) - 1U) >= 0xFFFEU) || (((lc >> 16) - 1U) >= 0xFFFEU) ||
+        ((cmd->link & SUP_LINK_BUS_OFF) != 0U) || s_rail(lc) ||
         (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
         (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||
         s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
@@ -533,35 +613,24 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
      * wire voltage by ~11 ADC codes). Not rotated: a sample every P ticks
      * cannot see a change and its return in between (a DAC dithering by a
      * code every tick, say). On a live board the codes change every tick
-     * and the check is one store. */
+     * and the check is one store. (The first tick, which has no last
+     * codes, is undone in s_tail.) */
     const uint32_t vw = (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
-    const uint32_t dw = (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16);
-    if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) != 0U) {
-        s->stuck = 0U;
-    } else if ((s->primed != 0U) && (c->stuck_ticks != 0U)) {
-        uint32_t n = s->stuck & S_STUCK_N;
-        uint32_t moved = s->stuck & S_STUCK_MOVED;
-        if (n < c->stuck_ticks) {
-            n++;
-        }
-        if (dw != s->prev_codes[2]) {
-            moved = S_STUCK_MOVED;
-        }
-        s->stuck = n | moved;
-        if ((n >= c->stuck_ticks) && (moved != 0U)) {
-            cause |= s_bit(SUP_F_ADC_STUCK);
-        }
-    } else {
-        /* the first tick, or the check is off */
-    }
+    const uint32_t lc_prev = s->prev_codes[0];
+    const uint32_t vw_prev = s->prev_codes[1];
     s->prev_codes[0] = lc;
     s->prev_codes[1] = vw;
-    s->prev_codes[2] = dw;
+    if (S_USUALLY(((lc ^ lc_prev) | (vw ^ vw_prev)) != 0U)) {
+        s->stuck = 0U;
+        s->prev_codes[2] = s_dac(in);
+    } else {
+        cause |= s_frozen(s, c, in);
+    }
 
     /* This tick's group of rotated checks. */
     switch (now & (SUP_ROT_TICKS - 1U)) {
     case 0U:
-        cause |= s_wire(s, c, tlm);
+        cause |= s_wire(s, c, tlm->r_fresh_q16);
         break;
     case 1U:
         cause |= s_hot(s, c, tlm->r_fresh_q16, in->p_prev_q22);
@@ -574,21 +643,22 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
         break;
     }
 
-    /* A healthy tick latches nothing, is past BOOT, has no new request and
-     * nothing latched: then the state only follows the mode (ARMED to
-     * RUNNING and back; DISARMED stays). */
+    /* A healthy tick latches nothing, has nothing latched and no new
+     * request: then the state only follows the mode (ARMED to RUNNING and
+     * back; DISARMED stays), unless it is a BOOT tick. (FAULT and ESTOP
+     * come with a latched fault: s_tail.) */
     const uint8_t st = s->state;
-    uint8_t allowed;
-    if ((cause != 0U) || (st == (uint8_t)SUP_BOOT) || (cmd->req_seq != s->req_seq_seen) ||
-        (s->latched != 0U)) {
+    uint8_t allowed = 0U;
+    if (((cause | s->latched) != 0U) || (cmd->req_seq != s->req_seq_seen)) {
+        allowed = s_tail(s, c, in, cause);
+    } else if (S_USUALLY((uint8_t)(st - (uint8_t)SUP_ARMED) <= 1U)) {
+        const uint32_t run = (0U - (uint32_t)cmd->mode) >> 31; /* mode != 0 */
+        s->state = (uint8_t)((uint32_t)SUP_ARMED + run);
+        allowed = (uint8_t)run;
+    } else if (st == (uint8_t)SUP_BOOT) {
         allowed = s_tail(s, c, in, cause);
     } else {
-        uint8_t next = st;
-        if ((uint8_t)(st - (uint8_t)SUP_ARMED) <= 1U) {
-            next = (cmd->mode != 0U) ? (uint8_t)SUP_RUNNING : (uint8_t)SUP_ARMED;
-        }
-        s->state = next;
-        allowed = (next == (uint8_t)SUP_RUNNING) ? 1U : 0U;
+        /* DISARMED: no transition without a request */
     }
     return allowed;
 }
