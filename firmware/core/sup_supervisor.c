@@ -618,29 +618,31 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     const uint32_t vw = (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
     const uint32_t lc_prev = s->prev_codes[0];
     const uint32_t vw_prev = s->prev_codes[1];
-    s->prev_codes[0] = lc;
-    s->prev_codes[1] = vw;
     if (S_USUALLY(((lc ^ lc_prev) | (vw ^ vw_prev)) != 0U)) {
+        const uint32_t dw = s_dac(in);
+        s->prev_codes[2] = dw;
         s->stuck = 0U;
-        s->prev_codes[2] = s_dac(in);
     } else {
         cause |= s_frozen(s, c, in);
     }
+    s->prev_codes[0] = lc;
+    s->prev_codes[1] = vw;
 
-    /* This tick's group of rotated checks. */
-    switch (now & (SUP_ROT_TICKS - 1U)) {
-    case 0U:
-        cause |= s_wire(s, c, tlm->r_fresh_q16);
-        break;
-    case 1U:
-        cause |= s_hot(s, c, tlm->r_fresh_q16, in->p_prev_q22);
-        break;
-    case 2U:
-        cause |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
-        break;
-    default:
-        cause |= s_signals(s, c, in, now);
-        break;
+    /* This tick's group of rotated checks, chosen bit by bit (two tests
+     * of the tick's low bits, where a compare chain on now % P would take
+     * up to three). */
+    if ((now & 2U) == 0U) {
+        if ((now & 1U) == 0U) {
+            cause |= s_wire(s, c, tlm->r_fresh_q16);
+        } else {
+            cause |= s_hot(s, c, tlm->r_fresh_q16, in->p_prev_q22);
+        }
+    } else {
+        if ((now & 1U) == 0U) {
+            cause |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
+        } else {
+            cause |= s_signals(s, c, in, now);
+        }
     }
 
     /* A healthy tick latches nothing, has nothing latched and no new
