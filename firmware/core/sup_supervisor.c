@@ -28,6 +28,7 @@
  * in every tick. */
 #include "sup_supervisor.h"
 
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <string.h>
 
@@ -188,12 +189,11 @@ S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in
     return cause;
 }
 
-/* The rotated groups are written without branches: a taken branch costs a
- * pipeline refill, and a group that counts (a wire heated at p_resp before
- * its force rises, every tick of a move) is the worst tick's. A condition
- * is a word whose bit 31 says whether it holds, built from saturating
- * differences (QSUB on the M4), whose sign is exact for any operands:
- * a < b iff q_sub(a, b) < 0. */
+/* The rotated checks' conditions are words whose bit 31 says whether the
+ * condition holds, built from saturating differences (QSUB on the M4),
+ * whose sign is exact for any operands: a < b iff q_sub(a, b) < 0. The
+ * tick tests them without branches per wire and counts them as
+ * arithmetic (a taken branch costs a pipeline refill). */
 static uint32_t s_lt(int32_t a, int32_t b)
 {
     return (uint32_t)q_sub(a, b);
@@ -210,29 +210,8 @@ static uint32_t s_below(int32_t r_q16, int32_t lim_q16)
     return ~r & (r - (uint32_t)lim_q16);
 }
 
-/* Both wires' counts of a rotated check: s_seen's count for each wire
- * (n = cond ? min(n + 1, k) : 0, fault f once a count has reached k), as
- * arithmetic. Exact because 1 <= k < 2^30 (s_checks of a uint32 tick count)
- * and a count never exceeds the largest k it was counted against: n < k is
- * the sign of n - k, n >= k the sign of k - 1 - n. */
-static uint32_t s_count(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
-{
-    const uint32_t m0 = 0U - (cond0 >> 31); /* all ones where it holds */
-    const uint32_t m1 = 0U - (cond1 >> 31);
-    uint32_t v0 = n[0];
-    uint32_t v1 = n[1];
-    v0 = (v0 + ((v0 - k) >> 31)) & m0;
-    v1 = (v1 + ((v1 - k) >> 31)) & m1;
-    n[0] = v0;
-    n[1] = v1;
-    return (((k - 1U - v0) | (k - 1U - v1)) >> 31) << f;
-}
-
-/* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
- * current large enough to measure R flows (R > r_open implies R >= 0 for
- * r_open > 0, sup.r_open >= 10 ohm). On a healthy board no wire shows
- * either condition: the counts are zeros, and s_wire_count, which counts,
- * stays out of line (its registers would be saved on every tick). */
+/* Wire open: R > r_open (which implies R >= 0 for r_open > 0, sup.r_open
+ * >= 10 ohm). Wire short: 0 <= R < r_short. */
 static uint32_t s_open(const sup_cfg_t *c, int32_t r_q16)
 {
     return s_lt(c->r_open_q16, r_q16);
@@ -243,7 +222,55 @@ static uint32_t s_short(const sup_cfg_t *c, int32_t r_q16)
     return s_below(r_q16, c->r_short_q16);
 }
 
-S_COLD static uint32_t s_wire_count(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
+/* Over-temperature: the resistance says the wire has transformed (R < Rt,
+ * eq. 6.3's threshold) and it is still being driven above the power that
+ * is safe indefinitely (Plo, 0.18 A: eq. 6.3 itself caps a hot wire at
+ * exactly that), so its temperature can only climb. */
+static uint32_t s_hot(const sup_cfg_t *c, int32_t r_q16, int32_t p_q22)
+{
+    return s_below(r_q16, c->r_hot_q16) & s_lt(c->p_hot_q22, p_q22);
+}
+
+/* No response: at the datasheet current (0.18 A, 2.92 W for this wire)
+ * Flexinol contracts from room temperature in about 1 s (thesis table
+ * 6.1); held at >= sup.p_resp for twice that, a wire whose force is still
+ * below sup.f_resp is broken or has slipped. (A lower power need not pull
+ * at all: a cold wire at 1 W stays below As.) A healthy wire shows the
+ * condition too, at the start of every pull (heated, its force not yet
+ * up). */
+static uint32_t s_dead(const sup_cfg_t *c, int32_t fm_q22, int32_t p_q22)
+{
+    return ~s_lt(p_q22, c->p_resp_q22) & s_lt(fm_q22, c->f_resp_q22);
+}
+
+/* s_seen's count for a rotated condition (n = cond ? min(n + 1, k) : 0),
+ * as arithmetic, and whether either of a pair of counts has reached k.
+ * Exact because 1 <= k < 2^30 (s_checks of a uint32 tick count) and a count
+ * never exceeds the largest k it was counted against: n < k is the sign of
+ * n - k, n >= k the sign of k - 1 - n. */
+static uint32_t s_next(uint32_t n, uint32_t cond, uint32_t k)
+{
+    return (n + ((n - k) >> 31)) & (0U - (cond >> 31));
+}
+
+static uint32_t s_reached(uint32_t v0, uint32_t v1, uint32_t k)
+{
+    return ((k - 1U - v0) | (k - 1U - v1)) >> 31;
+}
+
+/* Both wires' counts of a rotated check; fault f once either reaches k. */
+static uint32_t s_count(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
+{
+    const uint32_t v0 = s_next(n[0], cond0, k);
+    const uint32_t v1 = s_next(n[1], cond1, k);
+    n[0] = v0;
+    n[1] = v1;
+    return s_reached(v0, v1, k) << f;
+}
+
+/* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
+ * current large enough to measure R flows. */
+static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
 {
     return s_count(s->wire_open_n, s_open(c, r_q16[0]), s_open(c, r_q16[1]), c->wire_checks,
                    (uint32_t)SUP_F_WIRE_OPEN) |
@@ -251,65 +278,19 @@ S_COLD static uint32_t s_wire_count(sup_t *s, const sup_cfg_t *c, const int32_t 
                    c->wire_checks, (uint32_t)SUP_F_WIRE_SHORT);
 }
 
-static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
+/* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504. */
+static uint32_t s_overtemp(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16,
+                           const int32_t *p_q22)
 {
-    uint32_t cause = 0U;
-    const uint32_t any = s_open(c, r_q16[0]) | s_open(c, r_q16[1]) | s_short(c, r_q16[0]) |
-                         s_short(c, r_q16[1]);
-    if (S_USUALLY((any >> 31) == 0U)) {
-        s->wire_open_n[0] = 0U;
-        s->wire_open_n[1] = 0U;
-        s->wire_short_n[0] = 0U;
-        s->wire_short_n[1] = 0U;
-    } else {
-        cause = s_wire_count(s, c, r_q16);
-    }
-    return cause;
-}
-
-/* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504: the
- * resistance says the wire has transformed (R < Rt, eq. 6.3's threshold)
- * and it is still being driven above the power that is safe indefinitely
- * (Plo, 0.18 A: eq. 6.3 itself caps a hot wire at exactly that), so its
- * temperature can only climb. A healthy board never shows it (eq. 6.3
- * caps a hot wire at Plo = sup.p_hot): counted out of line, as the wire's. */
-static uint32_t s_hot1(const sup_cfg_t *c, int32_t r_q16, int32_t p_q22)
-{
-    return s_below(r_q16, c->r_hot_q16) & s_lt(c->p_hot_q22, p_q22);
-}
-
-S_COLD static uint32_t s_hot_count(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16,
-                                   const int32_t *p_q22)
-{
-    return s_count(s->hot_n, s_hot1(c, r_q16[0], p_q22[0]), s_hot1(c, r_q16[1], p_q22[1]),
+    return s_count(s->hot_n, s_hot(c, r_q16[0], p_q22[0]), s_hot(c, r_q16[1], p_q22[1]),
                    c->hot_checks, (uint32_t)SUP_F_OVERTEMP);
 }
 
-static uint32_t s_hot(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, const int32_t *p_q22)
-{
-    uint32_t cause = 0U;
-    if (S_USUALLY(((s_hot1(c, r_q16[0], p_q22[0]) | s_hot1(c, r_q16[1], p_q22[1])) >> 31) ==
-                  0U)) {
-        s->hot_n[0] = 0U;
-        s->hot_n[1] = 0U;
-    } else {
-        cause = s_hot_count(s, c, r_q16, p_q22);
-    }
-    return cause;
-}
-
-/* Group 2. No response, bound B(sup.resp_s x rate) = 10004: at the
- * datasheet current (0.18 A, 2.92 W for this wire) Flexinol contracts from
- * room temperature in about 1 s (thesis table 6.1); held at >= sup.p_resp
- * for twice that, a wire whose force is still below sup.f_resp is broken
- * or has slipped. (A lower power need not pull at all: a cold wire at 1 W
- * stays below As.) A healthy wire shows the condition too, at the start of
- * every pull (heated, its force not yet up): counted without a branch. */
+/* Group 2. No response, bound B(sup.resp_s x rate) = 10004. */
 static uint32_t s_resp(sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22, const int32_t *p_q22)
 {
-    const uint32_t dead0 = ~s_lt(p_q22[0], c->p_resp_q22) & s_lt(fm_q22[0], c->f_resp_q22);
-    const uint32_t dead1 = ~s_lt(p_q22[1], c->p_resp_q22) & s_lt(fm_q22[1], c->f_resp_q22);
-    return s_count(s->resp_n, dead0, dead1, c->resp_checks, (uint32_t)SUP_F_NO_RESPONSE);
+    return s_count(s->resp_n, s_dead(c, fm_q22[0], p_q22[0]), s_dead(c, fm_q22[1], p_q22[1]),
+                   c->resp_checks, (uint32_t)SUP_F_NO_RESPONSE);
 }
 
 /* Keepalive: no new keepalive_seq for sup.keepalive_s (0 = off), counted
@@ -494,18 +475,10 @@ static void s_boot(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t ca
     }
 }
 
-/* The rest of a tick that latches, boots, has a request or a latched
- * fault: latch, requests, then the state and the output decision. */
-S_COLD static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+/* The end of a tick: latch, requests, then the state and the output
+ * decision. */
+static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
 {
-    if (s->primed == 0U) {
-        /* The first tick after sup_init (always here: it is a BOOT tick)
-         * has no last codes: isr_sup_step compared them with the zeros of
-         * sup_init and may have counted; the count stays 0 and no stuck
-         * fault comes of it. */
-        s->stuck = 0U;
-        cause &= ~s_bit(SUP_F_ADC_STUCK);
-    }
     if (cause != 0U) {
         s_latch(s, cause);
     }
@@ -537,28 +510,89 @@ static uint32_t s_dac(const sup_in_t *in)
     return (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16);
 }
 
-/* ADC stuck, a tick with every code frozen (out of line: a live board's
- * codes change every tick): n = min(n + 1, k) and the DAC-moved flag (bit
- * 31 of d | -d, d nonzero when the DAC codes changed since the last tick),
- * as arithmetic; fault once n >= k with the flag set. n <= k <= 65535
- * (sup.stuck_ticks is 16-bit), so n < k is the sign of n - k and n >= k
- * that of k - 1 - n. k = 0: the check is off, the state stays. */
-static uint32_t s_frozen(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* ADC stuck, a tick with every code frozen: the count n = min(n + 1, k) and
+ * the DAC-moved flag (bit 31 of d | -d, d nonzero when the DAC codes
+ * changed since the last tick), as arithmetic; n <= k <= 65535
+ * (sup.stuck_ticks is 16-bit), so n < k is the sign of n - k. */
+static uint32_t s_stuck_next(uint32_t stuck, uint32_t k, uint32_t d)
 {
-    const uint32_t k = c->stuck_ticks;
+    uint32_t n = stuck & S_STUCK_N;
+    n += (n - k) >> 31;
+    return n | ((stuck | d | (0U - d)) & S_STUCK_MOVED);
+}
+
+/* ... and the fault, once n >= k (the sign of k - 1 - n) with the flag set:
+ * bit 31 of the result. */
+static uint32_t s_stuck_trip(uint32_t stuck, uint32_t k)
+{
+    return (k - 1U - (stuck & S_STUCK_N)) & stuck;
+}
+
+/* The load-cell and voltage codes, two to a word. */
+static uint32_t s_lc(const ctl_raw_t *raw)
+{
+    return (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
+}
+
+static uint32_t s_vw(const ctl_raw_t *raw)
+{
+    return (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
+}
+
+/* The whole tick, check by check: every tick that is not healthy in the
+ * sense of isr_sup_step (a 1-tick cause or the stale count, a rotated
+ * condition a healthy board does not show, a stuck or no-response fault, a
+ * keepalive timeout, the supply out of its window, a latched fault, a
+ * request, BOOT) comes here with the state untouched. Out of line: the
+ * healthy tick need not save the registers it needs. */
+S_COLD static uint8_t s_full(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+{
+    const ctl_raw_t *raw = in->raw;
+    const tlm_snapshot_t *tlm = in->tlm;
+    const uint32_t now = s->tick + 1U;
+    s->tick = now;
+    uint32_t cause = s_inputs(s, c, in);
+    s->enc_prev = raw->enc_count;
+
+    /* ADC stuck, bound sup.stuck_ticks + 1 = 501, every tick: every
+     * converted code identical to the last tick's for that many ticks
+     * while the DAC output changed at least once in the meantime (a live
+     * channel moves when the current does: a one-code DAC step changes the
+     * wire voltage by ~11 ADC codes). Not rotated: a sample every P ticks
+     * cannot see a change and its return in between (a DAC dithering by a
+     * code every tick, say). Not on the first tick: there are no last
+     * codes. */
+    const uint32_t lc = s_lc(raw);
+    const uint32_t vw = s_vw(raw);
     const uint32_t dw = s_dac(in);
-    const uint32_t d = dw ^ s->prev_codes[2];
-    uint32_t cause = 0U;
-    s->prev_codes[2] = dw;
-    if (k != 0U) {
-        const uint32_t st = s->stuck;
-        uint32_t n = st & S_STUCK_N;
-        n += (n - k) >> 31;
-        const uint32_t moved = (st | d | (0U - d)) & S_STUCK_MOVED;
-        s->stuck = n | moved;
-        cause = ((k - 1U - n) & moved) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
+    if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) != 0U) {
+        s->stuck = 0U;
+    } else if ((s->primed != 0U) && (c->stuck_ticks != 0U)) {
+        s->stuck = s_stuck_next(s->stuck, c->stuck_ticks, dw ^ s->prev_codes[2]);
+        cause |= s_stuck_trip(s->stuck, c->stuck_ticks) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
+    } else {
+        /* the first tick, or the check is off */
     }
-    return cause;
+    s->prev_codes[0] = lc;
+    s->prev_codes[1] = vw;
+    s->prev_codes[2] = dw;
+
+    /* This tick's group of rotated checks. */
+    switch (now & (SUP_ROT_TICKS - 1U)) {
+    case 0U:
+        cause |= s_wire(s, c, tlm->r_fresh_q16);
+        break;
+    case 1U:
+        cause |= s_overtemp(s, c, tlm->r_fresh_q16, in->p_prev_q22);
+        break;
+    case 2U:
+        cause |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
+        break;
+    default:
+        cause |= s_signals(s, c, in, now);
+        break;
+    }
+    return s_tail(s, c, in, cause);
 }
 
 /* Either load-cell code of the pair lc (two 16-bit codes) on a rail, 0 or
@@ -574,26 +608,63 @@ static bool s_rail(uint32_t lc)
     return ((z - 0x00010001UL) & ~z & 0x80008000UL) != 0U;
 }
 
+/* A rotated group done check by check, and the end of the tick (a group
+ * whose condition isr_sup_step saw is not the healthy one: it has done the
+ * rest of the tick, and this tick's group state is untouched). */
+S_COLD static uint8_t s_group(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+{
+    const uint32_t now = s->tick;
+    const tlm_snapshot_t *tlm = in->tlm;
+    uint32_t g = cause;
+    switch (now & (SUP_ROT_TICKS - 1U)) {
+    case 0U:
+        g |= s_wire(s, c, tlm->r_fresh_q16);
+        break;
+    case 1U:
+        g |= s_overtemp(s, c, tlm->r_fresh_q16, in->p_prev_q22);
+        break;
+    case 2U:
+        g |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
+        break;
+    default:
+        g |= s_signals(s, c, in, now);
+        break;
+    }
+    return s_tail(s, c, in, g);
+}
+
+/* A healthy tick, the one that must be cheap (docs/firmware.md, ISR cost):
+ * past BOOT, nothing latched, no request, no 1-tick cause. Any of those
+ * hands the tick, before anything is stored, to s_full, which does it
+ * check by check. Then the tick does what s_full would, for the stuck
+ * check and the rotated group as a healthy board sees them: a rotated
+ * condition that a healthy board does not show (wire, over-temperature), a
+ * keepalive timeout or a supply outside its window hand the group to
+ * s_group; the no-response and stuck counts' faults go to s_tail. Without
+ * a fault the state only follows the mode (ARMED to RUNNING and back,
+ * DISARMED stays; FAULT and ESTOP come with a latched fault). Past BOOT
+ * the first tick, which has no last codes, is over (s_boot primes). */
 uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     const ctl_raw_t *raw = in->raw;
     const ctl_cmd_t *cmd = in->cmd;
     const tlm_snapshot_t *tlm = in->tlm;
-    const uint32_t now = s->tick + 1U;
-    s->tick = now;
+    const uint8_t st = s->state;
 
-    /* The 1-tick checks as one chain of tests, each clear on a healthy
-     * tick: HAL flags (stale, overrun) and inputs (e-stop, limits) in one
-     * word; the stale count (nonzero until a clean tick resets it); bus-off;
-     * either load-cell code on a rail (s_rail); either unfiltered force
-     * with |F| >= fover (F + fover - 1 outside [0, 2 fover - 2] unsigned;
-     * fover >= 0.5 N); the encoder step (s_enc_bad). */
-    const uint32_t lc = (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
+    /* The state, then the 1-tick checks as one chain of tests, each clear
+     * on a healthy tick: HAL flags (stale, overrun) and inputs (e-stop,
+     * limits) in one word; the stale count (nonzero until a clean tick
+     * resets it); bus-off; either load-cell code on a rail (s_rail);
+     * either unfiltered force with |F| >= fover (F + fover - 1 outside
+     * [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
+     * (s_enc_bad). */
+    const uint32_t lc = s_lc(raw);
     const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
     const uint32_t fm1 = c->fover_m1;
     const uint32_t fwin = c->fover_win;
-    uint32_t cause = 0U;
-    if ((((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
+    if ((s->latched != 0U) || (cmd->req_seq != s->req_seq_seen) ||
+        ((uint8_t)(st - (uint8_t)SUP_DISARMED) > 2U) ||
+        (((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
                     (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO |
                       (uint32_t)SUP_DIN_LIMIT_HI)
                      << 8U))) |
@@ -602,65 +673,75 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
         (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
         (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||
         s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
-        cause = s_inputs(s, c, in);
+        return s_full(s, c, in);
     }
+    const uint32_t now = s->tick + 1U;
+    s->tick = now;
     s->enc_prev = raw->enc_count;
+    atomic_signal_fence(memory_order_seq_cst);
 
-    /* ADC stuck, bound sup.stuck_ticks + 1 = 501, every tick: every
-     * converted code identical to the last tick's for that many ticks
-     * while the DAC output changed at least once in the meantime (a live
-     * channel moves when the current does: a one-code DAC step changes the
-     * wire voltage by ~11 ADC codes). Not rotated: a sample every P ticks
-     * cannot see a change and its return in between (a DAC dithering by a
-     * code every tick, say). On a live board the codes change every tick
-     * and the check is one store. (The first tick, which has no last
-     * codes, is undone in s_tail.) */
-    const uint32_t vw = (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
-    const uint32_t lc_prev = s->prev_codes[0];
-    const uint32_t vw_prev = s->prev_codes[1];
-    if (S_USUALLY(((lc ^ lc_prev) | (vw ^ vw_prev)) != 0U)) {
-        const uint32_t dw = s_dac(in);
-        s->prev_codes[2] = dw;
-        s->stuck = 0U;
-    } else {
-        cause |= s_frozen(s, c, in);
+    /* ADC stuck (s_full): on a live board the codes change every tick and
+     * the count is 0. */
+    const uint32_t vw = s_vw(in->raw);
+    const uint32_t dw = s_dac(in);
+    uint32_t cause = 0U;
+    uint32_t stuck = 0U;
+    if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) == 0U) {
+        const uint32_t k = c->stuck_ticks;
+        stuck = s->stuck;
+        if (k != 0U) {
+            stuck = s_stuck_next(stuck, k, dw ^ s->prev_codes[2]);
+            cause = s_stuck_trip(stuck, k) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
+        }
     }
     s->prev_codes[0] = lc;
     s->prev_codes[1] = vw;
+    s->prev_codes[2] = dw;
+    s->stuck = stuck;
 
-    /* This tick's group of rotated checks, chosen bit by bit (two tests
-     * of the tick's low bits, where a compare chain on now % P would take
-     * up to three). */
-    if ((now & 2U) == 0U) {
-        if ((now & 1U) == 0U) {
-            cause |= s_wire(s, c, tlm->r_fresh_q16);
+    /* This tick's group of rotated checks, chosen bit by bit (two tests of
+     * the tick's low bits): wire and over-temperature as one test of both
+     * wires, no response counted, keepalive and supply as in s_signals. */
+    const int32_t *r = in->tlm->r_fresh_q16;
+    const int32_t *p = in->p_prev_q22;
+    if ((now & 2U) != 0U) {
+        if (__builtin_expect(((now & 1U) != 0U) ? 1L : 0L, 0L) != 0L) {
+            const uint32_t seq = in->cmd->keepalive_seq;
+            if ((seq == s->ka_seq) || (c->vsup_max_q16 > 0)) {
+                return s_group(s, c, in, cause);
+            }
+            s->ka_seq = seq;
+            s->ka_tick = now;
         } else {
-            cause |= s_hot(s, c, tlm->r_fresh_q16, in->p_prev_q22);
+            cause |= s_resp(s, c, in->tlm->fm_q22, p);
         }
+    } else if ((now & 1U) == 0U) {
+        if (((s_open(c, r[0]) | s_open(c, r[1]) | s_short(c, r[0]) | s_short(c, r[1])) >> 31) !=
+            0U) {
+            return s_group(s, c, in, cause);
+        }
+        s->wire_open_n[0] = 0U;
+        s->wire_open_n[1] = 0U;
+        s->wire_short_n[0] = 0U;
+        s->wire_short_n[1] = 0U;
     } else {
-        if ((now & 1U) == 0U) {
-            cause |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
-        } else {
-            cause |= s_signals(s, c, in, now);
+        if (((s_hot(c, r[0], p[0]) | s_hot(c, r[1], p[1])) >> 31) != 0U) {
+            return s_group(s, c, in, cause);
         }
+        s->hot_n[0] = 0U;
+        s->hot_n[1] = 0U;
     }
 
-    /* A healthy tick latches nothing, has nothing latched and no new
-     * request: then the state only follows the mode (ARMED to RUNNING and
-     * back; DISARMED stays), unless it is a BOOT tick. (FAULT and ESTOP
-     * come with a latched fault: s_tail.) */
-    const uint8_t st = s->state;
-    uint8_t allowed = 0U;
-    if (((cause | s->latched) != 0U) || (cmd->req_seq != s->req_seq_seen)) {
-        allowed = s_tail(s, c, in, cause);
-    } else if (S_USUALLY((uint8_t)(st - (uint8_t)SUP_ARMED) <= 1U)) {
-        const uint32_t run = (0U - (uint32_t)cmd->mode) >> 31; /* mode != 0 */
-        s->state = (uint8_t)((uint32_t)SUP_ARMED + run);
-        allowed = (uint8_t)run;
-    } else if (st == (uint8_t)SUP_BOOT) {
+    uint8_t allowed;
+    if (cause != 0U) {
         allowed = s_tail(s, c, in, cause);
     } else {
-        /* DISARMED: no transition without a request */
+        /* st is DISARMED, ARMED or RUNNING: a = st >> 1 is 1 for the two
+         * that follow the mode, and the state becomes 1 + a + (a & run). */
+        const uint32_t a = (uint32_t)st >> 1;
+        const uint32_t run = a & ((0U - (uint32_t)cmd->mode) >> 31); /* mode != 0 */
+        s->state = (uint8_t)(1U + a + run);
+        allowed = (uint8_t)run;
     }
     return allowed;
 }
