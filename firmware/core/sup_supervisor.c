@@ -698,6 +698,7 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     s->prev_codes[1] = vw;
     s->prev_codes[2] = dw;
     s->stuck = stuck;
+    atomic_signal_fence(memory_order_seq_cst);
 
     /* This tick's group of rotated checks, chosen bit by bit (two tests of
      * the tick's low bits): wire and over-temperature as one test of both
@@ -706,12 +707,19 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     const int32_t *p = in->p_prev_q22;
     if ((now & 2U) != 0U) {
         if (__builtin_expect(((now & 1U) != 0U) ? 1L : 0L, 0L) != 0L) {
-            const uint32_t seq = in->cmd->keepalive_seq;
-            if ((seq == s->ka_seq) || (c->vsup_max_q16 > 0)) {
+            const uint32_t seq = cmd->keepalive_seq;
+            const bool vsup = c->vsup_max_q16 > 0;
+            if (((seq == s->ka_seq) && s_keepalive(s, c, now)) ||
+                (vsup && s_supply_out(c, in->raw))) {
                 return s_group(s, c, in, cause);
             }
-            s->ka_seq = seq;
-            s->ka_tick = now;
+            if (seq != s->ka_seq) {
+                s->ka_seq = seq;
+                s->ka_tick = now;
+            }
+            if (vsup) {
+                s->vsup_n = 0U;
+            }
         } else {
             cause |= s_resp(s, c, in->tlm->fm_q22, p);
         }
