@@ -2,16 +2,21 @@
  * detection bound in ticks (5 kHz: 1 tick = 0.2 ms), counted from the
  * first tick its cause is present to the tick that cuts the output.
  *
- * Every tick runs the 1-tick checks as one chain of tests that is all-clear
- * on a healthy tick (the exact classification, s_inputs, runs only when one
- * of them is not; ADC stale is counted there), the ADC stuck check, one
- * group of the rotated checks (P = SUP_ROT_TICKS), and, when nothing
- * latches, boots or is requested, the state's one step (s_tail does the
- * rest):
+ * Every tick runs the 1-tick checks, the ADC stuck check, one group of the
+ * rotated checks (P = SUP_ROT_TICKS) and then latches, takes requests and
+ * steps the state:
  *   tick % P == 0  wire open/short, both wires
  *               1  over-temperature, both wires
  *               2  no response, both wires
  *               3  keepalive, supply
+ * s_full does all of it check by check. isr_sup_step is the same for the
+ * tick that must be cheap, a healthy one (docs/firmware.md, ISR cost): a
+ * straight path without calls that tests, before it stores anything,
+ * whether the tick is one (past BOOT, nothing latched, no request, every
+ * 1-tick check clear) and otherwise hands it to s_full; then stores what
+ * s_full would, with the rotated group's own rare cases handed to s_group
+ * and a stuck or no-response fault to s_tail. test_sup_ref runs both
+ * against the round-6 supervisor.
  *
  * A rotated check with a debounce of W ticks counts checks, not ticks: it
  * trips after k = ceil((W - 1) / P) + 1 consecutive checks that see the
@@ -44,14 +49,13 @@
 #define S_STUCK_N 0x7FFFFFFFUL
 #define S_STUCK_MOVED 0x80000000UL
 
-/* The paths a healthy tick does not take (a 1-tick cause, a request, a
- * latch) stay out of line, so that the tick's own path keeps its values in
- * registers instead of saving and spilling them for code it skips (GCC
- * would otherwise inline them into isr_sup_step). */
+/* The paths a healthy tick does not take stay out of line, so that the
+ * tick's own path keeps its values in registers instead of saving them for
+ * code it skips (GCC would otherwise inline them into isr_sup_step). */
 #define S_COLD __attribute__((cold, noinline))
-/* A test that holds on a healthy tick: GCC lays it out as the fall-through
+/* A branch GCC is to lay out as taken, its other side as the fall-through
  * (a taken branch costs a pipeline refill). */
-#define S_USUALLY(x) (__builtin_expect((x) ? 1L : 0L, 1L) != 0L)
+#define S_RARELY(x) (__builtin_expect((x) ? 1L : 0L, 0L) != 0L)
 
 /* Fault f's bit in the latched mask. */
 static uint32_t s_bit(sup_fault_t f)
@@ -132,10 +136,9 @@ static bool s_enc_bad(int32_t count, int32_t last, int32_t max)
     return wide || (((uint32_t)d + m) > (2U * m));
 }
 
-/* The 1-tick checks, classified: called only on a tick where the fast
- * test in isr_sup_step saw one of them (or the stale count) not clear, so
- * a healthy tick never pays for the branches. */
-S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* The 1-tick checks, classified (s_full; isr_sup_step's chain of tests is
+ * all-clear exactly when this finds nothing and the stale count is 0). */
+static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     const ctl_raw_t *raw = in->raw;
     const tlm_snapshot_t *tlm = in->tlm;
@@ -539,6 +542,28 @@ static uint32_t s_vw(const ctl_raw_t *raw)
     return (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
 }
 
+/* This tick's group of rotated checks, check by check. */
+static uint32_t s_rotated(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t now)
+{
+    const tlm_snapshot_t *tlm = in->tlm;
+    uint32_t cause;
+    switch (now & (SUP_ROT_TICKS - 1U)) {
+    case 0U:
+        cause = s_wire(s, c, tlm->r_fresh_q16);
+        break;
+    case 1U:
+        cause = s_overtemp(s, c, tlm->r_fresh_q16, in->p_prev_q22);
+        break;
+    case 2U:
+        cause = s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
+        break;
+    default:
+        cause = s_signals(s, c, in, now);
+        break;
+    }
+    return cause;
+}
+
 /* The whole tick, check by check: every tick that is not healthy in the
  * sense of isr_sup_step (a 1-tick cause or the stale count, a rotated
  * condition a healthy board does not show, a stuck or no-response fault, a
@@ -548,7 +573,6 @@ static uint32_t s_vw(const ctl_raw_t *raw)
 S_COLD static uint8_t s_full(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     const ctl_raw_t *raw = in->raw;
-    const tlm_snapshot_t *tlm = in->tlm;
     const uint32_t now = s->tick + 1U;
     s->tick = now;
     uint32_t cause = s_inputs(s, c, in);
@@ -577,22 +601,7 @@ S_COLD static uint8_t s_full(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     s->prev_codes[1] = vw;
     s->prev_codes[2] = dw;
 
-    /* This tick's group of rotated checks. */
-    switch (now & (SUP_ROT_TICKS - 1U)) {
-    case 0U:
-        cause |= s_wire(s, c, tlm->r_fresh_q16);
-        break;
-    case 1U:
-        cause |= s_overtemp(s, c, tlm->r_fresh_q16, in->p_prev_q22);
-        break;
-    case 2U:
-        cause |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
-        break;
-    default:
-        cause |= s_signals(s, c, in, now);
-        break;
-    }
-    return s_tail(s, c, in, cause);
+    return s_tail(s, c, in, cause | s_rotated(s, c, in, now));
 }
 
 /* Either load-cell code of the pair lc (two 16-bit codes) on a rail, 0 or
@@ -608,29 +617,12 @@ static bool s_rail(uint32_t lc)
     return ((z - 0x00010001UL) & ~z & 0x80008000UL) != 0U;
 }
 
-/* A rotated group done check by check, and the end of the tick (a group
- * whose condition isr_sup_step saw is not the healthy one: it has done the
- * rest of the tick, and this tick's group state is untouched). */
+/* A rotated group whose condition isr_sup_step saw is not the healthy
+ * one: it has done the rest of the tick and left this tick's group state
+ * untouched; the group check by check, then the end of the tick. */
 S_COLD static uint8_t s_group(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
 {
-    const uint32_t now = s->tick;
-    const tlm_snapshot_t *tlm = in->tlm;
-    uint32_t g = cause;
-    switch (now & (SUP_ROT_TICKS - 1U)) {
-    case 0U:
-        g |= s_wire(s, c, tlm->r_fresh_q16);
-        break;
-    case 1U:
-        g |= s_overtemp(s, c, tlm->r_fresh_q16, in->p_prev_q22);
-        break;
-    case 2U:
-        g |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
-        break;
-    default:
-        g |= s_signals(s, c, in, now);
-        break;
-    }
-    return s_tail(s, c, in, g);
+    return s_tail(s, c, in, cause | s_rotated(s, c, in, s->tick));
 }
 
 /* A healthy tick, the one that must be cheap (docs/firmware.md, ISR cost):
@@ -678,10 +670,16 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     const uint32_t now = s->tick + 1U;
     s->tick = now;
     s->enc_prev = raw->enc_count;
+    /* From here on the tick's pointers are read again from in where they
+     * are used rather than held in registers through the rest of the tick:
+     * a compiler barrier (it emits nothing; the data does not change
+     * during the tick), which leaves GCC fewer values to keep (-4 est.
+     * cycles on every path, docs/firmware.md). */
     atomic_signal_fence(memory_order_seq_cst);
 
-    /* ADC stuck (s_full): on a live board the codes change every tick and
-     * the count is 0. */
+    /* ADC stuck (s_full), its count and fault as there: on a live board
+     * the codes change every tick and the count is 0; with the check off
+     * (k = 0) the count stays. */
     const uint32_t vw = s_vw(in->raw);
     const uint32_t dw = s_dac(in);
     uint32_t cause = 0U;
@@ -698,15 +696,18 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     s->prev_codes[1] = vw;
     s->prev_codes[2] = dw;
     s->stuck = stuck;
-    atomic_signal_fence(memory_order_seq_cst);
+    atomic_signal_fence(memory_order_seq_cst); /* again, for the group */
 
     /* This tick's group of rotated checks, chosen bit by bit (two tests of
-     * the tick's low bits): wire and over-temperature as one test of both
-     * wires, no response counted, keepalive and supply as in s_signals. */
+     * the tick's low bits, where a compare chain on now % P takes up to
+     * three): no response counted as in s_resp, laid out as the
+     * fall-through (it is the group that counts on a healthy board, and
+     * the heaviest); keepalive and supply as in s_signals; wire and
+     * over-temperature as one test of both wires, their counts zero. */
     const int32_t *r = in->tlm->r_fresh_q16;
     const int32_t *p = in->p_prev_q22;
     if ((now & 2U) != 0U) {
-        if (__builtin_expect(((now & 1U) != 0U) ? 1L : 0L, 0L) != 0L) {
+        if (S_RARELY((now & 1U) != 0U)) {
             const uint32_t seq = cmd->keepalive_seq;
             const bool vsup = c->vsup_max_q16 > 0;
             if (((seq == s->ka_seq) && s_keepalive(s, c, now)) ||

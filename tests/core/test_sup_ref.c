@@ -241,7 +241,8 @@ static uint32_t r_hot(ref_sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, co
  * for twice that, a wire whose force is still below sup.f_resp is broken
  * or has slipped. (A lower power need not pull at all: a cold wire at 1 W
  * stays below As.) */
-static uint32_t r_resp(ref_sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22, const int32_t *p_q22)
+static uint32_t r_resp(ref_sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22,
+                       const int32_t *p_q22)
 {
     const bool dead0 = (p_q22[0] >= c->p_resp_q22) && (fm_q22[0] < c->f_resp_q22);
     const bool dead1 = (p_q22[1] >= c->p_resp_q22) && (fm_q22[1] < c->f_resp_q22);
@@ -716,14 +717,18 @@ static void s_disturb(s_gen_t *g, s_env_t *e, const sup_cfg_t *c)
             e->raw.lc_code[w] = 0xFFFFU;
             e->tlm.fm_q22[w] = s_near(g, q_sub(c->fover_q22, c->lc_jump_q22));
             break;
-        case 4U: e->raw.status = (uint8_t)(s_u32(g) & 0xFFU); e->left = s_len(g, c->stale_ticks); break;
+        case 4U:
+            e->raw.status = (uint8_t)(s_u32(g) & 0xFFU);
+            e->left = s_len(g, c->stale_ticks);
+            break;
         case 5U: e->raw.din = (uint8_t)(s_u32(g) & 0xFFU); break;
         case 6U: e->cmd.link = (uint8_t)(s_u32(g) & 0xFFU); break;
         case 7U: {
             const int32_t m = c->enc_max_step;
             const int32_t d = (s_u32(g) & 1U) ? m + s_small(g, 1) : -m + s_small(g, 1);
-            e->raw.enc_count = (s_one_in(g, 8U)) ? s_near(g, INT32_MAX)
-                                                 : (int32_t)((uint32_t)e->raw.enc_count + (uint32_t)d);
+            e->raw.enc_count = s_one_in(g, 8U)
+                                   ? s_near(g, INT32_MAX)
+                                   : (int32_t)((uint32_t)e->raw.enc_count + (uint32_t)d);
             e->left = 1U;
             break;
         }
@@ -958,10 +963,119 @@ static void test_against_reference(void **state)
     assert_true(g.clears >= 100U);
 }
 
+/* Both supervisors running on a healthy board (the default parameters). */
+static void s_running(sup_cfg_t *c, s_env_t *e, sup_t *s, ref_sup_t *r)
+{
+    ctl_cfg_t cfg;
+    tu_default_cfg(&cfg);
+    *c = cfg.sup;
+    memset(e, 0, sizeof *e);
+    e->cmd.mode = 1U;
+    e->dac_prev[0] = 380U;
+    e->dac_prev[1] = 381U;
+    s_env_heal(e, c);
+    sup_init(s, 0U);
+    ref_init(r, 0U);
+    for (unsigned t = 0U; t <= (unsigned)c->boot_ticks + 1U; ++t) {
+        if (t == (unsigned)c->boot_ticks) {
+            e->cmd.req = SUP_REQ_ARM;
+            e->cmd.req_seq++;
+        }
+        e->raw.lc_code[0] ^= 1U;
+        e->raw.v_code[0] ^= 1U;
+        sup_in_t in;
+        s_in(e, &in);
+        assert_int_equal(isr_sup_step(s, c, &in), ref_step(r, c, &in));
+    }
+    assert_int_equal(r->state, SUP_RUNNING);
+    s_same(s, r, 0U, 0U);
+}
+
+/* One tick of both from the same state on the inputs e. */
+static void s_one(const sup_cfg_t *c, const s_env_t *e, const sup_t *s0, const ref_sup_t *r0,
+                  unsigned id)
+{
+    sup_t s = *s0;
+    ref_sup_t r = *r0;
+    s_env_t x = *e;
+    sup_in_t in;
+    s_in(&x, &in);
+    assert_int_equal(isr_sup_step(&s, c, &in), ref_step(&r, c, &in));
+    s_same(&s, &r, id, 1U);
+}
+
+/* The 1-tick chain's edges, one tick from a running state in each phase of
+ * the rotation: every load-cell code in one half against the edge codes in
+ * the other (the rail test's zero halves and the borrow between them), the
+ * unfiltered force around +-fover and at the int32 ends, encoder steps
+ * around +-sup.enc_max_step and across the int32 ends (the subtraction's
+ * overflow). A test that passed a tick it must not would leave the
+ * reference's latch unmatched. */
+static void test_chain_edges(void **state)
+{
+    (void)state;
+    static const uint16_t edge[] = {0U,      1U,      2U,      0x7FFFU, 0x8000U,
+                                    0xFFFDU, 0xFFFEU, 0xFFFFU, 30000U};
+    sup_cfg_t c;
+    s_env_t e;
+    sup_t s0;
+    ref_sup_t r0;
+    s_running(&c, &e, &s0, &r0);
+    for (unsigned ph = 0U; ph < SUP_ROT_TICKS; ++ph) {
+        for (uint32_t code = 0U; code <= 0xFFFFU; ++code) {
+            for (size_t j = 0U; j < sizeof edge / sizeof edge[0]; ++j) {
+                s_env_t x = e;
+                x.raw.lc_code[0] = (uint16_t)code;
+                x.raw.lc_code[1] = edge[j];
+                s_one(&c, &x, &s0, &r0, code);
+                x.raw.lc_code[0] = edge[j];
+                x.raw.lc_code[1] = (uint16_t)code;
+                s_one(&c, &x, &s0, &r0, code);
+            }
+        }
+        const int32_t fo = c.fover_q22;
+        const int32_t fs[] = {fo - 2, fo - 1, fo, fo + 1, -fo - 1, -fo, -fo + 1, -fo + 2,
+                              0, INT32_MAX, INT32_MIN, INT32_MIN + 1};
+        for (size_t i = 0U; i < sizeof fs / sizeof fs[0]; ++i) {
+            for (unsigned ch = 0U; ch < 2U; ++ch) {
+                s_env_t x = e;
+                x.tlm.fraw_q22[ch] = fs[i];
+                s_one(&c, &x, &s0, &r0, (unsigned)i);
+            }
+        }
+        const int32_t m = c.enc_max_step;
+        const int32_t prev[] = {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX - 1, INT32_MAX};
+        const int32_t step[] = {-m - 1, -m, -m + 1, -1, 0, 1, m - 1, m, m + 1};
+        for (size_t i = 0U; i < sizeof prev / sizeof prev[0]; ++i) {
+            sup_t s1 = s0;
+            ref_sup_t r1 = r0;
+            s1.enc_prev = prev[i];
+            r1.enc_prev = prev[i];
+            for (size_t j = 0U; j < sizeof step / sizeof step[0]; ++j) {
+                s_env_t x = e;
+                x.raw.enc_count = (int32_t)((uint32_t)prev[i] + (uint32_t)step[j]);
+                s_one(&c, &x, &s1, &r1, (unsigned)j);
+            }
+            for (size_t j = 0U; j < sizeof prev / sizeof prev[0]; ++j) {
+                s_env_t x = e;
+                x.raw.enc_count = prev[j];
+                s_one(&c, &x, &s1, &r1, (unsigned)j);
+            }
+        }
+        /* the next phase: one healthy tick on */
+        e.raw.lc_code[0] ^= 1U;
+        sup_in_t in;
+        s_in(&e, &in);
+        assert_int_equal(isr_sup_step(&s0, &c, &in), ref_step(&r0, &c, &in));
+        s_same(&s0, &r0, ph, 2U);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_against_reference),
+        cmocka_unit_test(test_chain_edges),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
