@@ -46,13 +46,15 @@
 #define S_AGE_MAX 0x40000000UL
 
 /* sup_t.stuck: the frozen-tick count and the DAC-moved flag. */
-#define S_STUCK_N 0x7FFFFFFFUL
-#define S_STUCK_MOVED 0x80000000UL
+#define S_STUCK_N 0x7FFFFFFFU
+#define S_STUCK_MOVED 0x80000000U
 
 /* The paths a healthy tick does not take stay out of line, so that the
  * tick's own path keeps its values in registers instead of saving them for
  * code it skips (GCC would otherwise inline them into isr_sup_step). */
 #define S_COLD __attribute__((cold, noinline))
+/* ... and the healthy tick's body inline in isr_sup_step. */
+#define S_INLINE __attribute__((always_inline)) inline
 /* A branch GCC is to lay out as taken, its other side as the fall-through
  * (a taken branch costs a pipeline refill). */
 #define S_RARELY(x) (__builtin_expect((x) ? 1L : 0L, 0L) != 0L)
@@ -262,7 +264,7 @@ static uint32_t s_reached(uint32_t v0, uint32_t v1, uint32_t k)
 }
 
 /* Both wires' counts of a rotated check; fault f once either reaches k. */
-static uint32_t s_count(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
+static uint32_t s_counts(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
 {
     const uint32_t v0 = s_next(n[0], cond0, k);
     const uint32_t v1 = s_next(n[1], cond1, k);
@@ -275,9 +277,9 @@ static uint32_t s_count(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t 
  * current large enough to measure R flows. */
 static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
 {
-    return s_count(s->wire_open_n, s_open(c, r_q16[0]), s_open(c, r_q16[1]), c->wire_checks,
+    return s_counts(s->wire_open_n, s_open(c, r_q16[0]), s_open(c, r_q16[1]), c->wire_checks,
                    (uint32_t)SUP_F_WIRE_OPEN) |
-           s_count(s->wire_short_n, s_short(c, r_q16[0]), s_short(c, r_q16[1]),
+           s_counts(s->wire_short_n, s_short(c, r_q16[0]), s_short(c, r_q16[1]),
                    c->wire_checks, (uint32_t)SUP_F_WIRE_SHORT);
 }
 
@@ -285,14 +287,14 @@ static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
 static uint32_t s_overtemp(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16,
                            const int32_t *p_q22)
 {
-    return s_count(s->hot_n, s_hot(c, r_q16[0], p_q22[0]), s_hot(c, r_q16[1], p_q22[1]),
+    return s_counts(s->hot_n, s_hot(c, r_q16[0], p_q22[0]), s_hot(c, r_q16[1], p_q22[1]),
                    c->hot_checks, (uint32_t)SUP_F_OVERTEMP);
 }
 
 /* Group 2. No response, bound B(sup.resp_s x rate) = 10004. */
 static uint32_t s_resp(sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22, const int32_t *p_q22)
 {
-    return s_count(s->resp_n, s_dead(c, fm_q22[0], p_q22[0]), s_dead(c, fm_q22[1], p_q22[1]),
+    return s_counts(s->resp_n, s_dead(c, fm_q22[0], p_q22[0]), s_dead(c, fm_q22[1], p_q22[1]),
                    c->resp_checks, (uint32_t)SUP_F_NO_RESPONSE);
 }
 
@@ -528,7 +530,8 @@ static uint32_t s_stuck_next(uint32_t stuck, uint32_t k, uint32_t d)
  * bit 31 of the result. */
 static uint32_t s_stuck_trip(uint32_t stuck, uint32_t k)
 {
-    return (k - 1U - (stuck & S_STUCK_N)) & stuck;
+    const uint32_t n = stuck & S_STUCK_N;
+    return (k - 1U - n) & stuck;
 }
 
 /* The load-cell and voltage codes, two to a word. */
@@ -613,8 +616,8 @@ S_COLD static uint8_t s_full(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
  * half when the low one already answers). */
 static bool s_rail(uint32_t lc)
 {
-    const uint32_t z = (lc ^ (lc << 1)) & ~0x00010001UL;
-    return ((z - 0x00010001UL) & ~z & 0x80008000UL) != 0U;
+    const uint32_t z = (lc ^ (lc << 1)) & ~0x00010001U;
+    return ((z - 0x00010001U) & ~z & 0x80008000U) != 0U;
 }
 
 /* A rotated group whose condition isr_sup_step saw is not the healthy
@@ -625,51 +628,16 @@ S_COLD static uint8_t s_group(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, 
     return s_tail(s, c, in, cause | s_rotated(s, c, in, s->tick));
 }
 
-/* A healthy tick, the one that must be cheap (docs/firmware.md, ISR cost):
- * past BOOT, nothing latched, no request, no 1-tick cause. Any of those
- * hands the tick, before anything is stored, to s_full, which does it
- * check by check. Then the tick does what s_full would, for the stuck
- * check and the rotated group as a healthy board sees them: a rotated
- * condition that a healthy board does not show (wire, over-temperature), a
- * keepalive timeout or a supply outside its window hand the group to
- * s_group; the no-response and stuck counts' faults go to s_tail. Without
- * a fault the state only follows the mode (ARMED to RUNNING and back,
- * DISARMED stays; FAULT and ESTOP come with a latched fault). Past BOOT
- * the first tick, which has no last codes, is over (s_boot primes). */
-uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* The rest of isr_sup_step's healthy tick (below), inline in it: one
+ * function, one exit each. */
+S_INLINE static uint8_t s_healthy(sup_t *s, const sup_cfg_t *c, const sup_in_t *in,
+                                  uint32_t lc)
 {
-    const ctl_raw_t *raw = in->raw;
-    const ctl_cmd_t *cmd = in->cmd;
-    const tlm_snapshot_t *tlm = in->tlm;
     const uint8_t st = s->state;
-
-    /* The state, then the 1-tick checks as one chain of tests, each clear
-     * on a healthy tick: HAL flags (stale, overrun) and inputs (e-stop,
-     * limits) in one word; the stale count (nonzero until a clean tick
-     * resets it); bus-off; either load-cell code on a rail (s_rail);
-     * either unfiltered force with |F| >= fover (F + fover - 1 outside
-     * [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
-     * (s_enc_bad). */
-    const uint32_t lc = s_lc(raw);
-    const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
-    const uint32_t fm1 = c->fover_m1;
-    const uint32_t fwin = c->fover_win;
-    if ((s->latched != 0U) || (cmd->req_seq != s->req_seq_seen) ||
-        ((uint8_t)(st - (uint8_t)SUP_DISARMED) > 2U) ||
-        (((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
-                    (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO |
-                      (uint32_t)SUP_DIN_LIMIT_HI)
-                     << 8U))) |
-          s->stale_n) != 0U) ||
-        ((cmd->link & SUP_LINK_BUS_OFF) != 0U) || s_rail(lc) ||
-        (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
-        (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||
-        s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
-        return s_full(s, c, in);
-    }
+    const ctl_cmd_t *cmd = in->cmd;
     const uint32_t now = s->tick + 1U;
     s->tick = now;
-    s->enc_prev = raw->enc_count;
+    s->enc_prev = in->raw->enc_count;
     /* From here on the tick's pointers are read again from in where they
      * are used rather than held in registers through the rest of the tick:
      * a compiler barrier (it emits nothing; the data does not change
@@ -706,20 +674,22 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
      * over-temperature as one test of both wires, their counts zero. */
     const int32_t *r = in->tlm->r_fresh_q16;
     const int32_t *p = in->p_prev_q22;
+    bool own = false; /* the group is s_group's */
     if ((now & 2U) != 0U) {
         if (S_RARELY((now & 1U) != 0U)) {
             const uint32_t seq = cmd->keepalive_seq;
             const bool vsup = c->vsup_max_q16 > 0;
             if (((seq == s->ka_seq) && s_keepalive(s, c, now)) ||
                 (vsup && s_supply_out(c, in->raw))) {
-                return s_group(s, c, in, cause);
-            }
-            if (seq != s->ka_seq) {
-                s->ka_seq = seq;
-                s->ka_tick = now;
-            }
-            if (vsup) {
-                s->vsup_n = 0U;
+                own = true;
+            } else {
+                if (seq != s->ka_seq) {
+                    s->ka_seq = seq;
+                    s->ka_tick = now;
+                }
+                if (vsup) {
+                    s->vsup_n = 0U;
+                }
             }
         } else {
             cause |= s_resp(s, c, in->tlm->fm_q22, p);
@@ -727,22 +697,24 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     } else if ((now & 1U) == 0U) {
         if (((s_open(c, r[0]) | s_open(c, r[1]) | s_short(c, r[0]) | s_short(c, r[1])) >> 31) !=
             0U) {
-            return s_group(s, c, in, cause);
+            own = true;
+        } else {
+            s->wire_open_n[0] = 0U;
+            s->wire_open_n[1] = 0U;
+            s->wire_short_n[0] = 0U;
+            s->wire_short_n[1] = 0U;
         }
-        s->wire_open_n[0] = 0U;
-        s->wire_open_n[1] = 0U;
-        s->wire_short_n[0] = 0U;
-        s->wire_short_n[1] = 0U;
+    } else if (((s_hot(c, r[0], p[0]) | s_hot(c, r[1], p[1])) >> 31) != 0U) {
+        own = true;
     } else {
-        if (((s_hot(c, r[0], p[0]) | s_hot(c, r[1], p[1])) >> 31) != 0U) {
-            return s_group(s, c, in, cause);
-        }
         s->hot_n[0] = 0U;
         s->hot_n[1] = 0U;
     }
 
     uint8_t allowed;
-    if (cause != 0U) {
+    if (own) {
+        allowed = s_group(s, c, in, cause);
+    } else if (cause != 0U) {
         allowed = s_tail(s, c, in, cause);
     } else {
         /* st is DISARMED, ARMED or RUNNING: a = st >> 1 is 1 for the two
@@ -751,6 +723,54 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
         const uint32_t run = a & ((0U - (uint32_t)cmd->mode) >> 31); /* mode != 0 */
         s->state = (uint8_t)(1U + a + run);
         allowed = (uint8_t)run;
+    }
+    return allowed;
+}
+
+/* A healthy tick, the one that must be cheap (docs/firmware.md, ISR cost):
+ * past BOOT, nothing latched, no request, no 1-tick cause. Any of those
+ * hands the tick, before anything is stored, to s_full, which does it
+ * check by check. Then the tick does what s_full would, for the stuck
+ * check and the rotated group as a healthy board sees them: a rotated
+ * condition that a healthy board does not show (wire, over-temperature), a
+ * keepalive timeout or a supply outside its window hand the group to
+ * s_group; the no-response and stuck counts' faults go to s_tail. Without
+ * a fault the state only follows the mode (ARMED to RUNNING and back,
+ * DISARMED stays; FAULT and ESTOP come with a latched fault). Past BOOT
+ * the first tick, which has no last codes, is over (s_boot primes). */
+uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+{
+    const ctl_raw_t *raw = in->raw;
+    const ctl_cmd_t *cmd = in->cmd;
+    const tlm_snapshot_t *tlm = in->tlm;
+    const uint8_t st = s->state;
+
+    /* The state, then the 1-tick checks as one chain of tests, each clear
+     * on a healthy tick: HAL flags (stale, overrun) and inputs (e-stop,
+     * limits) in one word; the stale count (nonzero until a clean tick
+     * resets it); bus-off; either load-cell code on a rail (s_rail);
+     * either unfiltered force with |F| >= fover (F + fover - 1 outside
+     * [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
+     * (s_enc_bad). */
+    const uint32_t lc = s_lc(raw);
+    const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
+    const uint32_t fm1 = c->fover_m1;
+    const uint32_t fwin = c->fover_win;
+    uint8_t allowed;
+    if ((s->latched != 0U) || (cmd->req_seq != s->req_seq_seen) ||
+        ((uint8_t)(st - (uint8_t)SUP_DISARMED) > 2U) ||
+        (((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
+                    (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO |
+                      (uint32_t)SUP_DIN_LIMIT_HI)
+                     << 8U))) |
+          s->stale_n) != 0U) ||
+        ((cmd->link & SUP_LINK_BUS_OFF) != 0U) || s_rail(lc) ||
+        (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
+        (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||
+        s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
+        allowed = s_full(s, c, in);
+    } else {
+        allowed = s_healthy(s, c, in, lc);
     }
     return allowed;
 }
