@@ -54,7 +54,7 @@
  * code it skips (GCC would otherwise inline them into isr_sup_step). */
 #define S_COLD __attribute__((cold, noinline))
 /* ... and the healthy tick's body inline in isr_sup_step. */
-#define S_INLINE __attribute__((always_inline)) inline
+#define S_INLINE inline __attribute__((always_inline))
 /* A branch GCC is to lay out as taken, its other side as the fall-through
  * (a taken branch costs a pipeline refill). */
 #define S_RARELY(x) (__builtin_expect((x) ? 1L : 0L, 0L) != 0L)
@@ -630,7 +630,7 @@ S_COLD static uint8_t s_group(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, 
 
 /* The rest of isr_sup_step's healthy tick (below), inline in it: one
  * function, one exit each. */
-S_INLINE static uint8_t s_healthy(sup_t *s, const sup_cfg_t *c, const sup_in_t *in,
+static S_INLINE uint8_t s_healthy(sup_t *s, const sup_cfg_t *c, const sup_in_t *in,
                                   uint32_t lc)
 {
     const uint8_t st = s->state;

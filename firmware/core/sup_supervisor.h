@@ -102,8 +102,9 @@ typedef enum {
  * the group is the tick's low bits and the rotation runs on through the
  * tick counter's wrap). 4: one group per kind of check on both wires
  * (wire, over-temperature, no response, keepalive and supply), each
- * 20-50 est. cycles against the every-tick part's ~150, and a wire fault
- * is still caught within 8 ticks (1.6 ms at 5 kHz). */
+ * 15-45 est. cycles of a healthy tick against the every-tick part's ~130
+ * (round 7), and a wire fault is still caught within 8 ticks (1.6 ms at
+ * 5 kHz). */
 #define SUP_ROT_TICKS 4U
 
 typedef struct {
