@@ -605,7 +605,7 @@ static int32_t s_near(s_gen_t *g, int32_t t)
     case 3U: return (int32_t)((uint32_t)t + (uint32_t)s_small(g, 1000));
     case 4U: return (s_u32(g) & 1U) ? INT32_MAX : INT32_MIN;
     case 5U: return (s_u32(g) & 1U) ? -1 : 0;
-    case 6U: return (int32_t)((uint32_t)-t + (uint32_t)s_small(g, 2));
+    case 6U: return (int32_t)((0U - (uint32_t)t) + (uint32_t)s_small(g, 2));
     default: return (int32_t)s_u32(g);
     }
 }
