@@ -2,16 +2,21 @@
  * detection bound in ticks (5 kHz: 1 tick = 0.2 ms), counted from the
  * first tick its cause is present to the tick that cuts the output.
  *
- * Every tick runs the 1-tick checks as one chain of tests that is all-clear
- * on a healthy tick (the exact classification, s_inputs, runs only when one
- * of them is not; ADC stale is counted there), the ADC stuck check, one
- * group of the rotated checks (P = SUP_ROT_TICKS), and, when nothing
- * latches, boots or is requested, the state's one step (s_tail does the
- * rest):
+ * Every tick runs the 1-tick checks, the ADC stuck check, one group of the
+ * rotated checks (P = SUP_ROT_TICKS) and then latches, takes requests and
+ * steps the state:
  *   tick % P == 0  wire open/short, both wires
  *               1  over-temperature, both wires
  *               2  no response, both wires
  *               3  keepalive, supply
+ * s_full does all of it check by check. isr_sup_step is the same for the
+ * tick that must be cheap, a healthy one (docs/firmware.md, ISR cost): a
+ * straight path without calls that tests, before it stores anything,
+ * whether the tick is one (past BOOT, nothing latched, no request, every
+ * 1-tick check clear) and otherwise hands it to s_full; then stores what
+ * s_full would, with the rotated group's own rare cases handed to s_group
+ * and a stuck or no-response fault to s_tail. test_sup_ref runs both
+ * against the round-6 supervisor.
  *
  * A rotated check with a debounce of W ticks counts checks, not ticks: it
  * trips after k = ceil((W - 1) / P) + 1 consecutive checks that see the
@@ -28,6 +33,7 @@
  * in every tick. */
 #include "sup_supervisor.h"
 
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <string.h>
 
@@ -40,17 +46,18 @@
 #define S_AGE_MAX 0x40000000UL
 
 /* sup_t.stuck: the frozen-tick count and the DAC-moved flag. */
-#define S_STUCK_N 0x7FFFFFFFUL
-#define S_STUCK_MOVED 0x80000000UL
+#define S_STUCK_N 0x7FFFFFFFU
+#define S_STUCK_MOVED 0x80000000U
 
-/* The paths a healthy tick does not take (a 1-tick cause, a request, a
- * latch) stay out of line, so that the tick's own path keeps its values in
- * registers instead of saving and spilling them for code it skips (GCC
- * would otherwise inline them into isr_sup_step). */
+/* The paths a healthy tick does not take stay out of line, so that the
+ * tick's own path keeps its values in registers instead of saving them for
+ * code it skips (GCC would otherwise inline them into isr_sup_step). */
 #define S_COLD __attribute__((cold, noinline))
-/* A test that holds on a healthy tick: GCC lays it out as the fall-through
+/* ... and the healthy tick's body inline in isr_sup_step. */
+#define S_INLINE inline __attribute__((always_inline))
+/* A branch GCC is to lay out as taken, its other side as the fall-through
  * (a taken branch costs a pipeline refill). */
-#define S_USUALLY(x) (__builtin_expect((x) ? 1L : 0L, 1L) != 0L)
+#define S_RARELY(x) (__builtin_expect((x) ? 1L : 0L, 0L) != 0L)
 
 /* Fault f's bit in the latched mask. */
 static uint32_t s_bit(sup_fault_t f)
@@ -121,20 +128,19 @@ static uint32_t s_seen(uint32_t *n, bool cond, uint32_t k, uint32_t bit)
 
 /* Encoder step d = count - last beyond sup.enc_max_step, |d| > max, exactly
  * in 32 bits: d + max > 2 max (unsigned) when d fits in 32 bits, else
- * count - last overflowed and |d| >= 2^31 > max. */
+ * count - last overflowed and |d| >= 2^31 > max (the subtraction's own
+ * overflow flag). */
 static bool s_enc_bad(int32_t count, int32_t last, int32_t max)
 {
-    const uint32_t e = (uint32_t)count;
-    const uint32_t l = (uint32_t)last;
-    const uint32_t step = e - l;
+    int32_t d;
+    const bool wide = __builtin_sub_overflow(count, last, &d);
     const uint32_t m = (uint32_t)max;
-    return ((step + m) > (2U * m)) || ((((e ^ l) & (e ^ step)) & 0x80000000UL) != 0U);
+    return wide || (((uint32_t)d + m) > (2U * m));
 }
 
-/* The 1-tick checks, classified: called only on a tick where the fast
- * test in isr_sup_step saw one of them (or the stale count) not clear, so
- * a healthy tick never pays for the branches. */
-S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* The 1-tick checks, classified (s_full; isr_sup_step's chain of tests is
+ * all-clear exactly when this finds nothing and the stale count is 0). */
+static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     const ctl_raw_t *raw = in->raw;
     const tlm_snapshot_t *tlm = in->tlm;
@@ -188,76 +194,108 @@ S_COLD static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in
     return cause;
 }
 
-/* Both wires' counts of a rotated check. Each group first tests whether
- * any wire shows its condition, as one expression (GCC chains the compares
- * with IT), and counts only then: on a healthy board a group is that test
- * and a double store of the zero counts. */
-static uint32_t s_pair(uint32_t n[2], bool cond0, bool cond1, uint32_t k, uint32_t bit)
+/* The rotated checks' conditions are words whose bit 31 says whether the
+ * condition holds, built from saturating differences (QSUB on the M4),
+ * whose sign is exact for any operands: a < b iff q_sub(a, b) < 0. The
+ * tick tests them without branches per wire and counts them as
+ * arithmetic (a taken branch costs a pipeline refill). */
+static uint32_t s_lt(int32_t a, int32_t b)
 {
-    uint32_t cause = 0U;
-    if (S_USUALLY(!cond0 && !cond1)) {
-        n[0] = 0U;
-        n[1] = 0U;
-    } else {
-        cause = s_seen(&n[0], cond0, k, bit) | s_seen(&n[1], cond1, k, bit);
-    }
-    return cause;
+    return (uint32_t)q_sub(a, b);
 }
 
-/* A current too small to measure R gives R = -1, which must not count:
- * R >= 0 && R < r is the one unsigned compare (uint32_t)R < r for r > 0,
- * and R > r_open implies R >= 0 for r_open > 0 (sup.r_short >= 0.1 ohm,
- * rapid.rt >= 1 ohm, sup.r_open >= 10 ohm by their ranges, ctl_params.h). */
-static bool s_below(int32_t r_q16, int32_t lim_q16)
+/* 0 <= r < lim, for 0 < lim < 2^31 (sup.r_short >= 0.1 ohm, rapid.rt >= 1
+ * ohm, both below 2^15 ohm, by their ranges, ctl_params.h): the unsigned
+ * compare (uint32_t)r < lim, which keeps R = -1 (a current too small to
+ * measure R) from counting. For r >= 0, r - lim lies in (-2^31, 2^31) and
+ * its bit 31 is its sign; for r < 0, ~r clears the bit. */
+static uint32_t s_below(int32_t r_q16, int32_t lim_q16)
 {
-    return (uint32_t)r_q16 < (uint32_t)lim_q16;
+    const uint32_t r = (uint32_t)r_q16;
+    return ~r & (r - (uint32_t)lim_q16);
+}
+
+/* Wire open: R > r_open (which implies R >= 0 for r_open > 0, sup.r_open
+ * >= 10 ohm). Wire short: 0 <= R < r_short. */
+static uint32_t s_open(const sup_cfg_t *c, int32_t r_q16)
+{
+    return s_lt(c->r_open_q16, r_q16);
+}
+
+static uint32_t s_short(const sup_cfg_t *c, int32_t r_q16)
+{
+    return s_below(r_q16, c->r_short_q16);
+}
+
+/* Over-temperature: the resistance says the wire has transformed (R < Rt,
+ * eq. 6.3's threshold) and it is still being driven above the power that
+ * is safe indefinitely (Plo, 0.18 A: eq. 6.3 itself caps a hot wire at
+ * exactly that), so its temperature can only climb. */
+static uint32_t s_hot(const sup_cfg_t *c, int32_t r_q16, int32_t p_q22)
+{
+    return s_below(r_q16, c->r_hot_q16) & s_lt(c->p_hot_q22, p_q22);
+}
+
+/* No response: at the datasheet current (0.18 A, 2.92 W for this wire)
+ * Flexinol contracts from room temperature in about 1 s (thesis table
+ * 6.1); held at >= sup.p_resp for twice that, a wire whose force is still
+ * below sup.f_resp is broken or has slipped. (A lower power need not pull
+ * at all: a cold wire at 1 W stays below As.) A healthy wire shows the
+ * condition too, at the start of every pull (heated, its force not yet
+ * up). */
+static uint32_t s_dead(const sup_cfg_t *c, int32_t fm_q22, int32_t p_q22)
+{
+    return ~s_lt(p_q22, c->p_resp_q22) & s_lt(fm_q22, c->f_resp_q22);
+}
+
+/* s_seen's count for a rotated condition (n = cond ? min(n + 1, k) : 0),
+ * as arithmetic, and whether either of a pair of counts has reached k.
+ * Exact because 1 <= k < 2^30 (s_checks of a uint32 tick count) and a count
+ * never exceeds the largest k it was counted against: n < k is the sign of
+ * n - k, n >= k the sign of k - 1 - n. */
+static uint32_t s_next(uint32_t n, uint32_t cond, uint32_t k)
+{
+    return (n + ((n - k) >> 31)) & (0U - (cond >> 31));
+}
+
+static uint32_t s_reached(uint32_t v0, uint32_t v1, uint32_t k)
+{
+    return ((k - 1U - v0) | (k - 1U - v1)) >> 31;
+}
+
+/* Both wires' counts of a rotated check; fault f once either reaches k. */
+static uint32_t s_counts(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
+{
+    const uint32_t v0 = s_next(n[0], cond0, k);
+    const uint32_t v1 = s_next(n[1], cond1, k);
+    n[0] = v0;
+    n[1] = v1;
+    return s_reached(v0, v1, k) << f;
 }
 
 /* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
  * current large enough to measure R flows. */
-static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const tlm_snapshot_t *tlm)
+static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
 {
-    const int32_t r0 = tlm->r_fresh_q16[0];
-    const int32_t r1 = tlm->r_fresh_q16[1];
-    uint32_t cause = 0U;
-    if (S_USUALLY((r0 <= c->r_open_q16) && (r1 <= c->r_open_q16) &&
-                  !s_below(r0, c->r_short_q16) && !s_below(r1, c->r_short_q16))) {
-        s->wire_open_n[0] = 0U;
-        s->wire_open_n[1] = 0U;
-        s->wire_short_n[0] = 0U;
-        s->wire_short_n[1] = 0U;
-    } else {
-        cause = s_pair(s->wire_open_n, r0 > c->r_open_q16, r1 > c->r_open_q16, c->wire_checks,
-                       s_bit(SUP_F_WIRE_OPEN)) |
-                s_pair(s->wire_short_n, s_below(r0, c->r_short_q16), s_below(r1, c->r_short_q16),
-                       c->wire_checks, s_bit(SUP_F_WIRE_SHORT));
-    }
-    return cause;
+    return s_counts(s->wire_open_n, s_open(c, r_q16[0]), s_open(c, r_q16[1]), c->wire_checks,
+                   (uint32_t)SUP_F_WIRE_OPEN) |
+           s_counts(s->wire_short_n, s_short(c, r_q16[0]), s_short(c, r_q16[1]),
+                   c->wire_checks, (uint32_t)SUP_F_WIRE_SHORT);
 }
 
-/* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504: the
- * resistance says the wire has transformed (R < Rt, eq. 6.3's threshold)
- * and it is still being driven above the power that is safe indefinitely
- * (Plo, 0.18 A: eq. 6.3 itself caps a hot wire at exactly that), so its
- * temperature can only climb. */
-static uint32_t s_hot(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16, const int32_t *p_q22)
+/* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504. */
+static uint32_t s_overtemp(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16,
+                           const int32_t *p_q22)
 {
-    const bool hot0 = s_below(r_q16[0], c->r_hot_q16) && (p_q22[0] > c->p_hot_q22);
-    const bool hot1 = s_below(r_q16[1], c->r_hot_q16) && (p_q22[1] > c->p_hot_q22);
-    return s_pair(s->hot_n, hot0, hot1, c->hot_checks, s_bit(SUP_F_OVERTEMP));
+    return s_counts(s->hot_n, s_hot(c, r_q16[0], p_q22[0]), s_hot(c, r_q16[1], p_q22[1]),
+                   c->hot_checks, (uint32_t)SUP_F_OVERTEMP);
 }
 
-/* Group 2. No response, bound B(sup.resp_s x rate) = 10004: at the
- * datasheet current (0.18 A, 2.92 W for this wire) Flexinol contracts from
- * room temperature in about 1 s (thesis table 6.1); held at >= sup.p_resp
- * for twice that, a wire whose force is still below sup.f_resp is broken
- * or has slipped. (A lower power need not pull at all: a cold wire at 1 W
- * stays below As.) */
+/* Group 2. No response, bound B(sup.resp_s x rate) = 10004. */
 static uint32_t s_resp(sup_t *s, const sup_cfg_t *c, const int32_t *fm_q22, const int32_t *p_q22)
 {
-    const bool dead0 = (p_q22[0] >= c->p_resp_q22) && (fm_q22[0] < c->f_resp_q22);
-    const bool dead1 = (p_q22[1] >= c->p_resp_q22) && (fm_q22[1] < c->f_resp_q22);
-    return s_pair(s->resp_n, dead0, dead1, c->resp_checks, s_bit(SUP_F_NO_RESPONSE));
+    return s_counts(s->resp_n, s_dead(c, fm_q22[0], p_q22[0]), s_dead(c, fm_q22[1], p_q22[1]),
+                   c->resp_checks, (uint32_t)SUP_F_NO_RESPONSE);
 }
 
 /* Keepalive: no new keepalive_seq for sup.keepalive_s (0 = off), counted
@@ -442,9 +480,9 @@ static void s_boot(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t ca
     }
 }
 
-/* The rest of a tick that latches, boots, has a request or a latched
- * fault: latch, requests, then the state and the output decision. */
-S_COLD static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+/* The end of a tick: latch, requests, then the state and the output
+ * decision. */
+static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
 {
     if (cause != 0U) {
         s_latch(s, cause);
@@ -471,38 +509,76 @@ S_COLD static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, u
     return (st == (uint8_t)SUP_RUNNING) ? 1U : 0U;
 }
 
-uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* The DAC codes of the previous tick, two to a word. */
+static uint32_t s_dac(const sup_in_t *in)
+{
+    return (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16);
+}
+
+/* ADC stuck, a tick with every code frozen: the count n = min(n + 1, k) and
+ * the DAC-moved flag (bit 31 of d | -d, d nonzero when the DAC codes
+ * changed since the last tick), as arithmetic; n <= k <= 65535
+ * (sup.stuck_ticks is 16-bit), so n < k is the sign of n - k. */
+static uint32_t s_stuck_next(uint32_t stuck, uint32_t k, uint32_t d)
+{
+    uint32_t n = stuck & S_STUCK_N;
+    n += (n - k) >> 31;
+    return n | ((stuck | d | (0U - d)) & S_STUCK_MOVED);
+}
+
+/* ... and the fault, once n >= k (the sign of k - 1 - n) with the flag set:
+ * bit 31 of the result. */
+static uint32_t s_stuck_trip(uint32_t stuck, uint32_t k)
+{
+    const uint32_t n = stuck & S_STUCK_N;
+    return (k - 1U - n) & stuck;
+}
+
+/* The load-cell and voltage codes, two to a word. */
+static uint32_t s_lc(const ctl_raw_t *raw)
+{
+    return (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
+}
+
+static uint32_t s_vw(const ctl_raw_t *raw)
+{
+    return (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
+}
+
+/* This tick's group of rotated checks, check by check. */
+static uint32_t s_rotated(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t now)
+{
+    const tlm_snapshot_t *tlm = in->tlm;
+    uint32_t cause;
+    switch (now & (SUP_ROT_TICKS - 1U)) {
+    case 0U:
+        cause = s_wire(s, c, tlm->r_fresh_q16);
+        break;
+    case 1U:
+        cause = s_overtemp(s, c, tlm->r_fresh_q16, in->p_prev_q22);
+        break;
+    case 2U:
+        cause = s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
+        break;
+    default:
+        cause = s_signals(s, c, in, now);
+        break;
+    }
+    return cause;
+}
+
+/* The whole tick, check by check: every tick that is not healthy in the
+ * sense of isr_sup_step (a 1-tick cause or the stale count, a rotated
+ * condition a healthy board does not show, a stuck or no-response fault, a
+ * keepalive timeout, the supply out of its window, a latched fault, a
+ * request, BOOT) comes here with the state untouched. Out of line: the
+ * healthy tick need not save the registers it needs. */
+S_COLD static uint8_t s_full(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     const ctl_raw_t *raw = in->raw;
-    const ctl_cmd_t *cmd = in->cmd;
-    const tlm_snapshot_t *tlm = in->tlm;
     const uint32_t now = s->tick + 1U;
     s->tick = now;
-
-    /* The 1-tick checks as one chain of tests, each clear on a healthy
-     * tick: HAL flags (stale, overrun) and inputs (e-stop, limits) in one
-     * word; the stale count (nonzero until a clean tick resets it); bus-off;
-     * either load-cell code on a rail (code - 1 >= 0xFFFE unsigned: 0 or
-     * 0xFFFF); either unfiltered force with |F| >= fover (F + fover - 1
-     * outside [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
-     * (s_enc_bad). */
-    const uint32_t lc = (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
-    const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
-    const uint32_t fm1 = c->fover_m1;
-    const uint32_t fwin = c->fover_win;
-    uint32_t cause = 0U;
-    if ((((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
-                    (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO |
-                      (uint32_t)SUP_DIN_LIMIT_HI)
-                     << 8U))) |
-          s->stale_n) != 0U) ||
-        ((cmd->link & SUP_LINK_BUS_OFF) != 0U) ||
-        (((lc & 0xFFFFU) - 1U) >= 0xFFFEU) || (((lc >> 16) - 1U) >= 0xFFFEU) ||
-        (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
-        (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||
-        s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
-        cause = s_inputs(s, c, in);
-    }
+    uint32_t cause = s_inputs(s, c, in);
     s->enc_prev = raw->enc_count;
 
     /* ADC stuck, bound sup.stuck_ticks + 1 = 501, every tick: every
@@ -511,25 +587,16 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
      * channel moves when the current does: a one-code DAC step changes the
      * wire voltage by ~11 ADC codes). Not rotated: a sample every P ticks
      * cannot see a change and its return in between (a DAC dithering by a
-     * code every tick, say). On a live board the codes change every tick
-     * and the check is one store. */
-    const uint32_t vw = (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
-    const uint32_t dw = (uint32_t)in->dac_prev[0] | ((uint32_t)in->dac_prev[1] << 16);
+     * code every tick, say). Not on the first tick: there are no last
+     * codes. */
+    const uint32_t lc = s_lc(raw);
+    const uint32_t vw = s_vw(raw);
+    const uint32_t dw = s_dac(in);
     if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) != 0U) {
         s->stuck = 0U;
     } else if ((s->primed != 0U) && (c->stuck_ticks != 0U)) {
-        uint32_t n = s->stuck & S_STUCK_N;
-        uint32_t moved = s->stuck & S_STUCK_MOVED;
-        if (n < c->stuck_ticks) {
-            n++;
-        }
-        if (dw != s->prev_codes[2]) {
-            moved = S_STUCK_MOVED;
-        }
-        s->stuck = n | moved;
-        if ((n >= c->stuck_ticks) && (moved != 0U)) {
-            cause |= s_bit(SUP_F_ADC_STUCK);
-        }
+        s->stuck = s_stuck_next(s->stuck, c->stuck_ticks, dw ^ s->prev_codes[2]);
+        cause |= s_stuck_trip(s->stuck, c->stuck_ticks) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
     } else {
         /* the first tick, or the check is off */
     }
@@ -537,37 +604,173 @@ uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     s->prev_codes[1] = vw;
     s->prev_codes[2] = dw;
 
-    /* This tick's group of rotated checks. */
-    switch (now & (SUP_ROT_TICKS - 1U)) {
-    case 0U:
-        cause |= s_wire(s, c, tlm);
-        break;
-    case 1U:
-        cause |= s_hot(s, c, tlm->r_fresh_q16, in->p_prev_q22);
-        break;
-    case 2U:
-        cause |= s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
-        break;
-    default:
-        cause |= s_signals(s, c, in, now);
-        break;
+    return s_tail(s, c, in, cause | s_rotated(s, c, in, now));
+}
+
+/* Either load-cell code of the pair lc (two 16-bit codes) on a rail, 0 or
+ * 0xFFFF: a code with all its 16 bits equal. y = lc ^ (lc << 1) has bit i
+ * = bit i ^ bit i - 1, so each half's bits 1-15 are zero exactly for a
+ * rail code; with each half's bit 0 cleared (z), a rail half is a zero
+ * half, and (z - 0x00010001) & ~z has bit 15 of a half set exactly when
+ * that half is zero (a borrow from a zero low half only reaches the high
+ * half when the low one already answers). */
+static bool s_rail(uint32_t lc)
+{
+    const uint32_t z = (lc ^ (lc << 1)) & ~0x00010001U;
+    return ((z - 0x00010001U) & ~z & 0x80008000U) != 0U;
+}
+
+/* A rotated group whose condition isr_sup_step saw is not the healthy
+ * one: it has done the rest of the tick and left this tick's group state
+ * untouched; the group check by check, then the end of the tick. */
+S_COLD static uint8_t s_group(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+{
+    return s_tail(s, c, in, cause | s_rotated(s, c, in, s->tick));
+}
+
+/* The rest of isr_sup_step's healthy tick (below), inline in it: one
+ * function, one exit each. */
+static S_INLINE uint8_t s_healthy(sup_t *s, const sup_cfg_t *c, const sup_in_t *in,
+                                  uint32_t lc)
+{
+    const uint8_t st = s->state;
+    const ctl_cmd_t *cmd = in->cmd;
+    const uint32_t now = s->tick + 1U;
+    s->tick = now;
+    s->enc_prev = in->raw->enc_count;
+    /* From here on the tick's pointers are read again from in where they
+     * are used rather than held in registers through the rest of the tick:
+     * a compiler barrier (it emits nothing; the data does not change
+     * during the tick), which leaves GCC fewer values to keep (-4 est.
+     * cycles on every path, docs/firmware.md). */
+    atomic_signal_fence(memory_order_seq_cst);
+
+    /* ADC stuck (s_full), its count and fault as there: on a live board
+     * the codes change every tick and the count is 0; with the check off
+     * (k = 0) the count stays. */
+    const uint32_t vw = s_vw(in->raw);
+    const uint32_t dw = s_dac(in);
+    uint32_t cause = 0U;
+    uint32_t stuck = 0U;
+    if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) == 0U) {
+        const uint32_t k = c->stuck_ticks;
+        stuck = s->stuck;
+        if (k != 0U) {
+            stuck = s_stuck_next(stuck, k, dw ^ s->prev_codes[2]);
+            cause = s_stuck_trip(stuck, k) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
+        }
+    }
+    s->prev_codes[0] = lc;
+    s->prev_codes[1] = vw;
+    s->prev_codes[2] = dw;
+    s->stuck = stuck;
+    atomic_signal_fence(memory_order_seq_cst); /* again, for the group */
+
+    /* This tick's group of rotated checks, chosen bit by bit (two tests of
+     * the tick's low bits, where a compare chain on now % P takes up to
+     * three): no response counted as in s_resp, laid out as the
+     * fall-through (it is the group that counts on a healthy board, and
+     * the heaviest); keepalive and supply as in s_signals; wire and
+     * over-temperature as one test of both wires, their counts zero. */
+    const int32_t *r = in->tlm->r_fresh_q16;
+    const int32_t *p = in->p_prev_q22;
+    bool own = false; /* the group is s_group's */
+    if ((now & 2U) != 0U) {
+        if (S_RARELY((now & 1U) != 0U)) {
+            const uint32_t seq = cmd->keepalive_seq;
+            const bool vsup = c->vsup_max_q16 > 0;
+            if (((seq == s->ka_seq) && s_keepalive(s, c, now)) ||
+                (vsup && s_supply_out(c, in->raw))) {
+                own = true;
+            } else {
+                if (seq != s->ka_seq) {
+                    s->ka_seq = seq;
+                    s->ka_tick = now;
+                }
+                if (vsup) {
+                    s->vsup_n = 0U;
+                }
+            }
+        } else {
+            cause |= s_resp(s, c, in->tlm->fm_q22, p);
+        }
+    } else if ((now & 1U) == 0U) {
+        if (((s_open(c, r[0]) | s_open(c, r[1]) | s_short(c, r[0]) | s_short(c, r[1])) >> 31) !=
+            0U) {
+            own = true;
+        } else {
+            s->wire_open_n[0] = 0U;
+            s->wire_open_n[1] = 0U;
+            s->wire_short_n[0] = 0U;
+            s->wire_short_n[1] = 0U;
+        }
+    } else if (((s_hot(c, r[0], p[0]) | s_hot(c, r[1], p[1])) >> 31) != 0U) {
+        own = true;
+    } else {
+        s->hot_n[0] = 0U;
+        s->hot_n[1] = 0U;
     }
 
-    /* A healthy tick latches nothing, is past BOOT, has no new request and
-     * nothing latched: then the state only follows the mode (ARMED to
-     * RUNNING and back; DISARMED stays). */
-    const uint8_t st = s->state;
     uint8_t allowed;
-    if ((cause != 0U) || (st == (uint8_t)SUP_BOOT) || (cmd->req_seq != s->req_seq_seen) ||
-        (s->latched != 0U)) {
+    if (own) {
+        allowed = s_group(s, c, in, cause);
+    } else if (cause != 0U) {
         allowed = s_tail(s, c, in, cause);
     } else {
-        uint8_t next = st;
-        if ((uint8_t)(st - (uint8_t)SUP_ARMED) <= 1U) {
-            next = (cmd->mode != 0U) ? (uint8_t)SUP_RUNNING : (uint8_t)SUP_ARMED;
-        }
-        s->state = next;
-        allowed = (next == (uint8_t)SUP_RUNNING) ? 1U : 0U;
+        /* st is DISARMED, ARMED or RUNNING: a = st >> 1 is 1 for the two
+         * that follow the mode, and the state becomes 1 + a + (a & run). */
+        const uint32_t a = (uint32_t)st >> 1;
+        const uint32_t run = a & ((0U - (uint32_t)cmd->mode) >> 31); /* mode != 0 */
+        s->state = (uint8_t)(1U + a + run);
+        allowed = (uint8_t)run;
+    }
+    return allowed;
+}
+
+/* A healthy tick, the one that must be cheap (docs/firmware.md, ISR cost):
+ * past BOOT, nothing latched, no request, no 1-tick cause. Any of those
+ * hands the tick, before anything is stored, to s_full, which does it
+ * check by check. Then the tick does what s_full would, for the stuck
+ * check and the rotated group as a healthy board sees them: a rotated
+ * condition that a healthy board does not show (wire, over-temperature), a
+ * keepalive timeout or a supply outside its window hand the group to
+ * s_group; the no-response and stuck counts' faults go to s_tail. Without
+ * a fault the state only follows the mode (ARMED to RUNNING and back,
+ * DISARMED stays; FAULT and ESTOP come with a latched fault). Past BOOT
+ * the first tick, which has no last codes, is over (s_boot primes). */
+uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+{
+    const ctl_raw_t *raw = in->raw;
+    const ctl_cmd_t *cmd = in->cmd;
+    const tlm_snapshot_t *tlm = in->tlm;
+    const uint8_t st = s->state;
+
+    /* The state, then the 1-tick checks as one chain of tests, each clear
+     * on a healthy tick: HAL flags (stale, overrun) and inputs (e-stop,
+     * limits) in one word; the stale count (nonzero until a clean tick
+     * resets it); bus-off; either load-cell code on a rail (s_rail);
+     * either unfiltered force with |F| >= fover (F + fover - 1 outside
+     * [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
+     * (s_enc_bad). */
+    const uint32_t lc = s_lc(raw);
+    const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
+    const uint32_t fm1 = c->fover_m1;
+    const uint32_t fwin = c->fover_win;
+    uint8_t allowed;
+    if ((s->latched != 0U) || (cmd->req_seq != s->req_seq_seen) ||
+        ((uint8_t)(st - (uint8_t)SUP_DISARMED) > 2U) ||
+        (((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
+                    (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO |
+                      (uint32_t)SUP_DIN_LIMIT_HI)
+                     << 8U))) |
+          s->stale_n) != 0U) ||
+        ((cmd->link & SUP_LINK_BUS_OFF) != 0U) || s_rail(lc) ||
+        (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
+        (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||
+        s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
+        allowed = s_full(s, c, in);
+    } else {
+        allowed = s_healthy(s, c, in, lc);
     }
     return allowed;
 }
