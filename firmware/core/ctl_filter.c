@@ -88,14 +88,22 @@ static inline int32_t s_bits_i32(uint32_t u)
  * How, for the Cortex-M4 (docs/firmware.md, ISR cost): three SMULL/SMLAL
  * chains (fb, the feedback part m, the feed-forward part b), one 64-bit
  * subtraction, and the result read off w = acc + 2^29 modulo 2^64:
- *  - fb: |S| <= 2^62 + 2^61, so S + 3 * 2^61 is in [0, 2^64): its high
- *    word is floor(S / 2^32) + 3 * 2^29 exactly, and rounding half up adds
- *    bit 31 of the low word. g = fb - 2^29 (the rounding bias of y folded
- *    in) is in [-2^31, 2^30] as |fb| <= 3 * 2^29.
+ *  - fb: the high word of S + 2^31 + 2^32 C modulo 2^64 is floor((S +
+ *    2^31) / 2^32) + C = fb + C modulo 2^32, for any S (the 64-bit sum's
+ *    bits 32..63). With C = -2^29 (the rounding bias of y folded in) that
+ *    word, as int32, is g = fb - 2^29 exactly: |S| <= 2^62 + 2^61, so
+ *    |fb| <= 3 * 2^29 and g is in [-2^31, 2^30]. Both biases in one
+ *    constant, 0xE000000080000000, start the chain (GCC: SMULL, SMLAL, one
+ *    ADDS/ADC pair); until round 7 the rounding was a separate add of bit
+ *    31 of the low word, which made GCC copy the accumulator (two MOVs).
  *  - m = g + a1 y1 + a2 y2: |m| <= 2^31 + 2^62 + 2^61 < 2^63, int64 for
  *    every value.
  *  - b in uint64 (modulo 2^64: with b0 + b1 + b2 up to 4 in Q30 near
  *    Nyquist b may exceed int64), w = b - m = acc + 2^29 modulo 2^64.
+ *    b2 is not read: every design has b2 == b0 (ctl_biquad_design_lowpass,
+ *    the bilinear transform of a low-pass: numerator (1 + z^-1)^2), so b0
+ *    stays in its register for both products (b0 (x0 + x2) itself would
+ *    need 33 bits).
  *  - y fits int32 iff acc + 2^29 is in [-2^61, 2^61), i.e. iff the high
  *    word of w plus 2^29 is below 2^30 (modulo 2^32); then y is bits 30..61
  *    of w and the residual times 4 is (low word << 2) - 2^31. Otherwise y
@@ -116,17 +124,18 @@ static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x
                                int32_t e2, int32_t *e_out)
 {
     /* The products as int64 (each fits), summed modulo 2^64 where a sum
-     * may not fit (s_biased, b). */
+     * may not fit (s_biased, b). b0 for b2 (equal in every design, above);
+     * b's order, the two b0 products first, is the one GCC allocates
+     * without a spill. */
     const int64_t p_e1 = (int64_t)c->a1 * e1;
     const int64_t p_e2 = (int64_t)c->a2 * e2;
     const int64_t p_x0 = (int64_t)c->b0 * x0;
     const int64_t p_x1 = (int64_t)c->b1 * x1;
-    const int64_t p_x2 = (int64_t)c->b2 * x2;
-    const uint64_t s_biased = 0x6000000000000000ULL + (uint64_t)p_e1 + (uint64_t)p_e2;
-    const int32_t g = (int32_t)((int64_t)(s_biased >> 32) - 0x80000000LL) +
-                      (int32_t)((uint32_t)s_biased >> 31);
+    const int64_t p_x2 = (int64_t)c->b0 * x2;
+    const uint64_t s_biased = 0xE000000080000000ULL + (uint64_t)p_e1 + (uint64_t)p_e2;
+    const int32_t g = s_bits_i32((uint32_t)(s_biased >> 32));
     const int64_t m = (int64_t)g + (int64_t)c->a1 * y1 + (int64_t)c->a2 * y2;
-    const uint64_t b = (uint64_t)p_x0 + (uint64_t)p_x1 + (uint64_t)p_x2;
+    const uint64_t b = (uint64_t)p_x2 + (uint64_t)p_x0 + (uint64_t)p_x1;
     const uint64_t w = b - (uint64_t)m;
     const uint32_t w_hi = (uint32_t)(w >> 32);
     uint32_t y_bits = (uint32_t)(w >> 30);

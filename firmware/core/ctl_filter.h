@@ -23,7 +23,9 @@
 
 /* The step's arithmetic relies on |a1| <= 2 and |a2| <= 1 (Q30: at most
  * 2^31 and 2^30), true of every stable section and so of every design
- * below (ctl_filter.c, s_biquad). */
+ * below, and on b2 == b0 (a low-pass's numerator (1 + z^-1)^2; the
+ * design sets both from one value): the step reads b0 for b2
+ * (ctl_filter.c, s_biquad). */
 typedef struct {
     int32_t b0, b1, b2; /* Q30 */
     int32_t a1, a2;     /* Q30, sign as in y = b.x - a1 y1 - a2 y2 */

@@ -427,6 +427,8 @@ static void test_step_equals_reference_any_state(void **state)
         assert_int_equal(ctl_filter_design(&c, designs[d][0], designs[d][1]), 0);
         for (unsigned i = 0U; i < 2U; ++i) {
             assert_true(c.sec[i].a1 < 0 && c.sec[i].b0 > 0 && c.sec[i].b1 > 0);
+            /* the core reads b0 for b2 (ctl_filter.h); the reference reads b2 */
+            assert_int_equal(c.sec[i].b2, c.sec[i].b0);
         }
         const ctl_biquad_coef_t *k = &c.sec[0];
         for (int n = 0; n < 40000; ++n) {
@@ -479,6 +481,46 @@ static void test_step_equals_reference_any_state(void **state)
     assert_true(at_max > 10000 && below_max > 1000);
 }
 
+/* The error-feedback term with the y rounding bias, g = fb - 2^29, as the
+ * core forms it since round 7 (the high word of S + 0xE000000080000000
+ * modulo 2^64) against round 6's form (S + 3 * 2^61, high word minus 2^31,
+ * plus bit 31 of the low word) and against the definition fb =
+ * floor((S + 2^31) / 2^32) (s_ref_biquad): S = a1 e1 + a2 e2 over the
+ * whole admitted range, a1 in [-2^31, 2^31), a2 in [-2^30, 2^30] (ctl_filter.h)
+ * and any int32 residual, the extremes of each included, so S reaches
+ * 2^62 + 2^61 (g = 2^30, the upper bound in ctl_filter.c) and
+ * -2^62 - 2^61 + 2^31 (g = -2^31 + 1, inside the lower bound -2^31). */
+static void test_feedback_bias_forms_agree(void **state)
+{
+    (void)state;
+    static const int32_t a1e[] = {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX};
+    static const int32_t a2e[] = {-1073741824, -1073741823, -1, 0, 1, 1073741823, 1073741824};
+    uint64_t seed = 13U;
+    long at_min = 0;
+    long at_max = 0;
+    for (long n = 0; n < 2000000L; ++n) {
+        const int32_t a1 = (n % 3 == 0) ? a1e[tu_rand(&seed) % 6U] : s_rand_i32(&seed, 0U);
+        const int32_t a2 = (n % 3 == 0) ? a2e[tu_rand(&seed) % 7U] : s_rand_i32(&seed, 1U);
+        const int32_t e1 = s_rand_edge(&seed);
+        const int32_t e2 = s_rand_edge(&seed);
+        const int64_t sum = (int64_t)a1 * e1 + (int64_t)a2 * e2;
+        const uint64_t u = (uint64_t)sum + 0x8000000080000000ULL;
+        const int64_t fb = (int64_t)(u >> 32) - 0x80000000LL;
+        const uint64_t s6 = 0x6000000000000000ULL + (uint64_t)sum;
+        const int64_t g6 = ((int64_t)(s6 >> 32) - 0x80000000LL) + (int64_t)((uint32_t)s6 >> 31);
+        const uint32_t h7 = (uint32_t)((0xE000000080000000ULL + (uint64_t)sum) >> 32);
+        const int64_t g7 = (h7 >= 0x80000000U) ? (int64_t)h7 - 0x100000000LL : (int64_t)h7;
+        assert_true(g6 == fb - 0x20000000LL);
+        assert_true(g7 == fb - 0x20000000LL);
+        at_min += (g7 == INT32_MIN + 1) ? 1 : 0;
+        at_max += (g7 == 0x40000000LL) ? 1 : 0;
+    }
+    /* both ends occurred: a1 = -2^31, a2 = -2^30, e1 = e2 = INT32_MIN give
+     * g = 2^30; a1 = -2^31, e1 = INT32_MAX, a2 = 2^30, e2 = INT32_MIN give
+     * g = -2^31 + 1 */
+    assert_true(at_min > 0 && at_max > 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -491,6 +533,7 @@ int main(void)
         cmocka_unit_test(test_design_rejects_nyquist),
         cmocka_unit_test(test_step2_equals_step),
         cmocka_unit_test(test_step_equals_reference_any_state),
+        cmocka_unit_test(test_feedback_bias_forms_agree),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
