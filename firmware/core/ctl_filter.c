@@ -135,7 +135,7 @@ static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x
     const int64_t p_x2 = (int64_t)c->b0 * x2;
     const uint64_t s_biased = 0xE000000080000000ULL + (uint64_t)p_e1 + (uint64_t)p_e2;
     const int32_t g = s_bits_i32((uint32_t)(s_biased >> 32));
-    const int64_t m = (int64_t)c->a1 * y1 + (int64_t)c->a2 * y2 + (int64_t)g;
+    const int64_t m = ((int64_t)c->a1 * y1) + ((int64_t)c->a2 * y2) + (int64_t)g;
     const uint64_t b = (uint64_t)p_x2 + (uint64_t)p_x0 + (uint64_t)p_x1;
     const uint64_t w = b - (uint64_t)m;
     const uint32_t w_hi = (uint32_t)(w >> 32);
