@@ -76,8 +76,16 @@ static inline uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22)
      * same bits as q_rshift64_fast of the signed product. */
     const uint64_t code2_q38 = (uint64_t)(uint32_t)p_q22 * (uint64_t)c->code2_per_w_q16;
     const uint32_t code2_q8 = (uint32_t)((code2_q38 + ((uint64_t)1 << 29)) >> 30);
+    /* No clip at 4095 is needed: P <= P_fs - 1 with P_fs = round(Pw 2^22)
+     * and C = round(4095^2 2^16 / Pw) (ctl_config_compile; Pw the full-scale
+     * power in W, below 512 where it fits Q22) give P C <= (Pw 2^22 - 1/2)
+     * (4095^2 2^16 / Pw + 1/2) < 4095^2 2^38 + 2^30; where P_fs does not
+     * fit (INT32_MAX), Pw >= 512 and P < 2^31 give the same bound. So
+     * code2_q8 <= 4095^2 2^8 + 1, its root in Q4 is at most 65520 and the
+     * rounded code at most (65520 + 8) >> 4 = 4095 (tests/core/test_cal.c
+     * checks it against the clipped form). */
     const uint32_t code_q4 = q_isqrt32(code2_q8);
-    return (uint16_t)q_min((int32_t)((code_q4 + 8U) >> 4), 4095);
+    return (uint16_t)((code_q4 + 8U) >> 4);
 }
 
 /* DAC code -> the current the amplifier delivers, Q24 A. */

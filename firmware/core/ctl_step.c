@@ -69,7 +69,7 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
     ctl_pid_out_t po;
     const int32_t f_diff = q_sub(fl, fr);
     /* Derivative on dw * ref - measurement (ctl_pid_step_2dof). */
-    const int32_t ed = q_sub(q_mul(dw_q16, f_ref, 16U), f_diff);
+    const int32_t ed = q_sub(ctl_dw_ref(dw_q16, f_ref), f_diff);
     ctl_pid_step_2dof(&s->force_pid, &cfg->force_pid, q_sub(f_ref, f_diff), ed,
                       lo, hi, &po);
 

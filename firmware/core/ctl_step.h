@@ -83,6 +83,18 @@ static inline int32_t ctl_pos_ref_lowpass(int32_t ref_q22, int32_t u_q22,
     return (int32_t)sum;
 }
 
+/* The derivative set-point weight's product w r (ctl_pid_step_2dof's
+ * ed = w r - y): q_mul(w, r, 16)'s value without its saturation. w is
+ * force.dw or pos.force_dw, both in [0, 1] (ctl_params.h), so
+ * 0 <= w_q16 <= 2^16: |w r| <= 2^47, inside q_mul64_sym's bound, and the
+ * rounded quotient has magnitude at most |r| (a value of magnitude at most
+ * the integer |r|, rounded to nearest), so it is an int32 and q_sat32
+ * would be the identity. tests/core/test_step.c checks it against q_mul. */
+static inline int32_t ctl_dw_ref(int32_t w_q16, int32_t ref_q22)
+{
+    return (int32_t)q_mul64_sym(w_q16, ref_q22, 16U);
+}
+
 /* The control law for one tick. Its own 9 N trip (fault latched in s) is a
  * last line of defence under the supervisor (ctl_tick.h), which the
  * firmware ISR and host_sim call instead of this directly. */

@@ -244,7 +244,9 @@ static void test_dac_code(void **state)
  * ([0.1, 2] A) and drive.rnom ([10, 1000] ohm), and the defaults: every
  * power from 1 LSB to 4096 LSB, the 4096 below full scale, then 200 000
  * random powers in (0, P_fs), plus the branches' own ends; all nine
- * sets compile. */
+ * sets compile. The reference keeps the clip at 4095 that
+ * ctl_cal_dac_code drops (its bound: ctl_cal.h), so the 4096 powers
+ * below full scale check that the clip never acts. */
 static uint16_t s_dac_code_signed(const ctl_cal_coef_t *c, int32_t p_q22)
 {
     if (p_q22 <= 0) {

@@ -405,6 +405,35 @@ static void test_pos_ref_lowpass_equals_widened_form(void **state)
     }
 }
 
+/* ctl_dw_ref against q_mul(w, r, 16), the saturated form it replaces, bit
+ * for bit: every int32 corner and near-corner r at the ends and middle of
+ * w's range [0, 2^16] (force.dw and pos.force_dw in [0, 1]), then
+ * 2 000 000 random pairs (r over the whole int32 range, w over [0, 2^16],
+ * half of them r at a rounding tie). */
+static void test_dw_ref_equals_q_mul(void **state)
+{
+    (void)state;
+    const int32_t edge[] = {INT32_MIN, INT32_MIN + 1, -(1 << 30), -32769, -32768, -2, -1, 0,
+                            1, 2, 32768, 1 << 30, INT32_MAX - 1, INT32_MAX};
+    const int32_t ws[] = {0, 1, 2, 32767, 32768, 65535, 65536};
+    for (size_t a = 0; a < sizeof ws / sizeof ws[0]; ++a) {
+        for (size_t i = 0; i < sizeof edge / sizeof edge[0]; ++i) {
+            assert_int_equal(ctl_dw_ref(ws[a], edge[i]), q_mul(ws[a], edge[i], 16U));
+        }
+    }
+    uint64_t seed = 0xBF58476D1CE4E5B9ULL;
+    for (unsigned k = 0U; k < 2000000U; ++k) {
+        int32_t r = (int32_t)(uint32_t)tu_rand(&seed);
+        const int32_t w = (int32_t)(tu_rand(&seed) % 65537U);
+        if ((k & 1U) != 0U) {
+            /* w = 2^15 makes odd r a tie of the 16-bit rounding */
+            r = (int32_t)(((uint32_t)r & ~1U) | 1U);
+            assert_int_equal(ctl_dw_ref(32768, r), q_mul(32768, r, 16U));
+        }
+        assert_int_equal(ctl_dw_ref(w, r), q_mul(w, r, 16U));
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -418,6 +447,7 @@ int main(void)
         cmocka_unit_test(test_diff_antioverload_inside_mode),
         cmocka_unit_test(test_openloop_rapid_heating_path),
         cmocka_unit_test(test_pos_ref_lowpass_equals_widened_form),
+        cmocka_unit_test(test_dw_ref_equals_q_mul),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
