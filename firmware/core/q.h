@@ -230,7 +230,7 @@ static inline int64_t q_lshift64(int64_t x, unsigned sh)
  *    bits and the product's floor take up to 0.06 + 1 more; minus the 1
  *    below: v in [16 sqrt(xn) - 6.6, 16 sqrt(xn) - 0.5], so
  *    y = v / 16 rounded down is floor(sqrt(xn)) or one less;
- *  - y + 1 when (y + 1)^2 <= xn: exact.
+ *  - y + 1 when (y + 1)^2 <= xn, i.e. y (y + 2) < xn: exact.
  * y is non-decreasing in xn (d >= 0 inside an interval, and the last value
  * of interval i is at most T[i + 1] - 1, the first of the next), so
  * checking y at xn = m^2 and (m + 1)^2 - 1 for every root m checks every
@@ -274,8 +274,11 @@ static inline uint32_t q_isqrt32(uint32_t x)
         const uint32_t d = root_q4[i + 1U] - root_q4[i];
         const uint32_t v = (root_q4[i] + ((d * ((xn & 0x00FFFFFFU) >> 8)) >> 16)) - 1U;
         uint32_t y = v >> 4;
-        const uint64_t y1 = (uint64_t)y + 1U;
-        if ((y1 * y1) <= xn) {
+        /* (y + 1)^2 <= xn as y (y + 2) < xn: the same integers less 1,
+         * and y < 2^16 (v < 16 sqrt(xn) < 2^20), so y (y + 2) <=
+         * 2^32 - 1 is a 32-bit product (one MUL and a compare, where
+         * (y + 1)^2 took a UMULL and a 64-bit compare). */
+        if ((y * (y + 2U)) < xn) {
             ++y;
         }
         r = y >> k;

@@ -397,6 +397,26 @@ static void test_isqrt_edges(void **state)
     }
 }
 
+/* q_isqrt32's correction tests (y + 1)^2 <= xn as the 32-bit y (y + 2) <
+ * xn (q.h): the two agree for every estimate y < 2^16 at both sides of
+ * the threshold, xn = (y + 1)^2 - 1 and (y + 1)^2 (where it fits), and
+ * at xn = UINT32_MAX, the largest input. */
+static void test_isqrt_correction_equals_64bit_form(void **state)
+{
+    (void)state;
+    for (uint32_t y = 0U; y < 65536U; ++y) {
+        const uint64_t sq1 = ((uint64_t)y + 1U) * ((uint64_t)y + 1U);
+        const uint64_t xs[] = {sq1 - 1U, sq1, UINT32_MAX};
+        for (size_t i = 0; i < sizeof xs / sizeof xs[0]; ++i) {
+            if (xs[i] > UINT32_MAX) {
+                continue;
+            }
+            const uint32_t xn = (uint32_t)xs[i];
+            assert_int_equal((y * (y + 2U)) < xn, sq1 <= xn);
+        }
+    }
+}
+
 static void test_isqrt_random_floor(void **state)
 {
     (void)state;
@@ -583,6 +603,7 @@ int main(void)
         cmocka_unit_test(test_rshift64_sym_fast),
         cmocka_unit_test(test_mul64_sym),
         cmocka_unit_test(test_isqrt_edges),
+        cmocka_unit_test(test_isqrt_correction_equals_64bit_form),
         cmocka_unit_test(test_isqrt_random_floor),
         cmocka_unit_test(test_isqrt_seed_intervals),
         cmocka_unit_test(test_div_round_word_path),
