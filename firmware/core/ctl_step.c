@@ -141,17 +141,17 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     const ctl_cal_coef_t *cal = &cfg->cal;
     /* Every field of the snapshot is written in every tick (no memset of
      * the whole struct in the 5 kHz path); sup_state and faults belong to
-     * ctl_tick. The references and the law's terms are written by the
-     * mode that sets them and zeroed by the others (section 4), once
-     * each. */
+     * ctl_tick, which writes both after the supervisor on every tick, so
+     * they are not zeroed here first (two stores that only the next ones
+     * overwrote; the supervisor reads neither). The references and the
+     * law's terms are written by the mode that sets them and zeroed by the
+     * others (section 4), once each. */
     /* The tick count is read nowhere else in the tick: advanced here, with
      * its value still in a register, instead of reloaded at the end. */
     const uint32_t tick = s->tick;
     tlm->tick = tick;
     s->tick = tick + 1U;
     tlm->limits = 0U;
-    tlm->sup_state = 0U;
-    tlm->faults = 0U;
 
     /* 1. Calibrate and filter (both channels in one call). */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
