@@ -155,14 +155,16 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
 
     /* 1. Calibrate and filter (both channels in one call). */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
-        const int32_t f = ctl_cal_force(cal, ch, raw->lc_code[ch]);
-        tlm->fraw_q22[ch] = f;
-        if (s->started == 0U) {
-            ctl_filter_reset(&s->filt[ch], f);
-        }
+        tlm->fraw_q22[ch] = ctl_cal_force(cal, ch, raw->lc_code[ch]);
+    }
+    /* The filters start at the first sample; started is stored on that
+     * tick only (it never changes after). */
+    if (s->started == 0U) {
+        ctl_filter_reset(&s->filt[0], tlm->fraw_q22[0]);
+        ctl_filter_reset(&s->filt[1], tlm->fraw_q22[1]);
+        s->started = 1U;
     }
     ctl_filter_step2(s->filt, &cfg->filter, tlm->fraw_q22, tlm->fm_q22);
-    s->started = 1U;
     tlm->theta_q22 = ctl_cal_angle(cal, raw->enc_count);
 
     /* 2. Resistance from the voltage and the current that was flowing
