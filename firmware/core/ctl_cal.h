@@ -37,6 +37,15 @@ static inline int32_t ctl_cal_voltage(const ctl_cal_coef_t *c, unsigned ch, uint
     return q_mul_pos((int32_t)code, c->v_gain_q32[ch], 16U);
 }
 
+/* ctl_cal_angle's accumulator start, worked out at configuration time:
+ * 2^63 + 127 - zero deg mod 2^64 (the product's two's complement, taken
+ * as uint64: no signed overflow; |zero deg| < 2^62). */
+static inline uint64_t ctl_cal_angle_bias(int32_t zero, int32_t deg_per_count_q30)
+{
+    const int64_t zd = (int64_t)zero * (int64_t)deg_per_count_q30;
+    return (((uint64_t)1 << 63U) + 127U) - (uint64_t)zd;
+}
+
 /* Encoder: (count - zero) * 360 / cpr -> Q22 degrees. */
 static inline int32_t ctl_cal_angle(const ctl_cal_coef_t *c, int32_t count)
 {
@@ -48,9 +57,20 @@ static inline int32_t ctl_cal_angle(const ctl_cal_coef_t *c, int32_t count)
      * int32 x int32 products (each below 2^62 in magnitude, two SMULLs)
      * whose exact difference is the same integer, where the 33-bit d took
      * a 64 x 32-bit multiply (three multiplies and the widening). */
-    const int64_t x = ((int64_t)count * (int64_t)c->deg_per_count_q30) -
-                      ((int64_t)c->enc_zero * (int64_t)c->deg_per_count_q30);
-    return q_sat32(q_rshift64_sym_fast(x, 8U));
+    /* The zero's product and the offset come precomputed (angle_bias =
+     * 2^63 + 127 - zero deg, ctl_cal_angle_bias), so the sum is one SMLAL:
+     * acc = x + 2^63 + 127 exactly, in [2^32, 2^64 - 2^32) as |x| <
+     * 2^63 - 2^32. q_rshift64_sym_fast(x, 8) is floor((x + 2^63 + 128 -
+     * [x < 0]) / 2^8) - 2^55. acc's top bit is 1 - [x < 0] except for
+     * x in [-127, -1], where it is 1; there floor((x + 128) / 2^8) and
+     * floor((x + 127) / 2^8) are both 0. So the biased sum is
+     * acc + (acc >> 63) (no wrap: acc < 2^64 - 2^32); tests/core/test_cal.c
+     * checks x around 0 and the rest against the widened form. */
+    const uint64_t acc = c->angle_bias +
+                         (uint64_t)((int64_t)count * (int64_t)c->deg_per_count_q30);
+    const uint64_t u = acc + (acc >> 63U);
+    const int64_t r = (int64_t)(u >> 8U) - (int64_t)((uint64_t)1 << 55U);
+    return q_sat32(r);
 }
 
 /* Power (Q22 W, >= 0) -> DAC code for I = sqrt(P / Rnom), rounded (the

@@ -1,6 +1,8 @@
 /* Parameter set -> integer coefficients (main loop, configuration time). */
 #include "ctl_config.h"
 
+#include "ctl_cal.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -112,6 +114,7 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     }
     c.cal.enc_zero = (int32_t)P(CAL_ENC_ZERO);
     c.cal.deg_per_count_q30 = s_q(360.0 / P(CAL_ENC_CPR), 30U);
+    c.cal.angle_bias = ctl_cal_angle_bias(c.cal.enc_zero, c.cal.deg_per_count_q30);
     const double fs = P(CAL_DAC_FS);
     c.cal.a_per_code_q32 = s_q(fs / 4095.0, 32U);
     c.cal.code_per_a_q12 = s_q(4095.0 / fs, 12U);

@@ -142,12 +142,14 @@ static void test_angle(void **state)
     }
 }
 
-/* ctl_cal_angle forms (count - zero) * deg/count as count * deg -
- * zero * deg; bit for bit the widened form it replaces,
+/* ctl_cal_angle forms (count - zero) * deg/count as count * deg plus the
+ * precomputed 2^63 + 127 - zero * deg; bit for bit the widened form it
+ * replaces,
  * q_sat32(q_rshift64_sym_fast((count - zero) * deg, 8)), over every
  * combination of the int32 corners of count, the ends of cal.enc_zero's
  * range ([-1e6, 1e6]) and of deg/count's (360/1e6 to 360/256 degrees, Q30),
- * then 2 000 000 random triples in those ranges. */
+ * then 2 000 000 random triples in those ranges, and the products next to
+ * 0 (deg/count from 1 Q30 unit). */
 static int32_t s_angle_widened(const ctl_cal_coef_t *c, int32_t count)
 {
     const int64_t d = (int64_t)count - (int64_t)c->enc_zero;
@@ -169,6 +171,7 @@ static void test_angle_equals_widened_form(void **state)
         for (size_t g = 0; g < sizeof degs / sizeof degs[0]; ++g) {
             c.enc_zero = zeros[z];
             c.deg_per_count_q30 = degs[g];
+            c.angle_bias = ctl_cal_angle_bias(c.enc_zero, c.deg_per_count_q30);
             for (size_t i = 0; i < sizeof counts / sizeof counts[0]; ++i) {
                 assert_int_equal(ctl_cal_angle(&c, counts[i]), s_angle_widened(&c, counts[i]));
             }
@@ -178,11 +181,28 @@ static void test_angle_equals_widened_form(void **state)
     for (unsigned k = 0U; k < 2000000U; ++k) {
         c.enc_zero = (int32_t)(tu_rand(&seed) % 2000001U) - 1000000;
         c.deg_per_count_q30 = deg_lo + (int32_t)(tu_rand(&seed) % (uint64_t)(deg_hi - deg_lo + 1));
+        c.angle_bias = ctl_cal_angle_bias(c.enc_zero, c.deg_per_count_q30);
         /* counts near the zero (in range) and over the whole int32 range */
         const int32_t count = ((k & 1U) != 0U)
                                   ? (int32_t)(uint32_t)tu_rand(&seed)
                                   : c.enc_zero + (int32_t)(tu_rand(&seed) % 2000001U) - 1000000;
         assert_int_equal(ctl_cal_angle(&c, count), s_angle_widened(&c, count));
+    }
+    /* The products next to 0, where the accumulator's top bit is not the
+     * sign (x in [-127, -1], ctl_cal.h): deg/count below the parameter
+     * range (down to 1 Q30 unit, so x = (count - zero) deg steps through
+     * every small value) and counts around the zero. */
+    const int32_t small_degs[] = {1, 2, 3, 127, 128, 129, 255, 256, 257};
+    for (size_t g = 0; g < sizeof small_degs / sizeof small_degs[0]; ++g) {
+        for (size_t z = 0; z < sizeof zeros / sizeof zeros[0]; ++z) {
+            c.enc_zero = zeros[z];
+            c.deg_per_count_q30 = small_degs[g];
+            c.angle_bias = ctl_cal_angle_bias(c.enc_zero, c.deg_per_count_q30);
+            for (int32_t d = -600; d <= 600; ++d) {
+                const int32_t count = c.enc_zero + d;
+                assert_int_equal(ctl_cal_angle(&c, count), s_angle_widened(&c, count));
+            }
+        }
     }
 }
 
