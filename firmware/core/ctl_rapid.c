@@ -25,6 +25,7 @@ int ctl_rapid_design(ctl_rapid_coef_t *c, double plo_w, double phi_w,
     c->rt_q16 = (int32_t)lround(rt_ohm * 65536.0);
     c->rramp_q16 = (int32_t)lround(rramp_ohm * 65536.0);
     c->slope_q22 = (int32_t)lround(slope * 4194304.0);
+    c->plo_acc_q38 = ((uint64_t)(uint32_t)c->plo_q22 << 16U) + 32768U;
     /* I = sqrt(P / Rnom): the current at which the power reaches p_trust. */
     c->i_trust_q24 = (int32_t)lround(sqrt(p_trust_w / r_nom_ohm) * 16777216.0);
     if (c->i_trust_q24 < 1) {

@@ -22,6 +22,9 @@ typedef struct {
     /* R below r_floor (the larger of Rt and the plausible window's low
      * end) or above r_hi (its high end) gives Plo, ohm */
     int32_t r_floor_q16, r_hi_q16;
+    /* Plo 2^16 + 2^15: the ramp product's accumulator start, so Plo and
+     * the rounding come with the one UMLAL (ctl_rapid_pmax) */
+    uint64_t plo_acc_q38;
 } ctl_rapid_coef_t;
 
 int ctl_rapid_design(ctl_rapid_coef_t *c, double plo_w, double phi_w,
@@ -157,9 +160,19 @@ static inline int32_t ctl_rapid_pmax(const ctl_rapid_coef_t *c, int32_t r_q16)
     }
     /* (R - Rt) in Q16 times slope in Q22 W/ohm -> Q22 W. Here
      * 0 <= R - Rt < Rramp - Rt and slope >= 0 (Plo <= Phi, Rt < Rramp:
-     * ctl_config_compile), so ramp < Phi - Plo: q_mul_pos. */
-    const int32_t ramp = q_mul_pos(r_q16 - c->rt_q16, c->slope_q22, 16U);
-    return q_min(q_add(c->plo_q22, ramp), c->phi_q22);
+     * ctl_config_compile), so ramp = q_mul_pos(R - Rt, slope, 16) is
+     * floor(((R - Rt) slope + 2^15) / 2^16), and Plo + ramp =
+     * floor((Plo 2^16 + 2^15 + (R - Rt) slope) / 2^16) (Plo 2^16 a
+     * multiple of 2^16): one UMLAL on plo_acc_q38. That sum is what
+     * q_add(Plo, ramp) gave: slope rounded is at most 1/2 LSB above
+     * (Phi - Plo) / (Rramp - Rt) and R - Rt <= Rramp - Rt (in ohm, below
+     * 30000), so ramp <= (Phi - Plo) + (R - Rt) / 2 + 1/2 < Phi - Plo +
+     * 2^14 LSB, and Plo + ramp < Phi + 2^14 < 500 2^22 + 2^14 < 2^31
+     * (Phi < 500 W, ctl_rapid_design): no saturation. The 64-bit sum is
+     * below 2^47 (tests/core/test_rapid.c checks it against q_add). */
+    const uint64_t d = (uint32_t)(r_q16 - c->rt_q16);
+    const uint64_t acc = c->plo_acc_q38 + (d * (uint32_t)c->slope_q22);
+    return q_min((int32_t)(uint32_t)(acc >> 16U), c->phi_q22);
 }
 
 #endif

@@ -424,11 +424,74 @@ static void test_design_steep_ramp(void **state)
     assert_true(p >= 0);
 }
 
+/* ctl_rapid_pmax's ramp with Plo and the rounding in the accumulator
+ * (plo_acc_q38) against the form it replaced, q_min(q_add(Plo,
+ * q_mul_pos(R - Rt, slope, 16)), Phi), bit for bit: designs at the corners
+ * of the ranges ctl_rapid_design accepts (Plo 0 to 57.6 W, Phi up to
+ * 499 W, Rt 1 to 999 ohm, Rramp up to 29 999 ohm, a slope below 511 W/ohm
+ * or the set is refused), Rnom chosen so that the plausible window
+ * [Rnom / 4, 4 Rnom] holds the ramp where it can; for each, every R at
+ * both ends of the ramp, then 20 000 random R from below Rt to above
+ * Rramp. */
+static int32_t s_pmax_q_add(const ctl_rapid_coef_t *c, int32_t r_q16)
+{
+    if (r_q16 < c->r_floor_q16 || r_q16 > c->r_hi_q16) {
+        return c->plo_q22;
+    }
+    if (r_q16 >= c->rramp_q16) {
+        return c->phi_q22;
+    }
+    const int32_t ramp = q_mul_pos(r_q16 - c->rt_q16, c->slope_q22, 16U);
+    return q_min(q_add(c->plo_q22, ramp), c->phi_q22);
+}
+
+static void test_pmax_equals_q_add_form(void **state)
+{
+    (void)state;
+    const double plos[] = {0.0, 2.92, 57.6};
+    const double phis[] = {0.0, 14.4, 57.6, 499.0};
+    const double rts[] = {1.0, 85.0, 999.0};
+    const double spans[] = {0.2, 5.0, 999.0, 29000.0};
+    uint64_t seed = 0x94D049BB133111EBULL;
+    unsigned designs = 0U;
+    for (size_t a = 0; a < sizeof plos / sizeof plos[0]; ++a) {
+        for (size_t b = 0; b < sizeof phis / sizeof phis[0]; ++b) {
+            for (size_t t = 0; t < sizeof rts / sizeof rts[0]; ++t) {
+                for (size_t w = 0; w < sizeof spans / sizeof spans[0]; ++w) {
+                    const double rramp = rts[t] + spans[w];
+                    const double rnom = fmin(4.0 * rts[t], 8000.0);
+                    ctl_rapid_coef_t c;
+                    if (rramp >= 30000.0 ||
+                        ctl_rapid_design(&c, plos[a], phis[b], rts[t], rramp, PTRUST, rnom) != 0) {
+                        continue;
+                    }
+                    ++designs;
+                    for (int32_t k = -300; k <= 300; ++k) {
+                        const int32_t r0 = c.rt_q16 + k;
+                        const int32_t r1 = c.rramp_q16 + k;
+                        assert_int_equal(ctl_rapid_pmax(&c, r0), s_pmax_q_add(&c, r0));
+                        assert_int_equal(ctl_rapid_pmax(&c, r1), s_pmax_q_add(&c, r1));
+                    }
+                    const uint64_t lo = (uint64_t)c.rt_q16 - 1000U;
+                    const uint64_t n = (uint64_t)(c.rramp_q16 - c.rt_q16) + 2001U;
+                    for (unsigned i = 0U; i < 20000U; ++i) {
+                        const int32_t r = (int32_t)(lo + (tu_rand(&seed) % n));
+                        assert_int_equal(ctl_rapid_pmax(&c, r), s_pmax_q_add(&c, r));
+                    }
+                }
+            }
+        }
+    }
+    print_message("ctl_rapid_pmax: %u designs equal to the q_add form\n", designs);
+    assert_true(designs >= 40U);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_pmax_breakpoints_and_mid),
         cmocka_unit_test(test_pmax_continuity),
+        cmocka_unit_test(test_pmax_equals_q_add_form),
         cmocka_unit_test(test_untrusted_current_gives_plo),
         cmocka_unit_test(test_implausible_r_gives_plo),
         cmocka_unit_test(test_resistance_accuracy),
