@@ -11,6 +11,61 @@ static int32_t s_q(double v, unsigned q)
     return (int32_t)lround(v * ldexp(1.0, (int)q));
 }
 
+/* A load-cell code whose force is below fover in magnitude (ctl_step's
+ * trip, without the rails). */
+static int s_lc_in_range(const ctl_cal_coef_t *cal, unsigned ch, int32_t fover_q22,
+                         uint32_t code)
+{
+    const int32_t f = ctl_cal_force(cal, ch, (uint16_t)code);
+    return (f < fover_q22) && (f > -fover_q22);
+}
+
+/* ctl_step's overforce trip (|F| >= fover, or the code at either rail) as
+ * one window on the code, [lo, lo + span]: F = round((code - off) gain /
+ * 2^16) is monotone in code (a rounding to nearest of a linear function),
+ * so the codes in range form an interval, and it holds code = off (F = 0,
+ * fover > 0). Its ends are found by bisection on either side of off, then
+ * the rails 0 and 65535 are cut off; with nothing left (an offset at a
+ * rail and a range of one code), lo = 2^16 and span 0, so every code
+ * trips. tests/core/test_step.c checks the window against the test it
+ * replaces for every code. */
+static void s_lc_ok_window(const ctl_cal_coef_t *cal, unsigned ch, int32_t fover_q22,
+                           uint32_t *lo, uint32_t *span)
+{
+    const uint32_t off = (uint32_t)cal->lc_off[ch];
+    uint32_t a = 0U;
+    uint32_t b = off;
+    while (a < b) {
+        const uint32_t mid = (a + b) / 2U;
+        if (s_lc_in_range(cal, ch, fover_q22, mid) != 0) {
+            b = mid;
+        } else {
+            a = mid + 1U;
+        }
+    }
+    uint32_t first = a;
+    a = off;
+    b = 65535U;
+    while (a < b) {
+        const uint32_t mid = (a + b + 1U) / 2U;
+        if (s_lc_in_range(cal, ch, fover_q22, mid) != 0) {
+            a = mid;
+        } else {
+            b = mid - 1U;
+        }
+    }
+    uint32_t last = a;
+    first = (first < 1U) ? 1U : first;
+    last = (last > 65534U) ? 65534U : last;
+    if (first <= last) {
+        *lo = first;
+        *span = last - first;
+    } else {
+        *lo = 65536U;
+        *span = 0U;
+    }
+}
+
 static int s_fits(double v, unsigned q)
 {
     return fabs(v * ldexp(1.0, (int)q)) < 2147483647.0;
@@ -115,6 +170,9 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     c.cal.enc_zero = (int32_t)P(CAL_ENC_ZERO);
     c.cal.deg_per_count_q30 = s_q(360.0 / P(CAL_ENC_CPR), 30U);
     c.cal.angle_bias = ctl_cal_angle_bias(c.cal.enc_zero, c.cal.deg_per_count_q30);
+    for (unsigned ch = 0U; ch < 2U; ++ch) {
+        s_lc_ok_window(&c.cal, ch, c.fover_q22, &c.lc_ok_lo[ch], &c.lc_ok_span[ch]);
+    }
     const double fs = P(CAL_DAC_FS);
     c.cal.a_per_code_q32 = s_q(fs / 4095.0, 32U);
     c.cal.code_per_a_q12 = s_q(4095.0 / fs, 12U);

@@ -46,6 +46,11 @@ typedef struct {
     int32_t single_pmax_q22;
     int32_t pos_fmax_q22;
     int32_t fover_q22;
+    /* ctl_step's overforce trip as a window on the raw load-cell code:
+     * code is in range (below fover in magnitude and off both rails) iff
+     * (uint32)(code - lc_ok_lo) <= lc_ok_span (ctl_config_compile) */
+    uint32_t lc_ok_lo[2];
+    uint32_t lc_ok_span[2];
     int32_t force_dw_q16;       /* derivative set-point weight, force modes */
     int32_t pos_force_dw_q16;   /* the same for the inner loop in pos mode */
     int32_t pos_ref_alpha_q30;  /* Ts / (pos.reftf + Ts): reference low-pass */

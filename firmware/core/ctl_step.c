@@ -199,11 +199,13 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
      *    A code at either rail of the 16-bit ADC means the force is at or
      *    beyond the converter's span (+-9 N on the reference board), so it
      *    trips too: with the span equal to the trip level the largest
-     *    in-range reading, 8.9997 N, could otherwise never reach 9 N. */
+     *    in-range reading, 8.9997 N, could otherwise never reach 9 N.
+     *    Both conditions are one window on the raw code, worked out at
+     *    configuration time (the force is monotone in the code:
+     *    ctl_config_compile's s_lc_ok_window): one compare a channel, no
+     *    force reloaded. */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
-        if (tlm->fraw_q22[ch] >= cfg->fover_q22 ||
-            tlm->fraw_q22[ch] <= -cfg->fover_q22 || raw->lc_code[ch] == 0U ||
-            raw->lc_code[ch] == 0xFFFFU) {
+        if (((uint32_t)raw->lc_code[ch] - cfg->lc_ok_lo[ch]) > cfg->lc_ok_span[ch]) {
             s->fault = CTL_FAULT_OVERFORCE;
         }
     }

@@ -434,6 +434,61 @@ static void test_dw_ref_equals_q_mul(void **state)
     }
 }
 
+/* ctl_step's overforce trip as a window on the raw code (cfg.lc_ok_lo,
+ * lc_ok_span from ctl_config_compile) against the test it replaces,
+ * |F| >= fover or the code at a rail with F = ctl_cal_force(code), for
+ * every code of both channels: 98 parameter sets with the gain at the
+ * ends and middle of the range that compiles, of either sign, one that
+ * rounds to 0 in Q38, the offset at both rails, next to them and mid-scale, and
+ * sup.fover at both ends of its range. */
+static int s_trip_reference(const ctl_cfg_t *cfg, unsigned ch, uint32_t code)
+{
+    const int32_t f = ctl_cal_force(&cfg->cal, ch, (uint16_t)code);
+    return (f >= cfg->fover_q22) || (f <= -cfg->fover_q22) || (code == 0U) ||
+           (code == 0xFFFFU);
+}
+
+static void test_overforce_window_equals_force_test(void **state)
+{
+    (void)state;
+    /* +-0.0078 N/code: the largest that fits Q38 (2^31 / 2^38 = 0.0078125) */
+    const float gains[] = {0.0078f, 2.74658e-4f, 1.0e-6f, 1.0e-13f, -1.0e-6f, -2.74658e-4f, -0.0078f};
+    const float offs[] = {0.0f, 1.0f, 2.0f, 32768.0f, 65533.0f, 65534.0f, 65535.0f};
+    const float fovers[] = {0.5f, 9.0f};
+    unsigned sets = 0U;
+    for (size_t g = 0; g < sizeof gains / sizeof gains[0]; ++g) {
+        for (size_t o = 0; o < sizeof offs / sizeof offs[0]; ++o) {
+            for (size_t v = 0; v < sizeof fovers / sizeof fovers[0]; ++v) {
+                ctl_params_t p;
+                ctl_cfg_t cfg;
+                int bad = -1;
+                ctl_params_defaults(&p);
+                assert_int_equal(ctl_params_set(&p, "cal.lc_l_gain", gains[g]), PRM_OK);
+                assert_int_equal(ctl_params_set(&p, "cal.lc_r_gain", gains[(g + 3U) % 7U]), PRM_OK);
+                assert_int_equal(ctl_params_set(&p, "cal.lc_l_offset", offs[o]), PRM_OK);
+                assert_int_equal(ctl_params_set(&p, "cal.lc_r_offset", offs[(o + 2U) % 7U]), PRM_OK);
+                assert_int_equal(ctl_params_set(&p, "sup.fover", fovers[v]), PRM_OK);
+                /* fmin < fmax < fover (ctl_config_compile's rules) */
+                assert_int_equal(ctl_params_set(&p, "antislack.fmin", 0.1f), PRM_OK);
+                assert_int_equal(ctl_params_set(&p, "antioverload.fmax", 0.4f), PRM_OK);
+                assert_int_equal(ctl_config_compile(&p, &cfg, &bad), PRM_OK);
+                ++sets;
+                for (unsigned ch = 0U; ch < 2U; ++ch) {
+                    for (uint32_t code = 0U; code <= 0xFFFFU; ++code) {
+                        const int trip = ((code - cfg.lc_ok_lo[ch]) > cfg.lc_ok_span[ch]) ? 1 : 0;
+                        if (trip != s_trip_reference(&cfg, ch, code)) {
+                            print_error("set %u ch %u code %u: window %d\n", sets, ch, code, trip);
+                            fail();
+                        }
+                    }
+                }
+            }
+        }
+    }
+    print_message("overforce window: %u parameter sets, every code equal\n", sets);
+    assert_int_equal(sets, 98U);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -448,6 +503,7 @@ int main(void)
         cmocka_unit_test(test_openloop_rapid_heating_path),
         cmocka_unit_test(test_pos_ref_lowpass_equals_widened_form),
         cmocka_unit_test(test_dw_ref_equals_q_mul),
+        cmocka_unit_test(test_overforce_window_equals_force_test),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
