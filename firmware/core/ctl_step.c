@@ -129,8 +129,9 @@ static void s_mode_change(ctl_state_t *s, const ctl_cfg_t *cfg, uint8_t mode,
     if (mode == (uint8_t)CTL_MODE_POS) {
         /* Start the outer loop at the differential force already present
          * (the pendulum's gravity load), so arming does not drop it. */
-        ctl_pid_preload(&s->pos_pid, q_sub(tlm->fm_q22[0], tlm->fm_q22[1]));
-        s->pos_ref_q22 = q_sub(tlm->fm_q22[0], tlm->fm_q22[1]);
+        const int32_t f_diff = q_sub(tlm->fm_q22[0], tlm->fm_q22[1]);
+        ctl_pid_preload(&s->pos_pid, f_diff);
+        s->pos_ref_q22 = f_diff;
     }
     s->mode = mode;
 }
