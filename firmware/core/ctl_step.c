@@ -152,7 +152,6 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     const uint32_t tick = s->tick;
     tlm->tick = tick;
     s->tick = tick + 1U;
-    tlm->limits = 0U;
 
     /* 1. Calibrate and filter (both channels in one call). */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
@@ -177,6 +176,7 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
      *    no trusted R yet the ceiling is Plo. (Without the hold, a wire cut
      *    to zero current by anti-overload reads as untrusted, drops to Plo,
      *    and the ceiling toggles tick by tick.) */
+    int32_t pmax[2];
     for (unsigned ch = 0U; ch < 2U; ++ch) {
         const int32_t v = ctl_cal_voltage(cal, ch, raw->v_code[ch]);
         const int32_t r = ctl_rapid_resistance(&cfg->rapid, v,
@@ -186,14 +186,20 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
             s->r_held_q16[ch] = r;
         }
         tlm->r_q16[ch] = s->r_held_q16[ch];
-        tlm->pmax_q22[ch] = ctl_rapid_pmax(&cfg->rapid, s->r_held_q16[ch]);
+        pmax[ch] = ctl_rapid_pmax(&cfg->rapid, s->r_held_q16[ch]);
+        tlm->pmax_q22[ch] = pmax[ch];
     }
-    if (tlm->pmax_q22[0] < cfg->rapid.phi_q22) {
-        tlm->limits |= CTL_LIM_RAPID_L;
+    /* The rapid-heating flags are the tick's first limits: the snapshot's
+     * limits are stored here, once, from the ceilings still in registers
+     * (not zeroed at the start and read back; the later flags OR into it). */
+    uint32_t lim = 0U;
+    if (pmax[0] < cfg->rapid.phi_q22) {
+        lim |= CTL_LIM_RAPID_L;
     }
-    if (tlm->pmax_q22[1] < cfg->rapid.phi_q22) {
-        tlm->limits |= CTL_LIM_RAPID_R;
+    if (pmax[1] < cfg->rapid.phi_q22) {
+        lim |= CTL_LIM_RAPID_R;
     }
+    tlm->limits = (uint8_t)lim;
 
     /* 3. Supervisor: the thesis's software overload trip (B.2, 9 N). It
      *    acts on the unfiltered force so the filter's lag cannot delay it.
