@@ -66,11 +66,12 @@ static inline int32_t ctl_cal_angle(const ctl_cal_coef_t *c, int32_t count)
      * floor((x + 127) / 2^8) are both 0. So the biased sum is
      * acc + (acc >> 63) (no wrap: acc < 2^64 - 2^32); tests/core/test_cal.c
      * checks x around 0 and the rest against the widened form. */
-    const uint64_t acc = c->angle_bias +
-                         (uint64_t)((int64_t)count * (int64_t)c->deg_per_count_q30);
+    const int64_t prod = (int64_t)count * (int64_t)c->deg_per_count_q30;
+    const uint64_t acc = c->angle_bias + (uint64_t)prod;
     const uint64_t u = acc + (acc >> 63U);
-    const int64_t r = (int64_t)(u >> 8U) - (int64_t)((uint64_t)1 << 55U);
-    return q_sat32(r);
+    const uint64_t floor_biased = u >> 8U;
+    const int64_t bias_out = INT64_C(36028797018963968); /* 2^63 >> 8 = 2^55 */
+    return q_sat32((int64_t)floor_biased - bias_out);
 }
 
 /* Power (Q22 W, >= 0) -> DAC code for I = sqrt(P / Rnom), rounded (the

@@ -170,8 +170,8 @@ static inline int32_t ctl_rapid_pmax(const ctl_rapid_coef_t *c, int32_t r_q16)
      * 2^14 LSB, and Plo + ramp < Phi + 2^14 < 500 2^22 + 2^14 < 2^31
      * (Phi < 500 W, ctl_rapid_design): no saturation. The 64-bit sum is
      * below 2^47 (tests/core/test_rapid.c checks it against q_add). */
-    const uint64_t d = (uint32_t)(r_q16 - c->rt_q16);
-    const uint64_t acc = c->plo_acc_q38 + (d * (uint32_t)c->slope_q22);
+    const uint32_t d = (uint32_t)r_q16 - (uint32_t)c->rt_q16; /* R >= Rt: no wrap */
+    const uint64_t acc = c->plo_acc_q38 + ((uint64_t)d * (uint32_t)c->slope_q22);
     return q_min((int32_t)(uint32_t)(acc >> 16U), c->phi_q22);
 }
 

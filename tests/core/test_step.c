@@ -456,31 +456,31 @@ static void test_overforce_window_equals_force_test(void **state)
     const float offs[] = {0.0f, 1.0f, 2.0f, 32768.0f, 65533.0f, 65534.0f, 65535.0f};
     const float fovers[] = {0.5f, 9.0f};
     unsigned sets = 0U;
-    for (size_t g = 0; g < sizeof gains / sizeof gains[0]; ++g) {
-        for (size_t o = 0; o < sizeof offs / sizeof offs[0]; ++o) {
-            for (size_t v = 0; v < sizeof fovers / sizeof fovers[0]; ++v) {
-                ctl_params_t p;
-                ctl_cfg_t cfg;
-                int bad = -1;
-                ctl_params_defaults(&p);
-                assert_int_equal(ctl_params_set(&p, "cal.lc_l_gain", gains[g]), PRM_OK);
-                assert_int_equal(ctl_params_set(&p, "cal.lc_r_gain", gains[(g + 3U) % 7U]), PRM_OK);
-                assert_int_equal(ctl_params_set(&p, "cal.lc_l_offset", offs[o]), PRM_OK);
-                assert_int_equal(ctl_params_set(&p, "cal.lc_r_offset", offs[(o + 2U) % 7U]), PRM_OK);
-                assert_int_equal(ctl_params_set(&p, "sup.fover", fovers[v]), PRM_OK);
-                /* fmin < fmax < fover (ctl_config_compile's rules) */
-                assert_int_equal(ctl_params_set(&p, "antislack.fmin", 0.1f), PRM_OK);
-                assert_int_equal(ctl_params_set(&p, "antioverload.fmax", 0.4f), PRM_OK);
-                assert_int_equal(ctl_config_compile(&p, &cfg, &bad), PRM_OK);
-                ++sets;
-                for (unsigned ch = 0U; ch < 2U; ++ch) {
-                    for (uint32_t code = 0U; code <= 0xFFFFU; ++code) {
-                        const int trip = ((code - cfg.lc_ok_lo[ch]) > cfg.lc_ok_span[ch]) ? 1 : 0;
-                        if (trip != s_trip_reference(&cfg, ch, code)) {
-                            print_error("set %u ch %u code %u: window %d\n", sets, ch, code, trip);
-                            fail();
-                        }
-                    }
+    /* k runs over every (gain, offset, fover) triple; the right channel
+     * takes the gain three and the offset two entries further on. */
+    for (size_t k = 0U; k < 98U; ++k) {
+        const size_t g = k / 14U;
+        const size_t o = (k / 2U) % 7U;
+        ctl_params_t p;
+        ctl_cfg_t cfg;
+        int bad = -1;
+        ctl_params_defaults(&p);
+        assert_int_equal(ctl_params_set(&p, "cal.lc_l_gain", gains[g]), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "cal.lc_r_gain", gains[(g + 3U) % 7U]), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "cal.lc_l_offset", offs[o]), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "cal.lc_r_offset", offs[(o + 2U) % 7U]), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "sup.fover", fovers[k % 2U]), PRM_OK);
+        /* fmin < fmax < fover (ctl_config_compile's rules) */
+        assert_int_equal(ctl_params_set(&p, "antislack.fmin", 0.1f), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "antioverload.fmax", 0.4f), PRM_OK);
+        assert_int_equal(ctl_config_compile(&p, &cfg, &bad), PRM_OK);
+        ++sets;
+        for (unsigned ch = 0U; ch < 2U; ++ch) {
+            for (uint32_t code = 0U; code <= 0xFFFFU; ++code) {
+                const int trip = ((code - cfg.lc_ok_lo[ch]) > cfg.lc_ok_span[ch]) ? 1 : 0;
+                if (trip != s_trip_reference(&cfg, ch, code)) {
+                    print_error("set %u ch %u code %u: window %d\n", sets, ch, code, trip);
+                    fail();
                 }
             }
         }
