@@ -37,6 +37,15 @@ static inline int32_t ctl_cal_voltage(const ctl_cal_coef_t *c, unsigned ch, uint
     return q_mul_pos((int32_t)code, c->v_gain_q32[ch], 16U);
 }
 
+/* ctl_cal_angle's accumulator start, worked out at configuration time:
+ * 2^63 + 127 - zero deg mod 2^64 (the product's two's complement, taken
+ * as uint64: no signed overflow; |zero deg| < 2^62). */
+static inline uint64_t ctl_cal_angle_bias(int32_t zero, int32_t deg_per_count_q30)
+{
+    const int64_t zd = (int64_t)zero * (int64_t)deg_per_count_q30;
+    return (((uint64_t)1 << 63U) + 127U) - (uint64_t)zd;
+}
+
 /* Encoder: (count - zero) * 360 / cpr -> Q22 degrees. */
 static inline int32_t ctl_cal_angle(const ctl_cal_coef_t *c, int32_t count)
 {
@@ -48,9 +57,21 @@ static inline int32_t ctl_cal_angle(const ctl_cal_coef_t *c, int32_t count)
      * int32 x int32 products (each below 2^62 in magnitude, two SMULLs)
      * whose exact difference is the same integer, where the 33-bit d took
      * a 64 x 32-bit multiply (three multiplies and the widening). */
-    const int64_t x = ((int64_t)count * (int64_t)c->deg_per_count_q30) -
-                      ((int64_t)c->enc_zero * (int64_t)c->deg_per_count_q30);
-    return q_sat32(q_rshift64_sym_fast(x, 8U));
+    /* The zero's product and the offset come precomputed (angle_bias =
+     * 2^63 + 127 - zero deg, ctl_cal_angle_bias), so the sum is one SMLAL:
+     * acc = x + 2^63 + 127 exactly, in [2^32, 2^64 - 2^32) as |x| <
+     * 2^63 - 2^32. q_rshift64_sym_fast(x, 8) is floor((x + 2^63 + 128 -
+     * [x < 0]) / 2^8) - 2^55. acc's top bit is 1 - [x < 0] except for
+     * x in [-127, -1], where it is 1; there floor((x + 128) / 2^8) and
+     * floor((x + 127) / 2^8) are both 0. So the biased sum is
+     * acc + (acc >> 63) (no wrap: acc < 2^64 - 2^32); tests/core/test_cal.c
+     * checks x around 0 and the rest against the widened form. */
+    const int64_t prod = (int64_t)count * (int64_t)c->deg_per_count_q30;
+    const uint64_t acc = c->angle_bias + (uint64_t)prod;
+    const uint64_t u = acc + (acc >> 63U);
+    const uint64_t floor_biased = u >> 8U;
+    const int64_t bias_out = INT64_C(36028797018963968); /* 2^63 >> 8 = 2^55 */
+    return q_sat32((int64_t)floor_biased - bias_out);
 }
 
 /* Power (Q22 W, >= 0) -> DAC code for I = sqrt(P / Rnom), rounded (the
@@ -76,8 +97,16 @@ static inline uint16_t ctl_cal_dac_code(const ctl_cal_coef_t *c, int32_t p_q22)
      * same bits as q_rshift64_fast of the signed product. */
     const uint64_t code2_q38 = (uint64_t)(uint32_t)p_q22 * (uint64_t)c->code2_per_w_q16;
     const uint32_t code2_q8 = (uint32_t)((code2_q38 + ((uint64_t)1 << 29)) >> 30);
+    /* No clip at 4095 is needed: P <= P_fs - 1 with P_fs = round(Pw 2^22)
+     * and C = round(4095^2 2^16 / Pw) (ctl_config_compile; Pw the full-scale
+     * power in W, below 512 where it fits Q22) give P C <= (Pw 2^22 - 1/2)
+     * (4095^2 2^16 / Pw + 1/2) < 4095^2 2^38 + 2^30; where P_fs does not
+     * fit (INT32_MAX), Pw >= 512 and P < 2^31 give the same bound. So
+     * code2_q8 <= 4095^2 2^8 + 1, its root in Q4 is at most 65520 and the
+     * rounded code at most (65520 + 8) >> 4 = 4095 (tests/core/test_cal.c
+     * checks it against the clipped form). */
     const uint32_t code_q4 = q_isqrt32(code2_q8);
-    return (uint16_t)q_min((int32_t)((code_q4 + 8U) >> 4), 4095);
+    return (uint16_t)((code_q4 + 8U) >> 4);
 }
 
 /* DAC code -> the current the amplifier delivers, Q24 A. */

@@ -23,6 +23,9 @@ typedef struct {
     int32_t v_gain_q32[2];      /* V per code, Q32 */
     int32_t enc_zero;           /* count */
     int32_t deg_per_count_q30;  /* degrees per count, Q30 */
+    /* 2^63 - enc_zero deg_per_count mod 2^64, ctl_cal_angle's accumulator
+     * start (ctl_cal_angle_bias, at ctl_config_compile) */
+    uint64_t angle_bias;
     int32_t a_per_code_q32;     /* A per DAC code, Q32 */
     int32_t code_per_a_q12;     /* DAC codes per A, Q12 (40950 at 0.1 A FS fits) */
     int32_t inv_rnom_q32;       /* 1 / Rnom, 1/ohm, Q32 */
@@ -43,6 +46,11 @@ typedef struct {
     int32_t single_pmax_q22;
     int32_t pos_fmax_q22;
     int32_t fover_q22;
+    /* ctl_step's overforce trip as a window on the raw load-cell code:
+     * code is in range (below fover in magnitude and off both rails) iff
+     * (uint32)(code - lc_ok_lo) <= lc_ok_span (ctl_config_compile) */
+    uint32_t lc_ok_lo[2];
+    uint32_t lc_ok_span[2];
     int32_t force_dw_q16;       /* derivative set-point weight, force modes */
     int32_t pos_force_dw_q16;   /* the same for the inner loop in pos mode */
     int32_t pos_ref_alpha_q30;  /* Ts / (pos.reftf + Ts): reference low-pass */

@@ -69,7 +69,7 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
     ctl_pid_out_t po;
     const int32_t f_diff = q_sub(fl, fr);
     /* Derivative on dw * ref - measurement (ctl_pid_step_2dof). */
-    const int32_t ed = q_sub(q_mul(dw_q16, f_ref, 16U), f_diff);
+    const int32_t ed = q_sub(ctl_dw_ref(dw_q16, f_ref), f_diff);
     ctl_pid_step_2dof(&s->force_pid, &cfg->force_pid, q_sub(f_ref, f_diff), ed,
                       lo, hi, &po);
 
@@ -129,8 +129,9 @@ static void s_mode_change(ctl_state_t *s, const ctl_cfg_t *cfg, uint8_t mode,
     if (mode == (uint8_t)CTL_MODE_POS) {
         /* Start the outer loop at the differential force already present
          * (the pendulum's gravity load), so arming does not drop it. */
-        ctl_pid_preload(&s->pos_pid, q_sub(tlm->fm_q22[0], tlm->fm_q22[1]));
-        s->pos_ref_q22 = q_sub(tlm->fm_q22[0], tlm->fm_q22[1]);
+        const int32_t f_diff = q_sub(tlm->fm_q22[0], tlm->fm_q22[1]);
+        ctl_pid_preload(&s->pos_pid, f_diff);
+        s->pos_ref_q22 = f_diff;
     }
     s->mode = mode;
 }
@@ -141,28 +142,29 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     const ctl_cal_coef_t *cal = &cfg->cal;
     /* Every field of the snapshot is written in every tick (no memset of
      * the whole struct in the 5 kHz path); sup_state and faults belong to
-     * ctl_tick. The references and the law's terms are written by the
-     * mode that sets them and zeroed by the others (section 4), once
-     * each. */
+     * ctl_tick, which writes both after the supervisor on every tick, so
+     * they are not zeroed here first (two stores that only the next ones
+     * overwrote; the supervisor reads neither). The references and the
+     * law's terms are written by the mode that sets them and zeroed by the
+     * others (section 4), once each. */
     /* The tick count is read nowhere else in the tick: advanced here, with
      * its value still in a register, instead of reloaded at the end. */
     const uint32_t tick = s->tick;
     tlm->tick = tick;
     s->tick = tick + 1U;
-    tlm->limits = 0U;
-    tlm->sup_state = 0U;
-    tlm->faults = 0U;
 
     /* 1. Calibrate and filter (both channels in one call). */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
-        const int32_t f = ctl_cal_force(cal, ch, raw->lc_code[ch]);
-        tlm->fraw_q22[ch] = f;
-        if (s->started == 0U) {
-            ctl_filter_reset(&s->filt[ch], f);
-        }
+        tlm->fraw_q22[ch] = ctl_cal_force(cal, ch, raw->lc_code[ch]);
+    }
+    /* The filters start at the first sample; started is stored on that
+     * tick only (it never changes after). */
+    if (s->started == 0U) {
+        ctl_filter_reset(&s->filt[0], tlm->fraw_q22[0]);
+        ctl_filter_reset(&s->filt[1], tlm->fraw_q22[1]);
+        s->started = 1U;
     }
     ctl_filter_step2(s->filt, &cfg->filter, tlm->fraw_q22, tlm->fm_q22);
-    s->started = 1U;
     tlm->theta_q22 = ctl_cal_angle(cal, raw->enc_count);
 
     /* 2. Resistance from the voltage and the current that was flowing
@@ -174,6 +176,7 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
      *    no trusted R yet the ceiling is Plo. (Without the hold, a wire cut
      *    to zero current by anti-overload reads as untrusted, drops to Plo,
      *    and the ceiling toggles tick by tick.) */
+    int32_t pmax[2];
     for (unsigned ch = 0U; ch < 2U; ++ch) {
         const int32_t v = ctl_cal_voltage(cal, ch, raw->v_code[ch]);
         const int32_t r = ctl_rapid_resistance(&cfg->rapid, v,
@@ -183,25 +186,33 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
             s->r_held_q16[ch] = r;
         }
         tlm->r_q16[ch] = s->r_held_q16[ch];
-        tlm->pmax_q22[ch] = ctl_rapid_pmax(&cfg->rapid, s->r_held_q16[ch]);
+        pmax[ch] = ctl_rapid_pmax(&cfg->rapid, s->r_held_q16[ch]);
+        tlm->pmax_q22[ch] = pmax[ch];
     }
-    if (tlm->pmax_q22[0] < cfg->rapid.phi_q22) {
-        tlm->limits |= CTL_LIM_RAPID_L;
+    /* The rapid-heating flags are the tick's first limits: the snapshot's
+     * limits are stored here, once, from the ceilings still in registers
+     * (not zeroed at the start and read back; the later flags OR into it). */
+    uint32_t lim = 0U;
+    if (pmax[0] < cfg->rapid.phi_q22) {
+        lim |= CTL_LIM_RAPID_L;
     }
-    if (tlm->pmax_q22[1] < cfg->rapid.phi_q22) {
-        tlm->limits |= CTL_LIM_RAPID_R;
+    if (pmax[1] < cfg->rapid.phi_q22) {
+        lim |= CTL_LIM_RAPID_R;
     }
+    tlm->limits = (uint8_t)lim;
 
     /* 3. Supervisor: the thesis's software overload trip (B.2, 9 N). It
      *    acts on the unfiltered force so the filter's lag cannot delay it.
      *    A code at either rail of the 16-bit ADC means the force is at or
      *    beyond the converter's span (+-9 N on the reference board), so it
      *    trips too: with the span equal to the trip level the largest
-     *    in-range reading, 8.9997 N, could otherwise never reach 9 N. */
+     *    in-range reading, 8.9997 N, could otherwise never reach 9 N.
+     *    Both conditions are one window on the raw code, worked out at
+     *    configuration time (the force is monotone in the code:
+     *    ctl_config_compile's s_lc_ok_window): one compare a channel, no
+     *    force reloaded. */
     for (unsigned ch = 0U; ch < 2U; ++ch) {
-        if (tlm->fraw_q22[ch] >= cfg->fover_q22 ||
-            tlm->fraw_q22[ch] <= -cfg->fover_q22 || raw->lc_code[ch] == 0U ||
-            raw->lc_code[ch] == 0xFFFFU) {
+        if (((uint32_t)raw->lc_code[ch] - cfg->lc_ok_lo[ch]) > cfg->lc_ok_span[ch]) {
             s->fault = CTL_FAULT_OVERFORCE;
         }
     }

@@ -405,6 +405,90 @@ static void test_pos_ref_lowpass_equals_widened_form(void **state)
     }
 }
 
+/* ctl_dw_ref against q_mul(w, r, 16), the saturated form it replaces, bit
+ * for bit: every int32 corner and near-corner r at the ends and middle of
+ * w's range [0, 2^16] (force.dw and pos.force_dw in [0, 1]), then
+ * 2 000 000 random pairs (r over the whole int32 range, w over [0, 2^16],
+ * half of them r at a rounding tie). */
+static void test_dw_ref_equals_q_mul(void **state)
+{
+    (void)state;
+    const int32_t edge[] = {INT32_MIN, INT32_MIN + 1, -(1 << 30), -32769, -32768, -2, -1, 0,
+                            1, 2, 32768, 1 << 30, INT32_MAX - 1, INT32_MAX};
+    const int32_t ws[] = {0, 1, 2, 32767, 32768, 65535, 65536};
+    for (size_t a = 0; a < sizeof ws / sizeof ws[0]; ++a) {
+        for (size_t i = 0; i < sizeof edge / sizeof edge[0]; ++i) {
+            assert_int_equal(ctl_dw_ref(ws[a], edge[i]), q_mul(ws[a], edge[i], 16U));
+        }
+    }
+    uint64_t seed = 0xBF58476D1CE4E5B9ULL;
+    for (unsigned k = 0U; k < 2000000U; ++k) {
+        int32_t r = (int32_t)(uint32_t)tu_rand(&seed);
+        const int32_t w = (int32_t)(tu_rand(&seed) % 65537U);
+        if ((k & 1U) != 0U) {
+            /* w = 2^15 makes odd r a tie of the 16-bit rounding */
+            r = (int32_t)(((uint32_t)r & ~1U) | 1U);
+            assert_int_equal(ctl_dw_ref(32768, r), q_mul(32768, r, 16U));
+        }
+        assert_int_equal(ctl_dw_ref(w, r), q_mul(w, r, 16U));
+    }
+}
+
+/* ctl_step's overforce trip as a window on the raw code (cfg.lc_ok_lo,
+ * lc_ok_span from ctl_config_compile) against the test it replaces,
+ * |F| >= fover or the code at a rail with F = ctl_cal_force(code), for
+ * every code of both channels: 98 parameter sets with the gain at the
+ * ends and middle of the range that compiles, of either sign, one that
+ * rounds to 0 in Q38, the offset at both rails, next to them and mid-scale, and
+ * sup.fover at both ends of its range. */
+static int s_trip_reference(const ctl_cfg_t *cfg, unsigned ch, uint32_t code)
+{
+    const int32_t f = ctl_cal_force(&cfg->cal, ch, (uint16_t)code);
+    return (f >= cfg->fover_q22) || (f <= -cfg->fover_q22) || (code == 0U) ||
+           (code == 0xFFFFU);
+}
+
+static void test_overforce_window_equals_force_test(void **state)
+{
+    (void)state;
+    /* +-0.0078 N/code: the largest that fits Q38 (2^31 / 2^38 = 0.0078125) */
+    const float gains[] = {0.0078f, 2.74658e-4f, 1.0e-6f, 1.0e-13f, -1.0e-6f, -2.74658e-4f, -0.0078f};
+    const float offs[] = {0.0f, 1.0f, 2.0f, 32768.0f, 65533.0f, 65534.0f, 65535.0f};
+    const float fovers[] = {0.5f, 9.0f};
+    unsigned sets = 0U;
+    /* k runs over every (gain, offset, fover) triple; the right channel
+     * takes the gain three and the offset two entries further on. */
+    for (size_t k = 0U; k < 98U; ++k) {
+        const size_t g = k / 14U;
+        const size_t o = (k / 2U) % 7U;
+        ctl_params_t p;
+        ctl_cfg_t cfg;
+        int bad = -1;
+        ctl_params_defaults(&p);
+        assert_int_equal(ctl_params_set(&p, "cal.lc_l_gain", gains[g]), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "cal.lc_r_gain", gains[(g + 3U) % 7U]), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "cal.lc_l_offset", offs[o]), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "cal.lc_r_offset", offs[(o + 2U) % 7U]), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "sup.fover", fovers[k % 2U]), PRM_OK);
+        /* fmin < fmax < fover (ctl_config_compile's rules) */
+        assert_int_equal(ctl_params_set(&p, "antislack.fmin", 0.1f), PRM_OK);
+        assert_int_equal(ctl_params_set(&p, "antioverload.fmax", 0.4f), PRM_OK);
+        assert_int_equal(ctl_config_compile(&p, &cfg, &bad), PRM_OK);
+        ++sets;
+        for (unsigned ch = 0U; ch < 2U; ++ch) {
+            for (uint32_t code = 0U; code <= 0xFFFFU; ++code) {
+                const int trip = ((code - cfg.lc_ok_lo[ch]) > cfg.lc_ok_span[ch]) ? 1 : 0;
+                if (trip != s_trip_reference(&cfg, ch, code)) {
+                    print_error("set %u ch %u code %u: window %d\n", sets, ch, code, trip);
+                    fail();
+                }
+            }
+        }
+    }
+    print_message("overforce window: %u parameter sets, every code equal\n", sets);
+    assert_int_equal(sets, 98U);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -418,6 +502,8 @@ int main(void)
         cmocka_unit_test(test_diff_antioverload_inside_mode),
         cmocka_unit_test(test_openloop_rapid_heating_path),
         cmocka_unit_test(test_pos_ref_lowpass_equals_widened_form),
+        cmocka_unit_test(test_dw_ref_equals_q_mul),
+        cmocka_unit_test(test_overforce_window_equals_force_test),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
