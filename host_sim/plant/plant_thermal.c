@@ -32,6 +32,7 @@
 #include "plant_thermal.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <string.h>
 
 #define TH_PI 3.14159265358979323846
@@ -54,6 +55,7 @@ void th_coef_init(th_coef_t *c, const plant_params_t *p, double rate_hz)
     c->eps0 = p->v[PL_P_TH_EPS0];
     c->area = 0.25 * TH_PI * d * d;
     c->strand_m = 0.5 * len;
+    c->inv_strand_m = 1.0 / c->strand_m;
     const double surface = TH_PI * d * len;
     const double mass = (double)p->v[PL_P_TH_DENS] * c->area * len;
     const double cp = p->v[PL_P_TH_CP];
@@ -88,9 +90,28 @@ void th_coef_init(th_coef_t *c, const plant_params_t *p, double rate_hz)
     }
 }
 
+/* The slopes of a tick's two candidate branches (s_kin_wide: the one the
+ * wire is on, and the one a reversal would start), each a division worked
+ * out once a tick when first needed: the branch state does not change
+ * until s_commit, and the solve evaluates the kinetics two or three times
+ * (the same quotient of the same operands, so the same double). */
+typedef struct {
+    double k[2];
+    bool ok[2];
+} s_slopes_t;
+
+static double s_slope(s_slopes_t *sl, int i, double num, double den)
+{
+    if (!sl->ok[i]) {
+        sl->k[i] = num / den;
+        sl->ok[i] = true;
+    }
+    return sl->k[i];
+}
+
 /* Heating branch from (ur, xr): xi and dxi/du at u. */
 static double s_heat(const th_coef_t *c, double ur, double xr, double u,
-                     double *dxi)
+                     double *dxi, s_slopes_t *sl, int i)
 {
     const double a = ur > c->as ? ur : c->as;
     *dxi = 0.0;
@@ -100,14 +121,14 @@ static double s_heat(const th_coef_t *c, double ur, double xr, double u,
     if (u >= c->af || !(c->af - a > 1e-9)) {
         return 0.0;
     }
-    const double k = xr / (c->af - a);
+    const double k = s_slope(sl, i, xr, c->af - a);
     *dxi = -k;
     return xr - k * (u - a);
 }
 
 /* Cooling branch from (ur, xr). */
 static double s_cool(const th_coef_t *c, double ur, double xr, double u,
-                     double *dxi)
+                     double *dxi, s_slopes_t *sl, int i)
 {
     const double b = ur < c->ms ? ur : c->ms;
     *dxi = 0.0;
@@ -117,7 +138,7 @@ static double s_cool(const th_coef_t *c, double ur, double xr, double u,
     if (u <= c->mf || !(b - c->mf > 1e-9)) {
         return 1.0;
     }
-    const double k = (1.0 - xr) / (b - c->mf);
+    const double k = s_slope(sl, i, 1.0 - xr, b - c->mf);
     *dxi = -k;
     return xr + k * (b - u);
 }
@@ -125,14 +146,14 @@ static double s_cool(const th_coef_t *c, double ur, double xr, double u,
 /* The wide-hysteresis part at u given its branch state: continue the
  * present branch, or (past the extreme) the branch a reversal starts. */
 static double s_kin_wide(const th_coef_t *c, const th_wire_t *w, double u,
-                         double *dxi)
+                         double *dxi, s_slopes_t *sl)
 {
     if (w->dir > 0) {
-        return u >= w->u_ext ? s_heat(c, w->u_r, w->xi_r, u, dxi)
-                             : s_cool(c, w->u_ext, w->xi_ext, u, dxi);
+        return u >= w->u_ext ? s_heat(c, w->u_r, w->xi_r, u, dxi, sl, 0)
+                             : s_cool(c, w->u_ext, w->xi_ext, u, dxi, sl, 1);
     }
-    return u <= w->u_ext ? s_cool(c, w->u_r, w->xi_r, u, dxi)
-                         : s_heat(c, w->u_ext, w->xi_ext, u, dxi);
+    return u <= w->u_ext ? s_cool(c, w->u_r, w->xi_r, u, dxi, sl, 0)
+                         : s_heat(c, w->u_ext, w->xi_ext, u, dxi, sl, 1);
 }
 
 /* Whole kinetics: a narrow-hysteresis fraction fn (reversible, spread
@@ -140,10 +161,10 @@ static double s_kin_wide(const th_coef_t *c, const th_wire_t *w, double u,
  * small signals respond anywhere in the transformation range) plus the
  * wide-hysteresis rest. */
 static double s_kin(const th_coef_t *c, const th_wire_t *w, double u,
-                    double *dxi)
+                    double *dxi, s_slopes_t *sl)
 {
     double dw;
-    const double xw = s_kin_wide(c, w, u, &dw);
+    const double xw = s_kin_wide(c, w, u, &dw, sl);
     double xn, dn;
     if (u <= c->mf) {
         xn = 1.0;
@@ -160,10 +181,11 @@ static double s_kin(const th_coef_t *c, const th_wire_t *w, double u,
 }
 
 /* Commit the branch state after the tick's u and xi are known. */
-static void s_commit(const th_coef_t *c, th_wire_t *w, double u, double xi)
+static void s_commit(const th_coef_t *c, th_wire_t *w, double u, double xi,
+                     s_slopes_t *sl)
 {
     double d;
-    const double xw = s_kin_wide(c, w, u, &d);
+    const double xw = s_kin_wide(c, w, u, &d, sl);
     if (w->dir > 0) {
         if (u < w->u_ext) {
             w->dir = -1;
@@ -198,13 +220,13 @@ static double s_sigma(const th_coef_t *c, double xi, double eps, double *dsig)
  * xi, with the stress and the total derivative dxi/dT. Starts from the
  * wire's present xi, so it usually converges in one or two steps. */
 static double s_solve(const th_coef_t *c, const th_wire_t *w, double t,
-                      double eps, double *sig_out, double *dxidt)
+                      double eps, double *sig_out, double *dxidt, s_slopes_t *sl)
 {
     double lo = 0.0, hi = 1.0, xi = w->xi;
     double sig = 0.0, dsig = 0.0, fp = 0.0;
     for (int it = 0; it < 40; ++it) {
         sig = s_sigma(c, xi, eps, &dsig);
-        const double f = s_kin(c, w, t - sig * c->inv_cs, &fp);
+        const double f = s_kin(c, w, t - sig * c->inv_cs, &fp, sl);
         const double phi = xi - f;
         if (fabs(phi) < 1e-12 || hi - lo < 1e-13) {
             break;
@@ -287,7 +309,8 @@ void th_wire_step_strain(const th_coef_t *c, th_wire_t *w, double i_a,
     const double xi0 = w->xi;
     const double tp = s_predict(c, w, i_a);
     double sig, d;
-    const double xi1 = s_solve(c, w, tp, eps, &sig, &d);
+    s_slopes_t sl = {{0.0, 0.0}, {false, false}};
+    const double xi1 = s_solve(c, w, tp, eps, &sig, &d, &sl);
     /* Latent heat, implicit: dT = L (xi(T) - xi0), linearised at tp; xi
      * and sigma follow along the same linearisation (the next tick's
      * solve starts from there). */
@@ -299,7 +322,7 @@ void th_wire_step_strain(const th_coef_t *c, th_wire_t *w, double i_a,
     sig = s_sigma(c, xi, eps, &dsig);
     w->temp_c = t;
     const double u = t - sig * c->inv_cs;
-    s_commit(c, w, u, xi);
+    s_commit(c, w, u, xi, &sl);
     w->sigma = sig;
     /* Actual strand strain: imposed, or the natural length when slack. */
     const double nat = c->epsl * xi;
@@ -314,11 +337,12 @@ void th_wire_step_stress(const th_coef_t *c, th_wire_t *w, double i_a,
     const double tp = s_predict(c, w, i_a);
     const double shift = sigma * c->inv_cs;
     double d;
-    const double xi1 = s_kin(c, w, tp - shift, &d);
+    s_slopes_t sl = {{0.0, 0.0}, {false, false}};
+    const double xi1 = s_kin(c, w, tp - shift, &d, &sl);
     const double t = tp + c->latent_k * (xi1 - xi0) / (1.0 - c->latent_k * d);
-    const double xi = s_kin(c, w, t - shift, &d);
+    const double xi = s_kin(c, w, t - shift, &d, &sl);
     w->temp_c = t;
-    s_commit(c, w, t - shift, xi);
+    s_commit(c, w, t - shift, xi, &sl);
     w->sigma = sigma;
     w->eps = sigma * (xi * c->inv_em + (1.0 - xi) * c->inv_ea) + c->epsl * xi;
     s_resistance(c, w, t - shift);
@@ -349,7 +373,7 @@ void plant_thermal_step(plant_thermal_t *pl, const plant_in_t *in)
     double x[2];
     x[0] = in->slide_m + (free_pulley ? -r * pl->theta : 0.0);
     x[1] = free_pulley ? r * pl->theta : 0.0;
-    const double inv_l = 1.0 / c->strand_m;
+    const double inv_l = c->inv_strand_m;
     double f[2];
     for (int ch = 0; ch < 2; ++ch) {
         th_wire_t *w = &pl->w[ch];

@@ -40,6 +40,7 @@ typedef struct {
     double epsl, eps0;
     double area;             /* strand cross-section, m^2 */
     double strand_m;         /* strand length, m */
+    double inv_strand_m;     /* 1 / strand_m, 1/m (a division fewer a tick) */
     double dt_over_mc;       /* K/J */
     double latent_k;         /* latent heat / cp, K per unit xi */
     double ha;               /* convection at dT = ha_dtref, W/K */
