@@ -14,6 +14,7 @@
 
 #include <cmocka.h>
 
+#include "core_test_util.h"
 #include "ctl_sweep.h"
 #include "sma_sweep_rx.h"
 
@@ -350,10 +351,7 @@ static uint64_t s_rng = 0x2545F4914F6CDD1DULL;
 
 static uint32_t s_rand(void)
 {
-    s_rng ^= s_rng << 13;
-    s_rng ^= s_rng >> 7;
-    s_rng ^= s_rng << 17;
-    return (uint32_t)(s_rng >> 16);
+    return tu_xorshift32(&s_rng);
 }
 
 /* Means and amplitudes: small, any, and the int32 extremes (off + b sin

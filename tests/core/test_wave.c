@@ -11,6 +11,7 @@
 
 #include <cmocka.h>
 
+#include "core_test_util.h"
 #include "ctl_wave.h"
 
 #define Q22(x) ((int32_t)lround((x) * 4194304.0))
@@ -257,10 +258,7 @@ static uint64_t s_rng = 0x9E3779B97F4A7C15ULL;
 
 static uint32_t s_rand(void)
 {
-    s_rng ^= s_rng << 13;
-    s_rng ^= s_rng >> 7;
-    s_rng ^= s_rng << 17;
-    return (uint32_t)(s_rng >> 16);
+    return tu_xorshift32(&s_rng);
 }
 
 /* Amplitudes and offsets: small, any, and the int32 extremes (off + amp

@@ -70,6 +70,17 @@ static inline void tu_default_cfg(ctl_cfg_t *cfg)
     }
 }
 
+/* Marsaglia's xorshift64 (shifts 13, 7, 17), bits 16..47 of the state:
+ * the generator test_wave and test_sweep were written with, kept so their
+ * random cases (and the counts docs/firmware.md quotes) stay the same. */
+static inline uint32_t tu_xorshift32(uint64_t *s)
+{
+    *s ^= *s << 13;
+    *s ^= *s >> 7;
+    *s ^= *s << 17;
+    return (uint32_t)(*s >> 16);
+}
+
 /* Small deterministic PRNG (xorshift64*) for sweeps. */
 static inline uint64_t tu_rand(uint64_t *s)
 {
