@@ -23,7 +23,7 @@ typedef struct {
     int32_t v_gain_q32[2];      /* V per code, Q32 */
     int32_t enc_zero;           /* count */
     int32_t deg_per_count_q30;  /* degrees per count, Q30 */
-    /* 2^63 - enc_zero deg_per_count mod 2^64, ctl_cal_angle's accumulator
+    /* 2^63 + 127 - enc_zero deg_per_count mod 2^64, ctl_cal_angle's accumulator
      * start (ctl_cal_angle_bias, at ctl_config_compile) */
     uint64_t angle_bias;
     int32_t a_per_code_q32;     /* A per DAC code, Q32 */
