@@ -35,6 +35,7 @@ add_library(sma_core STATIC ${SMA_CORE_SRC})
 target_include_directories(sma_core PUBLIC ${CMAKE_SOURCE_DIR}/firmware/core)
 target_compile_options(sma_core PRIVATE $<$<COMPILE_LANGUAGE:C>:${SMA_WARNINGS}>)
 target_link_libraries(sma_core PUBLIC m)
+add_subdirectory(firmware)
 
 if(SMA_FIRMWARE)
   # Target preset (cmake/arm-none-eabi.cmake): firmware, its reports and the

@@ -26,16 +26,10 @@ target_compile_definitions(sma_sim PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(sma_sim PRIVATE sma_simlib)
 target_compile_options(sma_sim PRIVATE ${SMA_HOST_WARNINGS})
 
-# CAN: the protocol (firmware/proto, generated from tools/can/protocol.yaml)
+# CAN: the board service (firmware/service, over the generated protocol)
 # and host_sim's virtual-board outputs (candump log, SocketCAN).
-file(GLOB SMA_PROTO_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/firmware/proto/*.c)
-add_library(sma_proto STATIC ${SMA_PROTO_SRC})
-target_include_directories(sma_proto PUBLIC ${CMAKE_SOURCE_DIR}/firmware/proto)
-target_link_libraries(sma_proto PUBLIC sma_core)
-target_compile_options(sma_proto PRIVATE ${SMA_WARNINGS})
-target_sources(sma_simlib PRIVATE can_dump.c can_sock.c can_cli.c replay_rx.c replay_cmd.c
-  ${CMAKE_SOURCE_DIR}/firmware/config/cal_tare_bus.c) # TARE as the firmware takes it
-target_link_libraries(sma_simlib PUBLIC sma_proto)
+target_sources(sma_simlib PRIVATE can_dump.c can_sock.c can_cli.c replay_rx.c replay_cmd.c)
+target_link_libraries(sma_simlib PUBLIC sma_service)
 
 # The board's configuration store (docs/calibration.md): the firmware's store and
 # calibration procedures (firmware/config) over a file-backed flash image,
@@ -47,13 +41,14 @@ target_include_directories(sma_config PUBLIC
   ${CMAKE_SOURCE_DIR}/firmware/config ${CMAKE_SOURCE_DIR}/hal/include)
 target_link_libraries(sma_config PUBLIC sma_core m)
 target_compile_options(sma_config PRIVATE ${SMA_WARNINGS})
-add_library(sma_board STATIC board_store.c hal_flash_file.c)
-target_include_directories(sma_board PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(sma_board PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(sma_board PUBLIC sma_config)
-target_compile_options(sma_board PRIVATE ${SMA_HOST_WARNINGS})
+target_link_libraries(sma_service PUBLIC sma_config) # TARE's cal_tare
+add_library(sma_store STATIC board_store.c hal_flash_file.c)
+target_include_directories(sma_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(sma_store PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(sma_store PUBLIC sma_config)
+target_compile_options(sma_store PRIVATE ${SMA_HOST_WARNINGS})
 target_sources(sma_simlib PRIVATE calibrate.c)
-target_link_libraries(sma_simlib PUBLIC sma_board)
+target_link_libraries(sma_simlib PUBLIC sma_store)
 target_sources(sma_simlib PRIVATE sysid_cmd.c)   # sma_sim sysid (host_sim/sysid_cmd.h)
 
 # The emulated STM32G474 board (host_sim/emu, docs/firmware.md "Emulated

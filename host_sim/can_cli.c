@@ -8,7 +8,7 @@
 #include <string.h>
 
 #include "cal_proc.h"
-#include "cal_tare_bus.h"
+#include "svc_tare.h"
 #include "sup_supervisor.h"
 
 
@@ -157,9 +157,9 @@ int can_cli_active(const can_cli_t *c)
 }
 
 /* What the heartbeat and the status stream say beside the snapshot. */
-static void s_status(const sim_tick_t *tk, sma_board_status_t *bs)
+static void s_status(const sim_tick_t *tk, sma_status_t *bs)
 {
-    const sma_board_t *b = tk->io;
+    const svc_cmd_t *b = tk->io;
     bs->rx_ok = b->rx_ok;
     bs->rx_refused = b->rx_refused;
     bs->rx_ignored = b->rx_ignored;
@@ -183,16 +183,16 @@ static void s_emit(can_cli_t *c, double t_s, const sma_frame_t *fr, int n)
     }
 }
 
-/* The main loop's storage work for the bus (sma_board.h: SAVE and
+/* The main loop's storage work for the bus (svc_cmd.h: SAVE and
  * config_req), against the --flash store. Refused while the board may heat:
  * on the board a page erase stalls the CPU for up to 40 ms. */
-static void s_store_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
+static void s_store_work(can_cli_t *c, svc_cmd_t *b, const sim_tick_t *tk)
 {
     const uint8_t st = tk->tlm->sup_state;
     const int busy = st == SUP_ARMED || st == SUP_RUNNING;
     char err[512];
     sma_frame_t out;
-    if ((b->pending & SMA_BOARD_PEND_SAVE) != 0U) {
+    if ((b->pending & SVC_CMD_PEND_SAVE) != 0U) {
         if (busy) {
             c->cfg_status = SMA_CFG_STATUS_BUSY;
         } else if (c->store == NULL) {
@@ -207,10 +207,10 @@ static void s_store_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
                             : c->store->last == CFG_E_INVALID ? SMA_CFG_STATUS_INVALID
                                                               : SMA_CFG_STATUS_REFUSED;
         }
-        sma_board_answer_save(b, (uint8_t)PRM_OK, &out);
+        svc_cmd_answer_save(b, (uint8_t)PRM_OK, &out);
         s_emit(c, tk->t_s, &out, 1);
     }
-    if ((b->pending & SMA_BOARD_PEND_CONFIG) != 0U) {
+    if ((b->pending & SVC_CMD_PEND_CONFIG) != 0U) {
         if (b->pend_cfg_op == SMA_CFG_OP_LOAD) {
             ctl_params_t p;
             int bad = -1;
@@ -243,19 +243,19 @@ static void s_store_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
             r.migrated = (uint8_t)(mig > 127U ? 127U : mig);
             r.seq = info.seq;
         }
-        sma_board_answer_config(b, &r, &out);
+        svc_cmd_answer_config(b, &r, &out);
         s_emit(c, tk->t_s, &out, 1);
     }
 }
 
-/* TARE with the firmware's own steps (cal_tare_bus.c); a refused sample
+/* TARE with the firmware's own steps (svc_tare.c); a refused sample
  * set is also told on stderr, with the limits it missed. */
-static void s_tare_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
+static void s_tare_work(can_cli_t *c, svc_cmd_t *b, const sim_tick_t *tk)
 {
     sma_frame_t out;
     const uint16_t lc[2] = {tk->raw->lc_code[0], tk->raw->lc_code[1]};
     cal_tare_refusal_t why;
-    if (cal_tare_bus_step(b, &c->tare, tk->tlm->sup_state, lc, &out, &why) == 0) {
+    if (svc_tare_step(b, &c->tare, tk->tlm->sup_state, lc, &out, &why) == 0) {
         return;
     }
     if (why.valid != 0U) {
@@ -272,7 +272,7 @@ static void s_tare_work(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
  * on a later tick. This runs before the bus's frames are handled
  * (can_cli_sink): the live values are still those of the set this tick
  * ran (tk->cfg), which the keyframe pairs them with. */
-static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
+static void s_raw_stream(can_cli_t *c, svc_cmd_t *b, const sim_tick_t *tk)
 {
     const int on = b->st.div[SMA_STREAM_TLM_RAW] != 0U;
     if (on && !c->raw_on) {
@@ -290,7 +290,7 @@ static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
                                      &c->prev_cmd); /* busy: tried again next tick */
         }
     }
-    c->prev = *tk->board;
+    c->prev = *tk->core;
     c->prev_cmd = *tk->cmd;
     c->have_prev = 1;
 }
@@ -298,7 +298,7 @@ static void s_raw_stream(can_cli_t *c, sma_board_t *b, const sim_tick_t *tk)
 void can_cli_sink(void *ctx, const sim_tick_t *tk)
 {
     can_cli_t *c = ctx;
-    sma_board_t *b = tk->io;
+    svc_cmd_t *b = tk->io;
     if (c->sock_open) {
         can_sock_pace(&c->sock, tk->t_s);
     }
@@ -311,7 +311,7 @@ void can_cli_sink(void *ctx, const sim_tick_t *tk)
         c->streams_applied = 1;
     }
     sma_frame_t fr[SMA_STREAM_MAX_FRAMES];
-    sma_board_status_t bs;
+    sma_status_t bs;
     s_status(tk, &bs);
     s_emit(c, tk->t_s, fr, sma_stream_tick(&b->st, tk->tlm, &bs, fr));
     s_raw_stream(c, b, tk);
@@ -330,14 +330,14 @@ void can_cli_sink(void *ctx, const sim_tick_t *tk)
     sma_frame_t in;
     while (can_sock_recv(&c->sock, &in) == 1) {
         sma_frame_t out;
-        if (sma_board_rx(b, &in, &out) == 1) {
+        if (svc_cmd_rx(b, &in, &out) == 1) {
             s_emit(c, tk->t_s, &out, 1);
         }
     }
-    if ((b->pending & (SMA_BOARD_PEND_SAVE | SMA_BOARD_PEND_CONFIG)) != 0U) {
+    if ((b->pending & (SVC_CMD_PEND_SAVE | SVC_CMD_PEND_CONFIG)) != 0U) {
         s_store_work(c, b, tk);
     }
-    if ((b->pending & SMA_BOARD_PEND_TARE) != 0U) {
+    if ((b->pending & SVC_CMD_PEND_TARE) != 0U) {
         s_tare_work(c, b, tk);
     }
     c->sock.rx_ok = (long)b->rx_ok;

@@ -36,7 +36,7 @@ typedef struct {
     /* The replay stream (TLM_RAW): its encoder, and the state and command
      * before the current tick (the previous tick's) for its keyframes. */
     sma_rawtx_t rtx;
-    ctl_board_t prev;
+    ctl_core_t prev;
     ctl_cmd_t prev_cmd;
     int have_prev, raw_on;
     can_dump_t dump;
@@ -58,7 +58,7 @@ int can_cli_active(const can_cli_t *c);
 
 /* sim_sink_fn: per tick, pace to real time (--can), send the tick's
  * frames (and log them, --candump), then hand every received frame to the
- * board's command path (sma_board_rx) and send its answer. */
+ * board's command path (svc_cmd_rx) and send its answer. */
 void can_cli_sink(void *ctx, const sim_tick_t *tk);
 
 /* After the run: 0, or -1 if writing failed (one line on stderr). */

@@ -117,7 +117,7 @@ static int s_blob_done(rrx_t *r)
 {
     const uint8_t *h = r->blob;
     const uint32_t kind = h[3];
-    const uint32_t want_board = kind == SMA_BLOB_KIND_KEYFRAME ? (uint32_t)sizeof(ctl_board_t) : 0U;
+    const uint32_t want_board = kind == SMA_BLOB_KIND_KEYFRAME ? (uint32_t)sizeof(ctl_core_t) : 0U;
     const uint32_t want_cmd = kind == SMA_BLOB_KIND_KEYFRAME ? (uint32_t)sizeof(ctl_cmd_t) : 0U;
     if (s_get16(h) != SMA_RAWTX_MAGIC || h[2] != SMA_RAWTX_VERSION || kind != r->kind) {
         r->stats.bad++;
@@ -162,7 +162,7 @@ static int s_blob_done(rrx_t *r)
     /* The core's arithmetic is bounded only for states it produced: a
      * state outside those bounds (a PID integrator beyond its limits, an
      * enumeration out of range) is refused, not run. */
-    if (!ctl_board_state_valid(&k.st)) {
+    if (!ctl_core_valid(&k.st)) {
         r->stats.keys_refused++;
         return 0;
     }

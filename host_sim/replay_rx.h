@@ -40,7 +40,7 @@ typedef struct {
 
 typedef struct {
     int64_t u;
-    ctl_board_t st;
+    ctl_core_t st;
     ctl_cfg_t cfg;
     uint8_t cfg_gen;
     ctl_cmd_t cmd;
@@ -92,13 +92,13 @@ typedef struct {
     /* the replay */
     int valid;
     int64_t next_u;
-    ctl_board_t st;
+    ctl_core_t st;
     ctl_cfg_t run_cfg;
     uint8_t run_cfg_gen;
     ctl_cmd_t cmd;
     struct {
         int64_t u;
-        ctl_board_t st;
+        ctl_core_t st;
     } hist[RRX_HIST];
     unsigned nhist;
     rrx_stats_t stats;

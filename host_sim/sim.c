@@ -187,9 +187,9 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
     sim_bed_t bed;
     const int thermal = su->plant_kind == SIM_PLANT_THERMAL;
     const int bed_ok = sim_bed_init(&bed, thermal, &su->plant, rate, su->seed) == 0;
-    ctl_board_t *cs = malloc(sizeof *cs);
+    ctl_core_t *cs = malloc(sizeof *cs);
     flt_plan_t *faults = malloc(sizeof *faults);
-    sma_board_t *bd = malloc(sizeof *bd);
+    svc_cmd_t *bd = malloc(sizeof *bd);
     if (!bed_ok || cs == NULL || faults == NULL || bd == NULL) {
         free(bd);
         sim_bed_free(&bed);
@@ -201,7 +201,7 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
     }
     const plant_out_t *po = bed.po;
     *faults = su->faults;
-    ctl_board_init(cs, flt_boot_flags(faults));
+    ctl_core_init(cs, flt_boot_flags(faults));
     const double v_range = bed.v_range;
 
     const long n_settle = lround(su->scn.settle * rate);
@@ -210,8 +210,8 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
     ctl_out_t out;
     tlm_snapshot_t tlm;
     /* The board's main-loop side: the command the tick is handed, the live
-     * parameter set, what arrives over CAN (sma_board.h). */
-    sma_board_init(bd, su->node, su->canfd, (uint32_t)lround(rate), &su->ctl, cfgbuf);
+     * parameter set, what arrives over CAN (svc_cmd.h). */
+    svc_cmd_init(bd, su->node, su->canfd, (uint32_t)lround(rate), &su->ctl, cfgbuf);
     bd->uncal = su->uncalibrated ? 1U : 0U;
     /* A scenario's board_wave is loaded at power-up, as a laptop would send
      * it: one segment, played forever from the first tick. */
@@ -242,7 +242,7 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         sim_bed_sample(&bed, &raw);
         flt_raw(faults, t, rate, bed.i_cmd, v_range, &raw);
         flt_cmd(faults, t, rate, su->bus == 0U, cmd);
-        sma_board_link(bd, cmd); /* SUP_LINK_UNCAL until a calibration is stored */
+        svc_cmd_link(bd, cmd); /* SUP_LINK_UNCAL until a calibration is stored */
         /* Mid-run parameter changes (scenario 'change' lines) take the
          * board's path: main loop compiles, the next tick sees it whole. */
         while (next_change < su->scn.nchange && su->scn.change[next_change].t <= t) {
@@ -265,11 +265,11 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
             cmd->req = SUP_REQ_ARM;
             cmd->req_seq++;
         }
-        sma_board_pre_tick(bd);
+        svc_cmd_pre_tick(bd);
         /* As the firmware's tick (isr_app_tick): the generator writes into
          * a copy, so the published setpoint stands again once it stops. */
         ctl_cmd_t tick_cmd = *cmd;
-        (void)isr_sma_board_ref_q22(bd, &tick_cmd.ref_q22);
+        (void)isr_svc_cmd_ref_q22(bd, &tick_cmd.ref_q22);
         uint32_t tick_gen;
         const ctl_cfg_t *tick_cfg = isr_ctl_cfgbuf_current_gen(cfgbuf, &tick_gen);
         isr_ctl_tick(cs, tick_cfg, &tick_cmd, &raw, &out, &tlm);

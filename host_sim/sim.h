@@ -13,7 +13,7 @@
 #include "plant.h"
 #include "plant_params.h"
 #include "scenario.h"
-#include "sma_board.h"
+#include "svc_cmd.h"
 
 typedef enum { SIM_PLANT_THESIS = 0, SIM_PLANT_THERMAL = 1 } sim_plant_kind_t;
 
@@ -46,13 +46,13 @@ typedef struct {
     const tlm_snapshot_t *tlm;
     const ctl_out_t *out;
     const ctl_raw_t *raw;     /* this tick's samples, as the board read them */
-    const ctl_board_t *board; /* the core's whole state (soak checks, tests) */
+    const ctl_core_t *core;  /* the core's whole state (soak checks, tests) */
     const ctl_cmd_t *cmd;     /* the command the tick ran (the generator's reference in) */
     const ctl_cfg_t *cfg;     /* the parameter set the tick ran */
     uint32_t cfg_gen;         /* its generation (ctl_cfgbuf_t.generation) */
     /* The board's main-loop command state: a sink that is a CAN link hands
-     * it received frames (sma_board_rx); changes act from the next tick. */
-    sma_board_t *io;
+     * it received frames (svc_cmd_rx); changes act from the next tick. */
+    svc_cmd_t *io;
 } sim_tick_t;
 
 typedef void (*sim_sink_fn)(void *ctx, const sim_tick_t *tk);

@@ -68,7 +68,7 @@ static int s_feed(ctl_sweep_t *sw, const sma_sweep_msg_t *msg, int nmsg, uint32_
 
 /* The board's main loop receives the program at t = 0, then the tick
  * plays it: the value for the next tick goes where the board's command
- * path puts the reference (sma_board_t.cmd, ref_set: the scenario no
+ * path puts the reference (svc_cmd_t.cmd, ref_set: the scenario no
  * longer drives it). */
 static void s_sink(void *vctx, const sim_tick_t *tk)
 {

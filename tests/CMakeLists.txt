@@ -45,6 +45,7 @@ endforeach()
 add_subdirectory(hal)
 sma_add_tests(plant plant)
 sma_add_tests(proto unit)
+sma_add_tests(service unit)
 sma_add_tests(fault fault)
 # The simulated hour of fig. 6.22 on the thermal plant (tests/soak).
 add_subdirectory(soak)

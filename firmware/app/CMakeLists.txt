@@ -11,16 +11,13 @@ target_include_directories(sma_hal_stm32g4 PUBLIC ${SMA_HAL_DIR} ${CMAKE_SOURCE_
 target_compile_options(sma_hal_stm32g4 PRIVATE ${SMA_WARNINGS})
 
 # Board-independent part of the ISR and the telemetry ring (also run by the
-# QEMU cost harness).
-# The bus protocol (firmware/proto: frame layouts, streamer, command path,
-# capture buffer), shared with host_sim.
-file(GLOB SMA_FW_PROTO_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/firmware/proto/*.c)
-add_library(sma_app STATIC app_tick.c tlm_ring.c ${SMA_FW_PROTO_SRC})
-target_include_directories(sma_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/hal/include
-  ${CMAKE_SOURCE_DIR}/firmware/proto)
-target_link_libraries(sma_app PUBLIC sma_core)
+# QEMU cost harness); the board service and the protocol under it
+# (firmware/CMakeLists.txt) are shared with host_sim.
+add_library(sma_app STATIC app_tick.c tlm_ring.c)
+target_include_directories(sma_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/hal/include)
+target_link_libraries(sma_app PUBLIC sma_service sma_core)
 target_compile_options(sma_app PRIVATE ${SMA_WARNINGS})
-target_compile_definitions(sma_app PRIVATE SMA_BOARD_STM32G4)
+target_compile_definitions(sma_app PRIVATE SMA_TARGET_STM32G4)
 
 # The reset handler's copy loops run before CCM holds code: they must not
 # become calls of memcpy/memset, which live in CCM (startup.c).
@@ -33,7 +30,7 @@ target_compile_options(sma_startup PRIVATE ${SMA_WARNINGS} -fno-tree-loop-distri
 function(sma_firmware_image name startup)
   add_executable(${name} main.c app_isr_stm32.c $<TARGET_OBJECTS:${startup}>
     ${CMAKE_SOURCE_DIR}/firmware/config/cfg_store.c ${CMAKE_SOURCE_DIR}/firmware/config/cal_proc.c
-    ${CMAKE_SOURCE_DIR}/firmware/config/cal_tare_bus.c)
+)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/firmware/config)
   set_target_properties(${name} PROPERTIES SUFFIX ".elf")
   target_link_libraries(${name} PRIVATE sma_app sma_hal_stm32g4 sma_core m)

@@ -6,7 +6,7 @@
 #include "ctl_sync.h"
 
 /* The ISR's data sits in CCM SRAM on the board (linker .ccm_bss). */
-#if defined(SMA_BOARD_STM32G4)
+#if defined(SMA_TARGET_STM32G4)
 #define S_CCM __attribute__((section(".ccm_bss")))
 #else
 #define S_CCM
@@ -17,14 +17,14 @@ S_CCM app_t g_app;
 prm_err_t app_init(const ctl_params_t *p, uint8_t boot_flags, int *bad_key)
 {
     memset(&g_app, 0, sizeof g_app);
-    ctl_board_init(&g_app.board, boot_flags);
+    ctl_core_init(&g_app.core, boot_flags);
     tlm_ring_init(&g_app.ring);
     atomic_init(&g_app.cmd_active, 0U);
     g_app.cmd_slot[0].mode = CTL_MODE_OFF;
     return ctl_cfgbuf_init(&g_app.cfg, p, bad_key);
 }
 
-void app_attach_bus(sma_board_t *b)
+void app_attach_bus(svc_cmd_t *b)
 {
     g_app.bus = b;
 }
@@ -67,13 +67,13 @@ void isr_app_tick(const ctl_raw_t *raw, ctl_out_t *out)
     /* The main loop reads the record only between ticks. */
     a->last_rec = rec;
     if (a->bus != NULL) {
-        (void)isr_sma_board_ref_q22(a->bus, &rec->cmd.ref_q22);
+        (void)isr_svc_cmd_ref_q22(a->bus, &rec->cmd.ref_q22);
     }
     uint32_t cfg_gen;
     const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&a->cfg, &cfg_gen);
     rec->cfg_generation = cfg_gen;
     /* The tick reads the samples from the record's copy: the same bytes. */
-    isr_ctl_tick(&a->board, cfg, &rec->cmd, &rec->raw, out, &rec->tlm);
+    isr_ctl_tick(&a->core, cfg, &rec->cmd, &rec->raw, out, &rec->tlm);
     if (slot != NULL) {
         isr_tlm_ring_commit(&a->ring);
     }

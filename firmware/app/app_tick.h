@@ -12,7 +12,7 @@
 
 #include "ctl_cfgbuf.h"
 #include "ctl_tick.h"
-#include "sma_board.h"
+#include "svc_cmd.h"
 #include "tlm_ring.h"
 
 typedef struct {
@@ -24,11 +24,11 @@ typedef struct {
     /* First, and the tick's first access: GCC takes an atomic's address as
      * a constant of its own, and this one is &g_app itself, the base. */
     atomic_uint cmd_active;
-    /* The bus's command state (firmware/proto/sma_board.h), for its
-     * waveform generator: the tick plays b->wave (isr_sma_board_ref_q22) and
+    /* The bus's command state (firmware/service/svc_cmd.h), for its
+     * waveform generator: the tick plays b->wave (isr_svc_cmd_ref_q22) and
      * touches nothing else of it. A plain pointer set once before the
      * first tick (app_attach_bus); NULL = no generator. */
-    sma_board_t *bus;
+    svc_cmd_t *bus;
     const app_tlm_t *last_rec; /* the last tick's record (ring slot or scratch):
                                 * the replay stream's keyframe reads its command */
     /* The last tick's cycles and the period side by side: the handler's
@@ -39,7 +39,7 @@ typedef struct {
     ctl_cmd_t cmd_slot[2];     /* published by the main loop, read by the ISR */
     ctl_cfgbuf_t cfg;          /* its index and generations first */
     tlm_ring_t ring;           /* its indices first */
-    ctl_board_t board;
+    ctl_core_t core;
     app_tlm_t scratch;         /* the tick's record when the ring is full */
 } app_t;
 
@@ -49,7 +49,7 @@ extern app_t g_app;
  * parameter set's validation result. */
 prm_err_t app_init(const ctl_params_t *p, uint8_t boot_flags, int *bad_key);
 /* Before the first tick: the board whose waveform generator the tick plays. */
-void app_attach_bus(sma_board_t *b);
+void app_attach_bus(svc_cmd_t *b);
 /* Publish a whole command (mode, reference, request, link, keepalive). */
 void app_set_cmd(const ctl_cmd_t *cmd);
 

@@ -9,14 +9,14 @@
  *     tick (heartbeat with the measured ISR load, status counters, tlm_fd
  *     or the classic streams), the capture buffer's sample and its paced
  *     readout frame, a TARE's load-cell codes;
- *   - every received frame through sma_board_rx (checked by sma_rx_decode:
+ *   - every received frame through svc_cmd_rx (checked by sma_rx_decode:
  *     a malformed one is answered with its reason, counted, never acted
  *     on), its answer sent;
  *   - the work the command path leaves to the application: param SAVE and
  *     config_req on the flash store (cfg_store.c), TARE (cal_tare);
- *   - at most one supervisor request per tick handed on (sma_board_pre_tick
+ *   - at most one supervisor request per tick handed on (svc_cmd_pre_tick
  *     once per tick that ran), the command published when it changed.
- * The waveform generator runs in the tick (isr_app_tick, isr_sma_board_ref_q22).
+ * The waveform generator runs in the tick (isr_app_tick, isr_svc_cmd_ref_q22).
  *
  * Configuration (firmware/config/cfg_store.h, docs/calibration.md): boot
  * loads the newest valid record from the two flash pages; with none the
@@ -29,7 +29,7 @@
 
 #include "app_tick.h"
 #include "cal_proc.h"
-#include "cal_tare_bus.h"
+#include "svc_tare.h"
 #include "cfg_store.h"
 #include "ctl_params.h"
 #include "hal_adc.h"
@@ -42,7 +42,7 @@
 #include "hal_gpio.h"
 #include "hal_irq.h"
 #include "hal_wdg.h"
-#include "sma_board.h"
+#include "svc_cmd.h"
 #include "sma_rawtx.h"
 
 #define APP_WDG_MS 50U
@@ -59,7 +59,7 @@ static const cfg_store_t s_store = {{HAL_FLASH_CFG_PAGE0, HAL_FLASH_CFG_PAGE1}};
 static cfg_info_t s_cfg_info;
 static uint8_t s_uncal;      /* no stored calibration: SUP_LINK_UNCAL */
 static uint8_t s_cfg_status; /* sma_cfg_status_t of the last save or load */
-static sma_board_t s_bus;    /* the protocol's command state (sma_board.h) */
+static svc_cmd_t s_bus;    /* the protocol's command state (svc_cmd.h) */
 static sma_tare_buf_t s_tare;
 static sma_capture_t s_cap;  /* 64 kB of SRAM (sma_capture.h) */
 static uint32_t s_tx_full;   /* frames the TX queue could not take */
@@ -81,7 +81,7 @@ static app_tlm_t s_rec;       /* the record being handled */
 /* The replay stream (stream TLM_RAW, sma_rawtx.h) and its keyframe copy
  * of the core's state. */
 static sma_rawtx_t s_rtx;
-static ctl_board_t s_key_state;
+static ctl_core_t s_key_state;
 static uint8_t s_raw_on;
 static hal_can_frame_t s_hw;
 /* Tick-stall watch: the ISR's progress (ring head + records dropped) when
@@ -144,7 +144,7 @@ static int s_cmd_differs(const ctl_cmd_t *a, const ctl_cmd_t *b)
 
 /* The heartbeat's and status stream's board fields for one record. ISR
  * load in half percent: DWT cycles of the last ISR / cycles per tick. */
-static void s_status(const app_tlm_t *r, sma_board_status_t *bs)
+static void s_status(const app_tlm_t *r, sma_status_t *bs)
 {
     bs->state = r->tlm.sup_state;
     bs->fault = r->tlm.fault;
@@ -159,7 +159,7 @@ static void s_status(const app_tlm_t *r, sma_board_status_t *bs)
     bs->tlm_dropped = r->dropped + s_tx_full;
 }
 
-/* param SAVE and config_req (sma_board.h: flagged for the application). A
+/* param SAVE and config_req (svc_cmd.h: flagged for the application). A
  * save blocks the main loop for about 45 ms (hal_flash_stm32g4.c), so it is
  * refused while the heaters may be on, and the watchdog is fed right
  * before it. */
@@ -167,7 +167,7 @@ static void s_store_work(uint8_t sup_state)
 {
     const int busy = sup_state == (uint8_t)SUP_ARMED || sup_state == (uint8_t)SUP_RUNNING;
     sma_frame_t *const out = &s_out;
-    if ((s_bus.pending & SMA_BOARD_PEND_SAVE) != 0U) {
+    if ((s_bus.pending & SVC_CMD_PEND_SAVE) != 0U) {
         if (busy) {
             s_cfg_status = SMA_CFG_STATUS_BUSY;
         } else if (s_uncal != 0U && cfg_cal_present(&s_bus.live) == 0) {
@@ -183,10 +183,10 @@ static void s_store_work(uint8_t sup_state)
                 s_bus.uncal = 0U;
             }
         }
-        sma_board_answer_save(&s_bus, (uint8_t)PRM_OK, out);
+        svc_cmd_answer_save(&s_bus, (uint8_t)PRM_OK, out);
         s_send(out);
     }
-    if ((s_bus.pending & SMA_BOARD_PEND_CONFIG) != 0U) {
+    if ((s_bus.pending & SVC_CMD_PEND_CONFIG) != 0U) {
         if (s_bus.pend_cfg_op == SMA_CFG_OP_LOAD) {
             ctl_params_t p;
             int bad = -1;
@@ -212,15 +212,15 @@ static void s_store_work(uint8_t sup_state)
         r.layout = (uint8_t)CFG_LAYOUT_VERSION;
         r.calibrated = (uint8_t)(s_uncal == 0U);
         r.seq = s_cfg_info.live_slot >= 0 ? s_cfg_info.seq : 0U;
-        sma_board_answer_config(&s_bus, &r, out);
+        svc_cmd_answer_config(&s_bus, &r, out);
         s_send(out);
     }
 }
 
-/* TARE over the bus (cal_tare_bus.c, shared with host_sim). */
+/* TARE over the bus (svc_tare.c, shared with host_sim). */
 static void s_tare_work(const app_tlm_t *r)
 {
-    if (cal_tare_bus_step(&s_bus, &s_tare, r->tlm.sup_state, r->raw.lc_code, &s_out, NULL) != 0) {
+    if (svc_tare_step(&s_bus, &s_tare, r->tlm.sup_state, r->raw.lc_code, &s_out, NULL) != 0) {
         s_send(&s_out);
     }
 }
@@ -235,7 +235,7 @@ static void s_keyframe(void)
         return;
     }
     const uint32_t m = hal_irq_off();
-    s_key_state = g_app.board;
+    s_key_state = g_app.core;
     uint32_t gen;
     const ctl_cfg_t *cfg = isr_ctl_cfgbuf_current_gen(&g_app.cfg, &gen);
     const ctl_cmd_t cmd = g_app.last_rec->cmd;
@@ -343,7 +343,7 @@ int main(void)
     }
     hal_fault_clear(); /* reported through the boot flags (HARDFAULT) */
     const uint32_t rate_hz = (uint32_t)s_params.v[CTL_P_RATE];
-    sma_board_init(&s_bus, APP_CAN_NODE, (uint8_t)(s_can_mode != HAL_CAN_CLASSIC_1M), rate_hz,
+    svc_cmd_init(&s_bus, APP_CAN_NODE, (uint8_t)(s_can_mode != HAL_CAN_CLASSIC_1M), rate_hz,
                    &s_params, &g_app.cfg);
     s_bus.uncal = s_uncal;
     s_bus.cmd.mode = CTL_MODE_OFF;
@@ -364,7 +364,7 @@ int main(void)
     g_app.isr_period_cycles = HAL_SYSCLK_HZ / rate_hz;
     app_attach_bus(&s_bus);
     ctl_cmd_t pub = s_bus.cmd;
-    sma_board_link(&s_bus, &pub);
+    svc_cmd_link(&s_bus, &pub);
     app_set_cmd(&pub);
     hal_adc_start();
     s_tick_seen = atomic_load_explicit(&g_app.ring.head, memory_order_relaxed);
@@ -377,7 +377,7 @@ int main(void)
         uint32_t ticks = 0U;
         while (tlm_ring_take(&g_app.ring, &s_rec) != 0) {
             ++ticks;
-            sma_board_status_t bs;
+            sma_status_t bs;
             s_status(&s_rec, &bs);
             const int n = sma_stream_tick(&s_bus.st, &s_rec.tlm, &bs, s_fr);
             for (int i = 0; i < n; ++i) {
@@ -390,7 +390,7 @@ int main(void)
                 s_send(&s_fr[0]);
             }
             sup_state = s_rec.tlm.sup_state;
-            if ((s_bus.pending & SMA_BOARD_PEND_TARE) != 0U) {
+            if ((s_bus.pending & SVC_CMD_PEND_TARE) != 0U) {
                 s_tare_work(&s_rec);
             }
             hal_led((uint8_t)(sup_state != 0U));
@@ -400,21 +400,21 @@ int main(void)
             s_in.len = s_hw.len;
             s_in.fd = s_hw.fd;
             memcpy(s_in.data, s_hw.data, sizeof s_in.data);
-            if (sma_board_rx(&s_bus, &s_in, &s_out) == 1) {
+            if (svc_cmd_rx(&s_bus, &s_in, &s_out) == 1) {
                 s_send(&s_out);
             }
         }
-        if ((s_bus.pending & (SMA_BOARD_PEND_SAVE | SMA_BOARD_PEND_CONFIG)) != 0U) {
+        if ((s_bus.pending & (SVC_CMD_PEND_SAVE | SVC_CMD_PEND_CONFIG)) != 0U) {
             s_store_work(sup_state);
         }
         /* One queued supervisor request per tick that ran since the last
          * publication (the supervisor acts on a change of req_seq). */
         if (ticks != 0U) {
-            sma_board_pre_tick(&s_bus);
+            svc_cmd_pre_tick(&s_bus);
         }
         ctl_cmd_t next = s_bus.cmd;
         next.link = hal_can_bus_off() != 0U ? (uint8_t)SUP_LINK_BUS_OFF : 0U;
-        sma_board_link(&s_bus, &next);
+        svc_cmd_link(&s_bus, &next);
         if (s_cmd_differs(&next, &pub)) {
             pub = next;
             app_set_cmd(&pub);

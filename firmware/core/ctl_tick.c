@@ -3,14 +3,14 @@
 
 #include <string.h>
 
-void ctl_board_init(ctl_board_t *b, uint8_t boot_flags)
+void ctl_core_init(ctl_core_t *b, uint8_t boot_flags)
 {
     memset(b, 0, sizeof *b);
     ctl_init(&b->ctl);
     sup_init(&b->sup, boot_flags);
 }
 
-int ctl_board_state_valid(const ctl_board_t *b)
+int ctl_core_valid(const ctl_core_t *b)
 {
     return (ctl_pid_state_valid(&b->ctl.force_pid) != 0) &&
            (ctl_pid_state_valid(&b->ctl.pos_pid) != 0) &&
@@ -18,7 +18,7 @@ int ctl_board_state_valid(const ctl_board_t *b)
            (b->sup.state <= (uint8_t)SUP_ESTOP) && (b->allowed <= 1U);
 }
 
-void isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
+void isr_ctl_tick(ctl_core_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                   const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm)
 {
     /* The law runs the command as it is while the supervisor allows

@@ -23,18 +23,18 @@ typedef struct {
     uint8_t allowed;       /* the supervisor's decision of the last tick */
     int32_t p_prev_q22[2]; /* power commanded (and delivered) last tick */
     uint16_t dac_prev[2];
-} ctl_board_t;
+} ctl_core_t;
 
 /* boot_flags: SUP_BOOT_* (watchdog or hard-fault reset), from the HAL. */
-void ctl_board_init(ctl_board_t *b, uint8_t boot_flags);
+void ctl_core_init(ctl_core_t *b, uint8_t boot_flags);
 
 /* A state the tick could have produced, as far as its arithmetic relies
  * on it: both PIDs' bounds (ctl_pid_state_valid), the enumerations in
  * range. For states that arrive as bytes (the replay stream's keyframes,
  * host_sim/replay_rx.c), not the 5 kHz path; 1 = valid. */
-int ctl_board_state_valid(const ctl_board_t *b);
+int ctl_core_valid(const ctl_core_t *b);
 
-void isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
+void isr_ctl_tick(ctl_core_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                   const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm);
 
 #endif

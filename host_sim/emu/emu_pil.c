@@ -125,7 +125,7 @@ static void s_host_sink(void *ctx, const sim_tick_t *tk)
     can_cli_sink(&h->cli, tk);
     while (h->next < h->n && h->f[h->next].after <= h->tick) {
         sma_frame_t out;
-        if (sma_board_rx(tk->io, &h->f[h->next].f, &out) == 1) {
+        if (svc_cmd_rx(tk->io, &h->f[h->next].f, &out) == 1) {
             can_dump_write(&h->cli.dump, tk->t_s, &out, 1);
         }
         h->next++;

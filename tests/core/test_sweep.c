@@ -2,7 +2,7 @@
  * frequencies, amplitudes and durations played against the schedule, the
  * phase continuity at point changes, the settle/record states, the
  * double-buffered hand-over, and refused schedules changing nothing; the
- * `sweep` frame's handler (firmware/proto/sma_sweep_rx.c) from packed
+ * `sweep` frame's handler (firmware/service/sma_sweep_rx.c) from packed
  * frames; the tick bit-identical to the one that programmed a waveform
  * generator at each point change, over random schedules. */
 #include <math.h>

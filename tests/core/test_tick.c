@@ -16,7 +16,7 @@
 typedef struct {
     ctl_params_t p;
     ctl_cfg_t cfg;
-    ctl_board_t b;
+    ctl_core_t b;
     ctl_cmd_t cmd;
     ctl_raw_t raw;
     ctl_out_t out;
@@ -31,7 +31,7 @@ static void s_rig_init(s_rig_t *r)
     memset(r, 0, sizeof *r);
     ctl_params_defaults(&r->p);
     assert_int_equal(ctl_config_compile(&r->p, &r->cfg, &bad), PRM_OK);
-    ctl_board_init(&r->b, 0U);
+    ctl_core_init(&r->b, 0U);
     for (unsigned ch = 0U; ch < 2U; ++ch) {
         const double off = (double)r->p.v[ch == 0U ? CTL_P_CAL_LC_L_OFF : CTL_P_CAL_LC_R_OFF];
         const double gain = (double)r->p.v[ch == 0U ? CTL_P_CAL_LC_L_GAIN : CTL_P_CAL_LC_R_GAIN];

@@ -27,10 +27,10 @@ set(FZ_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wcast-align
 set(FZ_SAN -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 
 file(GLOB CORE_SRC CONFIGURE_DEPENDS ${ROOT}/firmware/core/*.c)
-file(GLOB PROTO_SRC CONFIGURE_DEPENDS ${ROOT}/firmware/proto/*.c)
+file(GLOB PROTO_SRC CONFIGURE_DEPENDS ${ROOT}/firmware/proto/*.c ${ROOT}/firmware/service/*.c)
 set(FW_SRC ${CORE_SRC} ${PROTO_SRC} ${ROOT}/firmware/config/cfg_store.c
     ${ROOT}/tests/fakes/fake_flash.c)
-set(FW_INC ${ROOT}/firmware/core ${ROOT}/firmware/proto ${ROOT}/firmware/config
+set(FW_INC ${ROOT}/firmware/core ${ROOT}/firmware/proto ${ROOT}/firmware/service ${ROOT}/firmware/config
     ${ROOT}/hal/include ${ROOT}/tests/fakes)
 
 # The code under test, instrumented for coverage-guided fuzzing.

@@ -1,17 +1,17 @@
 /* libFuzzer target: the board's CAN command path (docs/fuzzing.md):
- * sma_rx_decode and the dispatch after it, sma_board_rx, which the
+ * sma_rx_decode and the dispatch after it, svc_cmd_rx, which the
  * firmware's main loop and host_sim's virtual board both run.
  *
  * Input: [node][bus][frame]...; each frame is [id lo][id hi + flags][len]
  * [min(len, 64) data bytes]. id hi bits: 0..2 identifier bits 8..10, 3 FD
  * frame, 4 identifier above 0x7ff (only a driver bug could deliver one),
- * 5 run a control tick's board work first (sma_board_pre_tick,
- * isr_sma_board_ref_q22). len is the raw byte, up to 255, so lengths no driver
+ * 5 run a control tick's board work first (svc_cmd_pre_tick,
+ * isr_svc_cmd_ref_q22). len is the raw byte, up to 255, so lengths no driver
  * delivers reach the decoder too.
  *
  * Every frame is checked against an independent reading of
  * tools/can/protocol.yaml (fuzz_oracle.h) and the command semantics of
- * sma_board.h:
+ * svc_cmd.h:
  *   - the decode result (ignore / OK / refused), the ack's error code,
  *     detail and function are what the definition says for this frame;
  *   - a frame that decodes OK re-encodes to exactly its bytes (every bit of
@@ -31,7 +31,7 @@
 
 #include "fuzz_oracle.h"
 #include "fz_common.h"
-#include "sma_board.h"
+#include "svc_cmd.h"
 #include "sma_stream.h"
 #include "sup_supervisor.h"
 
@@ -199,7 +199,7 @@ static fz_expect_t s_expect(uint8_t node, const sma_frame_t *f)
     return e;
 }
 
-/* The command messages this harness knows the meaning of (sma_board.h).
+/* The command messages this harness knows the meaning of (svc_cmd.h).
  * A message added to protocol.yaml and not here gets the generic checks
  * only (decode against the definition, one counter, nothing else changed
  * but the parameters) and is named at start-up. */
@@ -213,7 +213,7 @@ static int s_modeled(int msg)
     case SMA_MSG_WAVEFORM:
     case SMA_MSG_PARAM_REQ:
     case SMA_MSG_STREAM_RATE:
-#ifdef SMA_BOARD_PEND_CONFIG
+#ifdef SVC_CMD_PEND_CONFIG
     case SMA_MSG_CONFIG_REQ:
 #endif
         return 1;
@@ -241,7 +241,7 @@ static uint8_t s_repack(const sma_rx_t *rx, uint8_t *buf)
         return sma_pack_param_req(&rx->u.param_req, buf);
     case SMA_MSG_STREAM_RATE:
         return sma_pack_stream_rate(&rx->u.stream_rate, buf);
-#ifdef SMA_BOARD_PEND_CONFIG
+#ifdef SVC_CMD_PEND_CONFIG
     case SMA_MSG_CONFIG_REQ:
         return sma_pack_config_req(&rx->u.config_req, buf);
 #endif
@@ -250,12 +250,12 @@ static uint8_t s_repack(const sma_rx_t *rx, uint8_t *buf)
     }
 }
 
-/* The documented effect of a command on the board (sma_board.h): one
+/* The documented effect of a command on the board (svc_cmd.h): one
  * supervisor request per tick, queued in arrival order; ESTOP jumps the
  * queue and, with the queue full, replaces the newest request; a full queue
  * answers BUSY; TARE is refused while the board may heat, one at a time;
  * this board has no capture buffer. */
-static sma_proto_err_t s_want_command(sma_board_t *w, uint8_t cmd)
+static sma_proto_err_t s_want_command(svc_cmd_t *w, uint8_t cmd)
 {
     uint8_t req = 0U;
     switch (cmd) {
@@ -272,9 +272,9 @@ static sma_proto_err_t s_want_command(sma_board_t *w, uint8_t cmd)
         req = (uint8_t)SUP_REQ_CLEAR;
         break;
     case SMA_COMMAND_ESTOP: {
-        uint8_t q[SMA_BOARD_REQ_QUEUE];
-        const uint8_t keep = w->req_n < SMA_BOARD_REQ_QUEUE ? w->req_n
-                                                            : (uint8_t)(SMA_BOARD_REQ_QUEUE - 1U);
+        uint8_t q[SVC_CMD_REQ_QUEUE];
+        const uint8_t keep = w->req_n < SVC_CMD_REQ_QUEUE ? w->req_n
+                                                            : (uint8_t)(SVC_CMD_REQ_QUEUE - 1U);
         q[0] = (uint8_t)SUP_REQ_ESTOP;
         for (uint8_t i = 0U; i < keep; ++i) {
             q[i + 1U] = w->req_q[i];
@@ -287,15 +287,15 @@ static sma_proto_err_t s_want_command(sma_board_t *w, uint8_t cmd)
         if (w->mode_set && w->cmd.mode != (uint8_t)CTL_MODE_OFF) {
             return SMA_PROTO_ERR_STATE;
         }
-        if (w->pending & SMA_BOARD_PEND_TARE) {
+        if (w->pending & SVC_CMD_PEND_TARE) {
             return SMA_PROTO_ERR_BUSY; /* one at a time */
         }
-        w->pending |= SMA_BOARD_PEND_TARE;
+        w->pending |= SVC_CMD_PEND_TARE;
         return SMA_PROTO_ERR_OK;
     default:
         return SMA_PROTO_ERR_STATE;
     }
-    if (w->req_n >= SMA_BOARD_REQ_QUEUE) {
+    if (w->req_n >= SVC_CMD_REQ_QUEUE) {
         return SMA_PROTO_ERR_BUSY;
     }
     w->req_q[w->req_n++] = req;
@@ -317,9 +317,9 @@ static void s_check_ack(uint8_t node, const sma_frame_t *out, uint8_t func, uint
 
 /* A control tick's board work: the next queued request to the tick, then
  * the generator's reference, which the protocol's ranges bound. */
-static void s_tick(sma_board_t *b)
+static void s_tick(svc_cmd_t *b)
 {
-    static sma_board_t w;
+    static svc_cmd_t w;
     memcpy(&w, b, sizeof w);
     if (w.req_n > 0U) {
         w.cmd.req = w.req_q[0];
@@ -327,10 +327,10 @@ static void s_tick(sma_board_t *b)
         w.req_n--;
         memmove(&w.req_q[0], &w.req_q[1], w.req_n);
     }
-    sma_board_pre_tick(b);
+    svc_cmd_pre_tick(b);
     FZ_CHECK(memcmp(b, &w, sizeof w) == 0, "pre-tick did not hand over the oldest request");
     ctl_cmd_t cmd = b->cmd;
-    (void)isr_sma_board_ref_q22(b, &cmd.ref_q22);
+    (void)isr_svc_cmd_ref_q22(b, &cmd.ref_q22);
     /* |offset| <= 100 and |amplitude| <= 100 (protocol.yaml waveform), a
      * segment's value off + amp * f with |f| <= 1; a setpoint is <= 180. */
     const int64_t lim = (int64_t)200 << 22;
@@ -338,10 +338,10 @@ static void s_tick(sma_board_t *b)
              (int)cmd.ref_q22);
 }
 
-/* One frame through decode and sma_board_rx, every invariant checked. */
-static void s_one_frame(sma_board_t *b, const sma_frame_t *f)
+/* One frame through decode and svc_cmd_rx, every invariant checked. */
+static void s_one_frame(svc_cmd_t *b, const sma_frame_t *f)
 {
-    static sma_board_t before, want;
+    static svc_cmd_t before, want;
     static fz_params_t pbefore;
     static fz_param_want_t pwant;
     const uint8_t node = b->node;
@@ -455,10 +455,10 @@ static void s_one_frame(sma_board_t *b, const sma_frame_t *f)
             }
             break;
         }
-#ifdef SMA_BOARD_PEND_CONFIG
+#ifdef SVC_CMD_PEND_CONFIG
         case SMA_MSG_CONFIG_REQ:
             /* the store is the application's: flagged, answered by it */
-            want.pending |= SMA_BOARD_PEND_CONFIG;
+            want.pending |= SVC_CMD_PEND_CONFIG;
             want.pend_cfg_op = rx.u.config_req.op;
             want_ret = 0;
             break;
@@ -466,7 +466,7 @@ static void s_one_frame(sma_board_t *b, const sma_frame_t *f)
         case SMA_MSG_PARAM_REQ:
             if (rx.u.param_req.op == SMA_PARAM_OP_SAVE) {
                 /* answered by the application once stored */
-                want.pending |= SMA_BOARD_PEND_SAVE;
+                want.pending |= SVC_CMD_PEND_SAVE;
                 want.pend_key = rx.u.param_req.key;
                 want_ret = 0;
             } else {
@@ -499,7 +499,7 @@ static void s_one_frame(sma_board_t *b, const sma_frame_t *f)
     sma_frame_t out, out_canary;
     memset(&out, 0xC3, sizeof out);
     memcpy(&out_canary, &out, sizeof out);
-    const int ret = sma_board_rx(b, f, &out);
+    const int ret = svc_cmd_rx(b, f, &out);
     if (unmodeled) {
         /* One counter, rx_ok or rx_refused, and nothing else of the
          * command state changes but what the message may own. */
@@ -509,7 +509,7 @@ static void s_one_frame(sma_board_t *b, const sma_frame_t *f)
                  sma_msg_info[rx.msg].name);
         return;
     }
-    FZ_CHECK(ret == want_ret, "id 0x%x: sma_board_rx %d, expected %d", (unsigned)f->id, ret,
+    FZ_CHECK(ret == want_ret, "id 0x%x: svc_cmd_rx %d, expected %d", (unsigned)f->id, ret,
              want_ret);
     if (ret == 0) {
         FZ_CHECK(memcmp(&out, &out_canary, sizeof out) == 0, "no answer, yet *out was written");
@@ -537,7 +537,7 @@ static void s_one_frame(sma_board_t *b, const sma_frame_t *f)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static sma_board_t b;
+    static svc_cmd_t b;
     static ctl_cfgbuf_t cb;
     if (size < 2U) {
         return 0;
@@ -545,7 +545,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const uint8_t node = (uint8_t)(data[0] & SMA_NODE_MAX);
     const uint8_t fd = (uint8_t)(data[1] & 1U);
     memcpy(&cb, &s_defaults.cb, sizeof cb);
-    sma_board_init(&b, node, fd, FZ_RATE_HZ, &s_defaults.live, &cb);
+    svc_cmd_init(&b, node, fd, FZ_RATE_HZ, &s_defaults.live, &cb);
 
     size_t pos = 2U;
     for (int k = 0; pos + 3U <= size && k < FZ_MAX_FRAMES; ++k) {

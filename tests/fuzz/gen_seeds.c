@@ -13,7 +13,7 @@
 #include "cfg_store.h"
 #include "ctl_params.h"
 #include "fake_flash.h"
-#include "sma_board.h"
+#include "svc_cmd.h"
 #include "sma_proto.h"
 #include "sma_rawtx.h"
 #include "sma_stream.h"
@@ -95,7 +95,7 @@ static void s_can_seeds(void)
                                             135.0f};
             s_frame(&all, SMA_CAN_ID(SMA_FUNC_PARAM_REQ, SEED_NODE), sma_pack_param_req(&pr, d), d);
         }
-#ifdef SMA_BOARD_PEND_CONFIG
+#ifdef SVC_CMD_PEND_CONFIG
         for (uint8_t op = 0U; op < SMA_CFG_OP__COUNT; ++op) {
             const sma_config_req_msg_t cr = {op};
             s_frame(&all, SMA_CAN_ID(SMA_FUNC_CONFIG_REQ, SEED_NODE), sma_pack_config_req(&cr, d),
@@ -110,7 +110,7 @@ static void s_can_seeds(void)
      * by default, fails at once with SMA_FUZZ_STRICT=1. */
     s_buf_t q = {{SEED_NODE, 0U}, 2U};
     const sma_command_msg_t arm = {SMA_COMMAND_ARM};
-    for (unsigned k = 0U; k < SMA_BOARD_REQ_QUEUE; ++k) {
+    for (unsigned k = 0U; k < SVC_CMD_REQ_QUEUE; ++k) {
         s_frame(&q, SMA_CAN_ID(SMA_FUNC_COMMAND, SEED_NODE), sma_pack_command(&arm, d), d);
     }
     const sma_bcast_msg_t disarm = {SMA_COMMAND_DISARM};
@@ -226,7 +226,7 @@ static void s_cfg_seeds(void)
 static void s_replay_seeds(void)
 {
     s_mkdir("replay_rx");
-    static ctl_board_t b;
+    static ctl_core_t b;
     static ctl_cfg_t cfg;
     ctl_params_t p;
     ctl_params_defaults(&p);
@@ -235,7 +235,7 @@ static void s_replay_seeds(void)
         fprintf(stderr, "gen_seeds: defaults do not compile\n");
         exit(1);
     }
-    ctl_board_init(&b, 0U);
+    ctl_core_init(&b, 0U);
     static sma_rawtx_t tx;
     sma_rawtx_init(&tx, 1U);
     sma_rawtx_restart(&tx); /* the stream turned on: a keyframe is wanted */

@@ -1,5 +1,5 @@
 /* The replay stream end to end, without a bus: host_sim's CAN sink with
- * stream TLM_RAW on (can_cli, firmware/proto/sma_rawtx.c) writes a candump
+ * stream TLM_RAW on (can_cli, firmware/service/sma_rawtx.c) writes a candump
  * log; the log is read back line by line (can_dump_parse) into the laptop's
  * replay (replay_rx.c), whose snapshots are compared byte for byte with
  * the ones the run itself produced. The claim is exactness (the same core
@@ -453,17 +453,17 @@ static void test_impossible_state_refused(void **state)
     sma_rawtx_t tx;
     sma_rawtx_init(&tx, 1U);
     sma_rawtx_restart(&tx);
-    static ctl_board_t good, bad;
+    static ctl_core_t good, bad;
     static ctl_cfg_t cfg;
     static ctl_params_t params;
     ctl_params_defaults(&params);
     int e = -1;
     assert_int_equal(ctl_config_compile(&params, &cfg, &e), PRM_OK);
-    ctl_board_init(&good, 0U);
+    ctl_core_init(&good, 0U);
     bad = good;
     bad.ctl.force_pid.i_acc = INT64_MAX - 10;
-    assert_true(ctl_board_state_valid(&good));
-    assert_false(ctl_board_state_valid(&bad));
+    assert_true(ctl_core_valid(&good));
+    assert_false(ctl_core_valid(&bad));
     ctl_cmd_t cmd;
     memset(&cmd, 0, sizeof cmd);
     ctl_raw_t raw;
@@ -481,7 +481,7 @@ static void test_impossible_state_refused(void **state)
             assert_int_equal(rrx_frame(r, &fr[i]), 0);
         }
         if (sma_rawtx_idle(&tx) && keys < 2 && t >= 10U) {
-            ctl_board_t *k = (keys == 0) ? &bad : &good;
+            ctl_core_t *k = (keys == 0) ? &bad : &good;
             k->ctl.tick = t + 1U; /* the state before the next tick */
             k->sup.state = SUP_BOOT;
             assert_int_equal(sma_rawtx_keyframe(&tx, k, &cfg, &params, 1U, &cmd), 0);
@@ -507,7 +507,7 @@ static void test_blob_parts(void **state)
     (void)state;
     sma_rawtx_t tx;
     sma_rawtx_init(&tx, 1U);
-    static ctl_board_t b;
+    static ctl_core_t b;
     static ctl_cfg_t cfg;
     static ctl_params_t params;
     ctl_params_defaults(&params);
@@ -515,7 +515,7 @@ static void test_blob_parts(void **state)
     assert_int_equal(ctl_config_compile(&params, &cfg, &bad), PRM_OK);
     ctl_cmd_t cmd;
     memset(&cmd, 0, sizeof cmd);
-    ctl_board_init(&b, 0U);
+    ctl_core_init(&b, 0U);
     ctl_raw_t raw;
     memset(&raw, 0, sizeof raw);
     sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};

@@ -16,7 +16,7 @@
 #include "can_sock.h"
 #include "ctl_cfgbuf.h"
 #include "sim.h"
-#include "sma_board.h"
+#include "svc_cmd.h"
 #include "sma_proto.h"
 #include "sma_stream.h"
 #include "sup_supervisor.h"
@@ -490,24 +490,24 @@ static void test_socket_open_fails_cleanly(void **state)
 }
 
 /* The virtual board's answers (the command path host_sim runs,
- * sma_board_rx), on a classic bus. */
+ * svc_cmd_rx), on a classic bus. */
 static void test_virtual_board_answers(void **state)
 {
     (void)state;
     static ctl_cfgbuf_t cb;
-    static sma_board_t b;
+    static svc_cmd_t b;
     ctl_params_t p;
     ctl_params_defaults(&p);
     int bad = -1;
     assert_int_equal(ctl_cfgbuf_init(&cb, &p, &bad), PRM_OK);
-    sma_board_init(&b, 4, 0, 5000, &p, &cb);
+    svc_cmd_init(&b, 4, 0, 5000, &p, &cb);
     sma_streamer_t *st = &b.st;
     sma_frame_t in, out;
     memset(&in, 0, sizeof in);
     sma_stream_rate_msg_t sr = {SMA_STREAM_TLM_FORCE, 0, 10};
     in.id = SMA_CAN_ID(SMA_FUNC_STREAM_RATE, 4);
     in.len = sma_pack_stream_rate(&sr, in.data);
-    assert_int_equal(sma_board_rx(&b, &in, &out), 1);
+    assert_int_equal(svc_cmd_rx(&b, &in, &out), 1);
     assert_int_equal(st->div[SMA_STREAM_TLM_FORCE], 10);
     assert_int_equal(out.id, SMA_CAN_ID(SMA_FUNC_ACK, 4));
     sma_ack_msg_t a;
@@ -518,7 +518,7 @@ static void test_virtual_board_answers(void **state)
     /* TLM_FD on a classic bus: refused, divider unchanged */
     sr.stream = SMA_STREAM_TLM_FD;
     in.len = sma_pack_stream_rate(&sr, in.data);
-    assert_int_equal(sma_board_rx(&b, &in, &out), 1);
+    assert_int_equal(svc_cmd_rx(&b, &in, &out), 1);
     assert_int_equal(sma_unpack_ack(&a, out.data, out.len, &d), SMA_PROTO_ERR_OK);
     assert_int_equal(a.err, SMA_PROTO_ERR_ENUM);
     assert_int_equal(st->div[SMA_STREAM_TLM_FD], 0);
@@ -527,14 +527,14 @@ static void test_virtual_board_answers(void **state)
     sr.div = 99;
     in.len = sma_pack_stream_rate(&sr, in.data);
     in.len = 3;
-    assert_int_equal(sma_board_rx(&b, &in, &out), 1);
+    assert_int_equal(svc_cmd_rx(&b, &in, &out), 1);
     assert_int_equal(sma_unpack_ack(&a, out.data, out.len, &d), SMA_PROTO_ERR_OK);
     assert_int_equal(a.err, SMA_PROTO_ERR_DLC);
     assert_int_equal(a.detail, 3);
     assert_int_equal(st->div[SMA_STREAM_TLM_FORCE], 10);
     /* another node's: no answer */
     in.id = SMA_CAN_ID(SMA_FUNC_STREAM_RATE, 5);
-    assert_int_equal(sma_board_rx(&b, &in, &out), 0);
+    assert_int_equal(svc_cmd_rx(&b, &in, &out), 0);
 }
 
 int main(void)

@@ -183,7 +183,7 @@ static void s_sink(void *ctx, const sim_tick_t *tk)
     }
     soak_rep_t *r = &s->rep[rep];
     const tlm_snapshot_t *m = tk->tlm;
-    const ctl_board_t *b = tk->board;
+    const ctl_core_t *b = tk->core;
 
     if (s->bad_tick < 0 && (m->faults != 0U || b->sup.latched != 0U ||
                             b->sup.state != (uint8_t)SUP_RUNNING || b->ctl.fault != 0U)) {

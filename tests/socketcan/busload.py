@@ -99,13 +99,13 @@ def stream_frames(proto, canfd, rate_hz=5000.0, classic_div=5):
 
 
 # Parts of a keyframe (replay_blob, 60 bytes each): its 20-byte header,
-# ctl_board_t 304, ctl_params_t 220 and ctl_cmd_t 16 bytes = 560 bytes, 10
+# ctl_core_t 304, ctl_params_t 220 and ctl_cmd_t 16 bytes = 560 bytes, 10
 # parts; tests/host_sim/test_replay.c asserts the count the C build makes.
 RAW_KEY_PARTS = 10
 
 
 def raw_stream_frames(proto, rate_hz=5000.0, key_hz=1.0, cmd_hz=10.0):
-    """Frames per second of the replay stream (firmware/proto/sma_rawtx.h):
+    """Frames per second of the replay stream (firmware/service/sma_rawtx.h):
     heartbeat and status, tlm_raw every tick (3 ticks per frame), a keyframe
     of RAW_KEY_PARTS parts key_hz times a second and a replay_cmd per
     command change (cmd_hz: a budget for mode changes, arming, clearing;

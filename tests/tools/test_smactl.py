@@ -481,7 +481,7 @@ class OverVirtualBus(unittest.TestCase):
 
     def test_waveform_program(self):
         # Two segments from the text syntax, then the OFF frame that
-        # publishes them with the repeat count (sma_board.h).
+        # publishes them with the repeat count (svc_cmd.h).
         rc, out, err = self.ctl("cmd", "waveform", "sine 2 1 0.5; trapezoid -1.5 0.25 2",
                                 "--repeat", "3")
         self.assertEqual(rc, 0, err)

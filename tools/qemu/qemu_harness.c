@@ -129,8 +129,8 @@ int qh_main(void)
     /* The board's command side, attached as main.c attaches it: the tick
      * runs the waveform generator and the sweep (idle unless the recording
      * names a program or a schedule) exactly as on the board. */
-    static sma_board_t bus;
-    sma_board_init(&bus, 1U, 1U, cfg.rate_hz, &p, &g_app.cfg);
+    static svc_cmd_t bus;
+    svc_cmd_init(&bus, 1U, 1U, cfg.rate_hz, &p, &g_app.cfg);
     if (h.wave_shape != 0U &&
         ctl_wave_load_one(&bus.wave, (uint8_t)h.wave_shape, h.wave_amp_q22, h.wave_off_q22,
                           h.wave_ticks) != CTL_WAVE_OK) {

@@ -7,7 +7,7 @@
  * (ctl_sweep.h), one point each, as `sma_sim sysid` builds them (an
  * open-loop scenario, one mean, whole cycles from phase 0, no settle
  * cycles), handed to the board's `sweep` handler at t = 0 and played by
- * the tick from the next one (isr_sma_board_ref_q22), so the recording
+ * the tick from the next one (isr_svc_cmd_ref_q22), so the recording
  * carries the sweep's ticks, point changes included. */
 #include <math.h>
 #include <stdio.h>
@@ -20,9 +20,9 @@
 #include "sim.h"
 #include "sysid_cmd.h"
 
-void __real_isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
+void __real_isr_ctl_tick(ctl_core_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                          const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm);
-void __wrap_isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
+void __wrap_isr_ctl_tick(ctl_core_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                          const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm);
 
 static FILE *s_f;
@@ -32,7 +32,7 @@ static int s_cfg_changed;
 static rec_header_t s_h;   /* the sweep fields filled before the run */
 static int s_sweep_err;
 
-void __wrap_isr_ctl_tick(ctl_board_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
+void __wrap_isr_ctl_tick(ctl_core_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
                          const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm)
 {
     if (s_n == 0U) {
@@ -85,7 +85,7 @@ static int s_sweep_frames(const sim_setup_t *su, char *err, size_t errlen)
 /* The board's main loop at t = 0 (the first logged tick is over): the
  * frames through the board's handler into its own sweep, which the tick
  * plays from the next one; the scenario no longer drives the setpoint
- * (as the handler's caller sets ref_set, sma_board.c). */
+ * (as the handler's caller sets ref_set, svc_cmd.c). */
 static void s_sink(void *ctx, const sim_tick_t *tk)
 {
     (void)ctx;

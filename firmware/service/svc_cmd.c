@@ -1,5 +1,5 @@
-/* The board's command path; see sma_board.h. */
-#include "sma_board.h"
+/* The board's command path; see svc_cmd.h. */
+#include "svc_cmd.h"
 
 #include <string.h>
 
@@ -7,7 +7,7 @@
 #include "sma_sweep_rx.h"
 #include "sup_supervisor.h"
 
-void sma_board_init(sma_board_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
+void svc_cmd_init(svc_cmd_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
                     const ctl_params_t *p, ctl_cfgbuf_t *cb)
 {
     memset(b, 0, sizeof *b);
@@ -22,23 +22,23 @@ void sma_board_init(sma_board_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
 
 /* 0 queued, or BUSY. An e-stop goes first and, with the queue full,
  * replaces the newest request: it is never dropped. */
-static sma_proto_err_t s_queue(sma_board_t *b, uint8_t req)
+static sma_proto_err_t s_queue(svc_cmd_t *b, uint8_t req)
 {
     if (req == (uint8_t)SUP_REQ_ESTOP) {
-        const uint8_t n = (b->req_n < SMA_BOARD_REQ_QUEUE) ? b->req_n : (uint8_t)(SMA_BOARD_REQ_QUEUE - 1U);
+        const uint8_t n = (b->req_n < SVC_CMD_REQ_QUEUE) ? b->req_n : (uint8_t)(SVC_CMD_REQ_QUEUE - 1U);
         memmove(&b->req_q[1], &b->req_q[0], n);
         b->req_q[0] = req;
         b->req_n = (uint8_t)(n + 1U);
         return SMA_PROTO_ERR_OK;
     }
-    if (b->req_n >= SMA_BOARD_REQ_QUEUE) {
+    if (b->req_n >= SVC_CMD_REQ_QUEUE) {
         return SMA_PROTO_ERR_BUSY;
     }
     b->req_q[b->req_n++] = req;
     return SMA_PROTO_ERR_OK;
 }
 
-static sma_proto_err_t s_command(sma_board_t *b, uint8_t cmd)
+static sma_proto_err_t s_command(svc_cmd_t *b, uint8_t cmd)
 {
     switch (cmd) {
     case SMA_COMMAND_KEEPALIVE:
@@ -60,10 +60,10 @@ static sma_proto_err_t s_command(sma_board_t *b, uint8_t cmd)
         if (b->cmd.mode != (uint8_t)CTL_MODE_OFF && b->mode_set != 0U) {
             return SMA_PROTO_ERR_STATE;
         }
-        if ((b->pending & SMA_BOARD_PEND_TARE) != 0U) {
+        if ((b->pending & SVC_CMD_PEND_TARE) != 0U) {
             return SMA_PROTO_ERR_BUSY;
         }
-        b->pending |= SMA_BOARD_PEND_TARE;
+        b->pending |= SVC_CMD_PEND_TARE;
         return SMA_PROTO_ERR_OK;
     case SMA_COMMAND_CAPTURE_ARM:
         return b->cap != NULL ? sma_capture_arm(b->cap) : SMA_PROTO_ERR_STATE;
@@ -81,7 +81,7 @@ static int32_t s_q16_to_q22(int32_t v_q16)
     return q_sat32((int64_t)v_q16 * 64);
 }
 
-static sma_proto_err_t s_waveform(sma_board_t *b, const sma_waveform_msg_t *w)
+static sma_proto_err_t s_waveform(svc_cmd_t *b, const sma_waveform_msg_t *w)
 {
     /* Duration in ticks: period [ms] * rate [Hz] / 1000, at least 1. */
     const uint64_t ticks = ((uint64_t)w->period * b->rate_hz + 500U) / 1000U;
@@ -99,7 +99,7 @@ static sma_proto_err_t s_waveform(sma_board_t *b, const sma_waveform_msg_t *w)
     return SMA_PROTO_ERR_OK;
 }
 
-int sma_board_rx(sma_board_t *b, const sma_frame_t *in, sma_frame_t *out)
+int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
 {
     sma_rx_t rx;
     sma_ack_msg_t ack;
@@ -128,7 +128,7 @@ int sma_board_rx(sma_board_t *b, const sma_frame_t *in, sma_frame_t *out)
         e = s_command(b, rx.u.command.cmd);
         if (e == SMA_PROTO_ERR_OK && rx.u.command.cmd == (uint8_t)SMA_COMMAND_TARE) {
             b->rx_ok++;
-            return 0; /* answered when done (sma_board_answer_tare) */
+            return 0; /* answered when done (svc_cmd_answer_tare) */
         }
         break;
     case SMA_MSG_SET_MODE:
@@ -165,13 +165,13 @@ int sma_board_rx(sma_board_t *b, const sma_frame_t *in, sma_frame_t *out)
         e = sma_streamer_set_div(&b->st, rx.u.stream_rate.stream, rx.u.stream_rate.div);
         break;
     case SMA_MSG_CONFIG_REQ:
-        b->pending |= SMA_BOARD_PEND_CONFIG;
+        b->pending |= SVC_CMD_PEND_CONFIG;
         b->pend_cfg_op = rx.u.config_req.op;
         b->rx_ok++;
         return 0;
     case SMA_MSG_PARAM_REQ: {
         if (rx.u.param_req.op == SMA_PARAM_OP_SAVE) {
-            b->pending |= SMA_BOARD_PEND_SAVE;
+            b->pending |= SVC_CMD_PEND_SAVE;
             b->pend_key = rx.u.param_req.key;
             b->rx_ok++;
             return 0;
@@ -200,7 +200,7 @@ int sma_board_rx(sma_board_t *b, const sma_frame_t *in, sma_frame_t *out)
     return 1;
 }
 
-void sma_board_pre_tick(sma_board_t *b)
+void svc_cmd_pre_tick(svc_cmd_t *b)
 {
     if (b->req_n == 0U) {
         return;
@@ -211,7 +211,7 @@ void sma_board_pre_tick(sma_board_t *b)
     memmove(&b->req_q[0], &b->req_q[1], b->req_n);
 }
 
-void sma_board_answer_save(sma_board_t *b, uint8_t err, sma_frame_t *out)
+void svc_cmd_answer_save(svc_cmd_t *b, uint8_t err, sma_frame_t *out)
 {
     sma_param_rsp_msg_t rsp;
     rsp.key = b->pend_key;
@@ -219,13 +219,13 @@ void sma_board_answer_save(sma_board_t *b, uint8_t err, sma_frame_t *out)
     rsp.err = err;
     rsp.bad_key = 255U;
     rsp.value = 0.0f;
-    b->pending &= (uint8_t)~SMA_BOARD_PEND_SAVE;
+    b->pending &= (uint8_t)~SVC_CMD_PEND_SAVE;
     sma_frame_param_rsp(b->node, &rsp, out);
 }
 
-int sma_board_tare_feed(sma_board_t *b, sma_tare_buf_t *buf, const uint16_t lc[2])
+int svc_cmd_tare_feed(svc_cmd_t *b, sma_tare_buf_t *buf, const uint16_t lc[2])
 {
-    if ((b->pending & SMA_BOARD_PEND_TARE) == 0U) {
+    if ((b->pending & SVC_CMD_PEND_TARE) == 0U) {
         buf->n = 0U;
         return 0;
     }
@@ -237,13 +237,13 @@ int sma_board_tare_feed(sma_board_t *b, sma_tare_buf_t *buf, const uint16_t lc[2
     return buf->n >= SMA_TARE_TICKS ? 1 : 0;
 }
 
-void sma_board_answer_tare(sma_board_t *b, uint8_t err, uint16_t detail, sma_frame_t *out)
+void svc_cmd_answer_tare(svc_cmd_t *b, uint8_t err, uint16_t detail, sma_frame_t *out)
 {
     sma_ack_msg_t a;
     a.req_func = (uint8_t)SMA_FUNC_COMMAND;
     a.err = err;
     a.detail = detail;
-    b->pending &= (uint8_t)~SMA_BOARD_PEND_TARE;
+    b->pending &= (uint8_t)~SVC_CMD_PEND_TARE;
     if (err != (uint8_t)SMA_PROTO_ERR_OK) {
         b->rx_ok--;      /* counted as obeyed when it was taken on */
         b->rx_refused++;
@@ -251,15 +251,15 @@ void sma_board_answer_tare(sma_board_t *b, uint8_t err, uint16_t detail, sma_fra
     sma_frame_ack(b->node, &a, out);
 }
 
-void sma_board_answer_config(sma_board_t *b, const sma_config_rsp_msg_t *rsp, sma_frame_t *out)
+void svc_cmd_answer_config(svc_cmd_t *b, const sma_config_rsp_msg_t *rsp, sma_frame_t *out)
 {
-    b->pending &= (uint8_t)~SMA_BOARD_PEND_CONFIG;
+    b->pending &= (uint8_t)~SVC_CMD_PEND_CONFIG;
     memset(out, 0, sizeof *out);
     out->id = ((uint32_t)SMA_FUNC_CONFIG_RSP << SMA_NODE_BITS) | b->node;
     out->len = sma_pack_config_rsp(rsp, out->data);
 }
 
-void sma_board_link(const sma_board_t *b, ctl_cmd_t *cmd)
+void svc_cmd_link(const svc_cmd_t *b, ctl_cmd_t *cmd)
 {
     if (b->uncal != 0U) {
         cmd->link |= (uint8_t)SUP_LINK_UNCAL;

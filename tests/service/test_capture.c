@@ -1,4 +1,4 @@
-/* The capture buffer (firmware/proto/sma_capture.c): trigger kinds,
+/* The capture buffer (firmware/service/sma_capture.c): trigger kinds,
  * pre-trigger placement, the ring wrapping many times before the trigger,
  * decimation, readout order and pacing, sequence numbers that expose a
  * lost frame, and setups refused without changing anything. The signal is

@@ -28,9 +28,9 @@ typedef struct {
     uint32_t uptime_cs;   /* centiseconds since boot */
     uint8_t isr_load_hp;  /* control ISR load in half percent */
     /* For the STATUS stream (1 Hz): the board's receive counters
-     * (sma_board_t) and telemetry records lost between tick and main loop. */
+     * (svc_cmd_t) and telemetry records lost between tick and main loop. */
     uint32_t rx_ok, rx_refused, rx_ignored, tlm_dropped;
-} sma_board_status_t;
+} sma_status_t;
 
 #define SMA_STREAM_MAX_FRAMES 6
 
@@ -64,7 +64,7 @@ sma_proto_err_t sma_streamer_set_div(sma_streamer_t *st, uint8_t stream, uint16_
  * bs may be NULL (heartbeat then reports the snapshot's fault only, status
  * zero counters). */
 int sma_stream_tick(sma_streamer_t *st, const tlm_snapshot_t *t,
-                    const sma_board_status_t *bs, sma_frame_t *out);
+                    const sma_status_t *bs, sma_frame_t *out);
 
 /* Snapshot -> one tlm_fd sample, with rounding and saturation. */
 void sma_tlm_fd_sample(const tlm_snapshot_t *t, sma_tlm_fd_sample_t *s);

@@ -32,12 +32,12 @@
 
 /* Blob header (little-endian), then the payload:
  *   0  u16 magic SMA_RAWTX_MAGIC      2 u8 version     3 u8 kind (sma_blob_kind_t)
- *   4  u16 sizeof(ctl_board_t) (0 in CONFIG)   6 u16 sizeof(ctl_params_t)
+ *   4  u16 sizeof(ctl_core_t) (0 in CONFIG)   6 u16 sizeof(ctl_params_t)
  *   8  u16 sizeof(ctl_cmd_t) (0 in CONFIG)     10 u8 low 8 bits of the cfg generation
  *   11 u8 0                            12 u32 KEYFRAME: the tick the state
  *                                             precedes; CONFIG: the whole generation
  *   16 u32 FNV-1a of the compiled ctl_cfg_t the board runs (sma_rawtx_cfg_hash)
- * KEYFRAME payload: ctl_board_t, ctl_params_t, ctl_cmd_t (the previous
+ * KEYFRAME payload: ctl_core_t, ctl_params_t, ctl_cmd_t (the previous
  * tick's) bytes; CONFIG: ctl_params_t.
  * The parameter set travels as its values, not compiled: the laptop
  * compiles them itself (ctl_config_compile validates every value) and
@@ -57,7 +57,7 @@
 #define SMA_RAWTX_VERSION 5U
 #define SMA_RAWTX_HDR 20U
 #define SMA_RAWTX_BLOB_MAX \
-    (SMA_RAWTX_HDR + sizeof(ctl_board_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))
+    (SMA_RAWTX_HDR + sizeof(ctl_core_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))
 /* A part every other tick: with tlm_raw every third tick the FD bus stays
  * below one 64-byte frame (170 us at 1/5 Mbit/s) per 200 us tick while a
  * blob goes out, so the controller's three TX buffers never fill. */
@@ -108,7 +108,7 @@ void sma_rawtx_restart(sma_rawtx_t *t);
  * every tick). Copied now. Returns 0, or
  * -1 while another blob is still going out (the caller tries again on a
  * later tick). */
-int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *cfg,
+int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_core_t *pre, const ctl_cfg_t *cfg,
                        const ctl_params_t *params, uint32_t cfg_gen, const ctl_cmd_t *cmd);
 
 /* FNV-1a (32 bits) of a compiled set's bytes: the laptop's check that its

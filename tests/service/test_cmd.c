@@ -1,4 +1,4 @@
-/* The board's command path (firmware/proto/sma_board.c) on its own, and
+/* The board's command path (firmware/service/svc_cmd.c) on its own, and
  * host_sim obeying it in closed loop: what each command frame changes,
  * that refused frames change nothing, and that on a bus the board boots
  * disarmed, arms on ARM, changes mode on SET_MODE and latches KEEPALIVE
@@ -16,7 +16,7 @@
 
 #include "ctl_cfgbuf.h"
 #include "sim.h"
-#include "sma_board.h"
+#include "svc_cmd.h"
 #include "sma_proto.h"
 #include "sup_supervisor.h"
 
@@ -60,7 +60,7 @@ static sma_frame_t s_wave(uint8_t shape, uint8_t seg, double amp, double off, do
 
 typedef struct {
     ctl_cfgbuf_t cb;
-    sma_board_t b;
+    svc_cmd_t b;
 } s_rig_t;
 
 static s_rig_t *s_rig(void)
@@ -71,7 +71,7 @@ static s_rig_t *s_rig(void)
     ctl_params_defaults(&p);
     int bad = -1;
     assert_int_equal(ctl_cfgbuf_init(&r->cb, &p, &bad), PRM_OK);
-    sma_board_init(&r->b, NODE, 1U, 5000U, &p, &r->cb);
+    svc_cmd_init(&r->b, NODE, 1U, 5000U, &p, &r->cb);
     return r;
 }
 
@@ -88,10 +88,10 @@ static void test_mode_setpoint_requests(void **state)
 {
     (void)state;
     s_rig_t *r = s_rig();
-    sma_board_t *b = &r->b;
+    svc_cmd_t *b = &r->b;
     sma_frame_t out;
     sma_frame_t f = s_mode(SMA_MODE_DIFF);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     assert_int_equal(b->cmd.mode, CTL_MODE_DIFF);
     assert_int_equal(b->mode_set, 1);
@@ -100,45 +100,45 @@ static void test_mode_setpoint_requests(void **state)
     f = s_frame(SMA_FUNC_SETPOINT, SMA_LEN_SETPOINT);
     sma_setpoint_msg_t sp = {(int32_t)(1.25 * 65536.0)};
     f.len = sma_pack_setpoint(&sp, f.data);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(b->cmd.ref_q22, (int32_t)(1.25 * 4194304.0));
 
     /* Requests reach the tick one per tick, in order; ESTOP jumps the
      * queue; a full queue answers BUSY; ESTOP is never dropped. */
     const uint8_t seq0 = b->cmd.req_seq;
     f = s_cmd(SMA_COMMAND_CLEAR_FAULTS);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     f = s_cmd(SMA_COMMAND_ARM);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     f = s_cmd(SMA_COMMAND_DISARM);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     f = s_cmd(SMA_COMMAND_ARM);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     f = s_cmd(SMA_COMMAND_ARM);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_BUSY);
     f = s_cmd(SMA_COMMAND_ESTOP);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     const uint8_t want[] = {SUP_REQ_ESTOP, SUP_REQ_CLEAR, SUP_REQ_ARM, SUP_REQ_DISARM};
     for (unsigned i = 0; i < 4; ++i) {
-        sma_board_pre_tick(b);
+        svc_cmd_pre_tick(b);
         assert_int_equal(b->cmd.req, want[i]);
         assert_int_equal(b->cmd.req_seq, (uint8_t)(seq0 + i + 1U));
     }
-    sma_board_pre_tick(b); /* empty: nothing new for the supervisor */
+    svc_cmd_pre_tick(b); /* empty: nothing new for the supervisor */
     assert_int_equal(b->cmd.req_seq, (uint8_t)(seq0 + 4U));
 
     /* KEEPALIVE, addressed or broadcast (no answer to a broadcast). */
     const uint32_t ka = b->cmd.keepalive_seq;
     f = s_cmd(SMA_COMMAND_KEEPALIVE);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     f = s_frame(SMA_FUNC_BCAST, SMA_LEN_BCAST);
     f.id = 0x000;
     sma_bcast_msg_t bc = {SMA_COMMAND_KEEPALIVE};
     f.len = sma_pack_bcast(&bc, f.data);
-    assert_int_equal(sma_board_rx(b, &f, &out), 0);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 0);
     assert_int_equal(b->cmd.keepalive_seq, ka + 2U);
     free(r);
 }
@@ -149,7 +149,7 @@ static void test_refused_change_nothing(void **state)
 {
     (void)state;
     s_rig_t *r = s_rig();
-    sma_board_t *b = &r->b;
+    svc_cmd_t *b = &r->b;
     sma_frame_t bad[6];
     bad[0] = s_mode(SMA_MODE_DIFF);
     bad[0].len = 2; /* wrong DLC */
@@ -162,9 +162,9 @@ static void test_refused_change_nothing(void **state)
     const uint8_t why[] = {SMA_PROTO_ERR_DLC, SMA_PROTO_ERR_ENUM, SMA_PROTO_ERR_DLC,
                            SMA_PROTO_ERR_UNKNOWN_ID, SMA_PROTO_ERR_RANGE, SMA_PROTO_ERR_STATE};
     for (unsigned i = 0; i < 6; ++i) {
-        sma_board_t before = *b;
+        svc_cmd_t before = *b;
         sma_frame_t out;
-        assert_int_equal(sma_board_rx(b, &bad[i], &out), 1);
+        assert_int_equal(svc_cmd_rx(b, &bad[i], &out), 1);
         assert_int_equal(s_ack(&out).err, why[i]);
         assert_int_equal(b->rx_refused, before.rx_refused + 1U);
         before.rx_refused = b->rx_refused;
@@ -174,7 +174,7 @@ static void test_refused_change_nothing(void **state)
     sma_frame_t other = s_mode(SMA_MODE_DIFF);
     other.id = (SMA_FUNC_SET_MODE << SMA_NODE_BITS) | (NODE + 1U);
     sma_frame_t out;
-    assert_int_equal(sma_board_rx(b, &other, &out), 0);
+    assert_int_equal(svc_cmd_rx(b, &other, &out), 0);
     assert_int_equal(b->rx_ignored, 1U);
     assert_int_equal(b->mode_set, 0);
     free(r);
@@ -184,23 +184,23 @@ static void test_waveform_program(void **state)
 {
     (void)state;
     s_rig_t *r = s_rig();
-    sma_board_t *b = &r->b;
+    svc_cmd_t *b = &r->b;
     sma_frame_t out;
     /* 0.5 N step for 1 ms (5 ticks at 5 kHz), a ramp of +1 N over 2 ms,
      * played twice. */
     sma_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, 0, 0.5, 0.0, 0.001, 0);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     f = s_wave(SMA_WAVE_SHAPE_RAMP, 1, 1.0, 0.5, 0.002, 0);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(b->ref_set, 0); /* nothing plays before the end segment */
     f = s_wave(SMA_WAVE_SHAPE_OFF, 2, 0.0, 0.0, 0.001, 2);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     assert_int_equal(b->ref_set, 1);
     for (int rep = 0; rep < 2; ++rep) {
         for (int k = 0; k < 15; ++k) {
             ctl_cmd_t c = b->cmd;
-            (void)isr_sma_board_ref_q22(b, &c.ref_q22);
+            (void)isr_svc_cmd_ref_q22(b, &c.ref_q22);
             const double want = k < 5 ? 0.5 : 0.5 + (k - 5) / 10.0;
             assert_true(fabs((double)c.ref_q22 / 4194304.0 - want) < 1e-6);
             b->cmd = c;
@@ -208,7 +208,7 @@ static void test_waveform_program(void **state)
     }
     /* Done: holds the last value (0.5 + 0.9 N). */
     ctl_cmd_t c = b->cmd;
-    (void)isr_sma_board_ref_q22(b, &c.ref_q22);
+    (void)isr_svc_cmd_ref_q22(b, &c.ref_q22);
     assert_true(fabs((double)c.ref_q22 / 4194304.0 - 1.4) < 1e-6);
     free(r);
 }
@@ -222,22 +222,22 @@ static void test_waveform_longest_program(void **state)
 {
     (void)state;
     s_rig_t *r = s_rig();
-    sma_board_t *b = &r->b;
+    svc_cmd_t *b = &r->b;
     sma_frame_t out;
     for (uint8_t g = 0; g < 15U; ++g) {
         /* values g / 8 N, exact in Q8 and Q22 */
         sma_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, g, 0.125 * g, 0.0, 0.001, 0);
-        assert_int_equal(sma_board_rx(b, &f, &out), 1);
+        assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
         assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     }
     assert_int_equal(b->ref_set, 0);
     sma_frame_t f = s_wave(SMA_WAVE_SHAPE_OFF, 15, 0.0, 0.0, 0.001, 1);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     assert_int_equal(b->ref_set, 1);
     for (int k = 0; k < 100; ++k) {
         ctl_cmd_t c = b->cmd;
-        assert_int_equal(isr_sma_board_ref_q22(b, &c.ref_q22), 1);
+        assert_int_equal(isr_svc_cmd_ref_q22(b, &c.ref_q22), 1);
         const int g = k / 5 < 15 ? k / 5 : 14;
         assert_int_equal(c.ref_q22, g * 524288); /* g / 8 N in Q22 */
     }
@@ -264,19 +264,19 @@ static void s_laptop(void *ctx, const sim_tick_t *tk)
     sma_frame_t out;
     if (on_ms && ms <= l->keepalive_until_ms && ms % 10 == 0) {
         sma_frame_t f = s_cmd(SMA_COMMAND_KEEPALIVE);
-        (void)sma_board_rx(tk->io, &f, &out);
+        (void)svc_cmd_rx(tk->io, &f, &out);
     }
     if (on_ms && ms == l->arm_ms) {
         l->state_at_arm = tk->tlm->sup_state;
         sma_frame_t f = s_cmd(SMA_COMMAND_ARM);
-        (void)sma_board_rx(tk->io, &f, &out);
+        (void)svc_cmd_rx(tk->io, &f, &out);
     }
     if (l->running_tick < 0 && tk->tlm->sup_state == SUP_RUNNING) {
         l->running_tick = l->tick;
     }
     if (on_ms && ms == l->mode_off_ms) {
         sma_frame_t f = s_mode(SMA_MODE_OFF);
-        (void)sma_board_rx(tk->io, &f, &out);
+        (void)svc_cmd_rx(tk->io, &f, &out);
         l->mode_off_tick = l->tick;
     }
     if (l->mode_off_tick >= 0 && l->off_seen_tick < 0 && tk->tlm->mode == CTL_MODE_OFF) {
@@ -323,22 +323,22 @@ static void s_wave_laptop(void *ctx, const sim_tick_t *tk)
     sma_frame_t out;
     if (t01 == 500) {
         sma_frame_t f = s_cmd(SMA_COMMAND_ARM); /* f_ref is reported while running */
-        (void)sma_board_rx(tk->io, &f, &out);
+        (void)svc_cmd_rx(tk->io, &f, &out);
     } else if (t01 == 1000) {
         sma_frame_t f = s_frame(SMA_FUNC_SETPOINT, SMA_LEN_SETPOINT);
         sma_setpoint_msg_t sp = {(int32_t)(1.25 * 65536.0)};
         f.len = sma_pack_setpoint(&sp, f.data);
-        (void)sma_board_rx(tk->io, &f, &out);
+        (void)svc_cmd_rx(tk->io, &f, &out);
     } else if (t01 == 2000) {
         sma_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, 0, 0.5, 1.0, 0.01, 0);
-        (void)sma_board_rx(tk->io, &f, &out);
+        (void)svc_cmd_rx(tk->io, &f, &out);
         f = s_wave(SMA_WAVE_SHAPE_OFF, 1, 0.0, 0.0, 0.001, 0);
-        (void)sma_board_rx(tk->io, &f, &out);
+        (void)svc_cmd_rx(tk->io, &f, &out);
     } else if (t01 == 3000) {
         l->ref_playing = (double)tk->tlm->f_ref_q22 / 4194304.0;
     } else if (t01 == 4000) {
         sma_frame_t f = s_wave(SMA_WAVE_SHAPE_OFF, 0, 0.0, 0.0, 0.001, 0);
-        (void)sma_board_rx(tk->io, &f, &out);
+        (void)svc_cmd_rx(tk->io, &f, &out);
     } else if (t01 == 5000) {
         l->ref_after_stop = (double)tk->tlm->f_ref_q22 / 4194304.0;
     }
@@ -406,40 +406,40 @@ static void test_tare_deferred(void **state)
 {
     (void)state;
     s_rig_t *r = s_rig();
-    sma_board_t *b = &r->b;
+    svc_cmd_t *b = &r->b;
     sma_tare_buf_t *buf = calloc(1, sizeof *buf);
     assert_non_null(buf);
     sma_frame_t out;
     const uint16_t lc[2] = {32800U, 32700U};
-    assert_int_equal(sma_board_tare_feed(b, buf, lc), 0); /* none pending: nothing kept */
+    assert_int_equal(svc_cmd_tare_feed(b, buf, lc), 0); /* none pending: nothing kept */
     assert_int_equal(buf->n, 0);
     sma_frame_t f = s_cmd(SMA_COMMAND_TARE);
-    assert_int_equal(sma_board_rx(b, &f, &out), 0);       /* answered when done */
-    assert_true((b->pending & SMA_BOARD_PEND_TARE) != 0U);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 0);       /* answered when done */
+    assert_true((b->pending & SVC_CMD_PEND_TARE) != 0U);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_BUSY);
     for (unsigned k = 1; k < SMA_TARE_TICKS; ++k) {
-        assert_int_equal(sma_board_tare_feed(b, buf, lc), 0);
+        assert_int_equal(svc_cmd_tare_feed(b, buf, lc), 0);
     }
-    assert_int_equal(sma_board_tare_feed(b, buf, lc), 1);
+    assert_int_equal(svc_cmd_tare_feed(b, buf, lc), 1);
     assert_int_equal(buf->code[0][SMA_TARE_TICKS - 1U], 32800U);
     assert_int_equal(buf->code[1][0], 32700U);
     const uint32_t ok = b->rx_ok, refused = b->rx_refused;
-    sma_board_answer_tare(b, SMA_PROTO_ERR_RANGE, (2U << 8) | 1U, &out);
+    svc_cmd_answer_tare(b, SMA_PROTO_ERR_RANGE, (2U << 8) | 1U, &out);
     const sma_ack_msg_t a = s_ack(&out);
     assert_int_equal(a.req_func, SMA_FUNC_COMMAND);
     assert_int_equal(a.err, SMA_PROTO_ERR_RANGE);
     assert_int_equal(a.detail, (2U << 8) | 1U);
     assert_int_equal(b->rx_ok, ok - 1U);
     assert_int_equal(b->rx_refused, refused + 1U);
-    assert_int_equal(b->pending & SMA_BOARD_PEND_TARE, 0);
+    assert_int_equal(b->pending & SVC_CMD_PEND_TARE, 0);
     /* Refused while a heating mode was set over the bus. */
     f = s_mode(SMA_MODE_DIFF);
-    (void)sma_board_rx(b, &f, &out);
+    (void)svc_cmd_rx(b, &f, &out);
     f = s_cmd(SMA_COMMAND_TARE);
-    assert_int_equal(sma_board_rx(b, &f, &out), 1);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_STATE);
-    assert_int_equal(b->pending & SMA_BOARD_PEND_TARE, 0);
+    assert_int_equal(b->pending & SVC_CMD_PEND_TARE, 0);
     free(buf);
     free(r);
 }
@@ -451,18 +451,18 @@ static void test_bcast_disarm_queue_full(void **state)
 {
     (void)state;
     s_rig_t *r = s_rig();
-    sma_board_t *b = &r->b;
+    svc_cmd_t *b = &r->b;
     sma_frame_t out;
-    for (unsigned k = 0; k < SMA_BOARD_REQ_QUEUE; ++k) {
+    for (unsigned k = 0; k < SVC_CMD_REQ_QUEUE; ++k) {
         sma_frame_t f = s_cmd(SMA_COMMAND_ARM);
-        assert_int_equal(sma_board_rx(b, &f, &out), 1);
+        assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     }
     sma_frame_t f = s_frame(SMA_FUNC_BCAST, SMA_LEN_BCAST);
     f.id = 0x000;
     const sma_bcast_msg_t bc = {SMA_COMMAND_DISARM};
     f.len = sma_pack_bcast(&bc, f.data);
     const uint32_t ok = b->rx_ok, refused = b->rx_refused;
-    assert_int_equal(sma_board_rx(b, &f, &out), 0);
+    assert_int_equal(svc_cmd_rx(b, &f, &out), 0);
     assert_int_equal(b->rx_ok, ok);
     assert_int_equal(b->rx_refused, refused + 1U);
     free(r);

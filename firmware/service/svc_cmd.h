@@ -18,10 +18,10 @@
  *   TARE, param SAVE, config_req
  *                         flagged for the application (they need sensors
  *                         over many ticks or storage); answered by it when
- *                         done (TARE: sma_board_tare_feed collects the
+ *                         done (TARE: svc_cmd_tare_feed collects the
  *                         load-cell codes of SMA_TARE_TICKS ticks, the
  *                         application runs cal_tare and publishes the
- *                         result, then sma_board_answer_tare)
+ *                         result, then svc_cmd_answer_tare)
  *   capture_cfg, CAPTURE_ARM, CAPTURE_READ
  *                         the capture buffer (sma_capture.h) the
  *                         application attached (b->cap); refused (STATE)
@@ -29,8 +29,8 @@
  * A refused frame (wrong length, unknown id, out-of-range value, wrong
  * state) changes nothing, is answered with its reason and counted.
  */
-#ifndef SMA_BOARD_H
-#define SMA_BOARD_H
+#ifndef SVC_CMD_H
+#define SVC_CMD_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -42,7 +42,7 @@
 #include "sma_capture.h"
 #include "sma_stream.h"
 
-#define SMA_BOARD_REQ_QUEUE 4U
+#define SVC_CMD_REQ_QUEUE 4U
 
 /* The board's dispatch test whose outcome is nearly always false (the
  * sweep playing): GCC then lays the common side out in line, without the
@@ -50,15 +50,15 @@
  * as the likely outcome, puts there. The value is the test's, as a
  * Boolean; other compilers get the plain test. */
 #if defined(__GNUC__)
-#define SMA_BOARD_RARELY(c) (__builtin_expect((c), 0L) != 0L)
+#define SVC_CMD_RARELY(c) (__builtin_expect((c), 0L) != 0L)
 #else
-#define SMA_BOARD_RARELY(c) (c)
+#define SVC_CMD_RARELY(c) (c)
 #endif
 
-/* Work the application finishes (bits of sma_board_t.pending). */
-#define SMA_BOARD_PEND_SAVE 0x01U
-#define SMA_BOARD_PEND_TARE 0x02U
-#define SMA_BOARD_PEND_CONFIG 0x04U
+/* Work the application finishes (bits of svc_cmd_t.pending). */
+#define SVC_CMD_PEND_SAVE 0x01U
+#define SVC_CMD_PEND_TARE 0x02U
+#define SVC_CMD_PEND_CONFIG 0x04U
 
 /* Ticks of load-cell codes a tare averages: 0.1 s at 5 kHz, twice
  * cal_proc.h's CAL_MIN_SAMPLES many times over (the mean of 500 codes with
@@ -82,9 +82,9 @@ typedef struct {
     sma_streamer_t st;
     uint8_t mode_set;          /* the bus has set the mode */
     uint8_t ref_set;           /* the bus has set the reference */
-    uint8_t req_q[SMA_BOARD_REQ_QUEUE];
+    uint8_t req_q[SVC_CMD_REQ_QUEUE];
     uint8_t req_n;
-    uint8_t pending;           /* SMA_BOARD_PEND_* */
+    uint8_t pending;           /* SVC_CMD_PEND_* */
     uint8_t pend_key;          /* the SAVE request's key, for its answer */
     uint8_t pend_cfg_op;       /* the config_req's op (sma_cfg_op_t) */
     uint8_t uncal;             /* no stored calibration: SUP_LINK_UNCAL */
@@ -92,20 +92,20 @@ typedef struct {
     uint32_t rx_ok;            /* frames obeyed */
     uint32_t rx_refused;       /* frames refused (answered with the reason) */
     uint32_t rx_ignored;       /* frames not for this board */
-} sma_board_t;
+} svc_cmd_t;
 
 /* The board's command state for node, on a bus with (fd = 1) or without CAN
  * FD, with the parameter set p already published in cb. */
-void sma_board_init(sma_board_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
+void svc_cmd_init(svc_cmd_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
                     const ctl_params_t *p, ctl_cfgbuf_t *cb);
 
 /* One received frame. Writes the answer (ACK or PARAM_RSP) to *out and
  * returns 1, or returns 0 when nothing is to be sent (not for us, a
  * broadcast, or a request the application answers). */
-int sma_board_rx(sma_board_t *b, const sma_frame_t *in, sma_frame_t *out);
+int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out);
 
 /* Before each control tick: hand the next queued request to the tick. */
-void sma_board_pre_tick(sma_board_t *b);
+void svc_cmd_pre_tick(svc_cmd_t *b);
 
 /* In the tick, before the control step: the reference of the generator or
  * the sweep, if one plays. Returns 1 when it wrote *ref_q22 this tick, 0
@@ -120,11 +120,11 @@ void sma_board_pre_tick(sma_board_t *b);
  * touches the other's state, and the main loop cannot publish during the
  * tick, so the order of the two loads changes nothing. The sweep's point is
  * not wanted here (NULL). */
-static inline uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
+static inline uint8_t isr_svc_cmd_ref_q22(svc_cmd_t *b, int32_t *ref_q22)
 {
     uint8_t r;
     const unsigned sweep_pub = ctl_sync_load_acquire(&b->sweep.published);
-    if (SMA_BOARD_RARELY(sweep_pub != b->sweep.seen)) {
+    if (SVC_CMD_RARELY(sweep_pub != b->sweep.seen)) {
         const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
         const uint8_t sweep = isr_ctl_sweep_run(&b->sweep, sweep_pub, ref_q22, NULL);
         r = ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
@@ -136,23 +136,23 @@ static inline uint8_t isr_sma_board_ref_q22(sma_board_t *b, int32_t *ref_q22)
 
 /* The application's answer to a pending SAVE (err: prm_err_t; PRM_OK when
  * the request was carried out; its result is in config_rsp's status). */
-void sma_board_answer_save(sma_board_t *b, uint8_t err, sma_frame_t *out);
+void svc_cmd_answer_save(svc_cmd_t *b, uint8_t err, sma_frame_t *out);
 
 /* TARE pending: one tick's load-cell codes (lc[0] left, lc[1] right).
  * Returns 1 when SMA_TARE_TICKS ticks are in buf (the application then
  * runs cal_tare on them and answers), else 0. */
-int sma_board_tare_feed(sma_board_t *b, sma_tare_buf_t *buf, const uint16_t lc[2]);
+int svc_cmd_tare_feed(svc_cmd_t *b, sma_tare_buf_t *buf, const uint16_t lc[2]);
 
 /* The application's answer to a pending TARE: an ACK for the command
  * frame with err (sma_proto_err_t: OK, STATE when the board is armed or
  * running, RANGE when cal_tare refused the samples) and detail (RANGE:
  * cal_err_t << 8 | load-cell channel). Clears the pending flag. */
-void sma_board_answer_tare(sma_board_t *b, uint8_t err, uint16_t detail, sma_frame_t *out);
+void svc_cmd_answer_tare(svc_cmd_t *b, uint8_t err, uint16_t detail, sma_frame_t *out);
 
 /* The application's answer to a pending config_req. */
-void sma_board_answer_config(sma_board_t *b, const sma_config_rsp_msg_t *rsp, sma_frame_t *out);
+void svc_cmd_answer_config(svc_cmd_t *b, const sma_config_rsp_msg_t *rsp, sma_frame_t *out);
 
 /* What the tick is handed, link flags included (SUP_LINK_UNCAL). */
-void sma_board_link(const sma_board_t *b, ctl_cmd_t *cmd);
+void svc_cmd_link(const svc_cmd_t *b, ctl_cmd_t *cmd);
 
 #endif

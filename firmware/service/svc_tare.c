@@ -1,11 +1,11 @@
-/* TARE over the bus; see cal_tare_bus.h. */
-#include "cal_tare_bus.h"
+/* TARE over the bus; see svc_tare.h. */
+#include "svc_tare.h"
 
 #include "ctl_cfgbuf.h"
 #include "sma_proto.h"
 #include "sup_supervisor.h"
 
-int cal_tare_bus_step(sma_board_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
+int svc_tare_step(svc_cmd_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
                       const uint16_t lc[2], sma_frame_t *out, cal_tare_refusal_t *why)
 {
     if (why != NULL) {
@@ -13,10 +13,10 @@ int cal_tare_bus_step(sma_board_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
     }
     if ((sup_state == (uint8_t)SUP_ARMED) || (sup_state == (uint8_t)SUP_RUNNING)) {
         buf->n = 0U;
-        sma_board_answer_tare(b, (uint8_t)SMA_PROTO_ERR_STATE, 0U, out);
+        svc_cmd_answer_tare(b, (uint8_t)SMA_PROTO_ERR_STATE, 0U, out);
         return 1;
     }
-    if (sma_board_tare_feed(b, buf, lc) == 0) {
+    if (svc_cmd_tare_feed(b, buf, lc) == 0) {
         return 0;
     }
     ctl_params_t p = b->live;
@@ -46,6 +46,6 @@ int cal_tare_bus_step(sma_board_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
         b->live = p;
     }
     buf->n = 0U;
-    sma_board_answer_tare(b, err, detail, out);
+    svc_cmd_answer_tare(b, err, detail, out);
     return 1;
 }

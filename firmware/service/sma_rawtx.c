@@ -105,7 +105,7 @@ int sma_rawtx_key_due(const sma_rawtx_t *t, uint32_t tick, uint32_t rate_hz)
     return t->want_key != 0U || (int32_t)(tick - t->key_tick) >= (int32_t)rate_hz;
 }
 
-int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_board_t *pre, const ctl_cfg_t *cfg,
+int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_core_t *pre, const ctl_cfg_t *cfg,
                        const ctl_params_t *params, uint32_t cfg_gen, const ctl_cmd_t *cmd)
 {
     if (!sma_rawtx_idle(t)) {

@@ -128,7 +128,7 @@ static void s_frame(sma_frame_t *f, uint8_t func, uint8_t node, uint8_t fd)
 }
 
 int sma_stream_tick(sma_streamer_t *st, const tlm_snapshot_t *t,
-                    const sma_board_status_t *bs, sma_frame_t *out)
+                    const sma_status_t *bs, sma_frame_t *out)
 {
     int n = 0;
     const uint8_t fault = bs != NULL ? bs->fault : t->fault;
