@@ -8,6 +8,14 @@ target_include_directories(sma_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/proto)
 target_link_libraries(sma_proto PUBLIC sma_core)
 target_compile_options(sma_proto PRIVATE ${SMA_WARNINGS})
 
+# The tick wrapper (the body of the control interrupt) and the telemetry
+# ring: the firmware's ISR, the QEMU cost harness and host_sim run it.
+add_library(sma_app STATIC ${CMAKE_CURRENT_SOURCE_DIR}/app/app_tick.c ${CMAKE_CURRENT_SOURCE_DIR}/app/tlm_ring.c)
+target_include_directories(sma_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app
+  ${CMAKE_CURRENT_SOURCE_DIR}/service ${CMAKE_SOURCE_DIR}/hal/include)
+target_link_libraries(sma_app PUBLIC sma_proto sma_core)
+target_compile_options(sma_app PRIVATE ${SMA_WARNINGS})
+
 # The board service: command path, streams, capture, replay stream, TARE
 # and the main loop's pass over them. Its storage is firmware/config's
 # store over hal_flash, whichever port the executable links.
@@ -15,5 +23,5 @@ file(GLOB SMA_SERVICE_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/
 add_library(sma_service STATIC ${SMA_SERVICE_SRC})
 target_include_directories(sma_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/service
   ${CMAKE_CURRENT_SOURCE_DIR}/config ${CMAKE_SOURCE_DIR}/hal/include)
-target_link_libraries(sma_service PUBLIC sma_proto sma_core)
+target_link_libraries(sma_service PUBLIC sma_app sma_proto sma_core)
 target_compile_options(sma_service PRIVATE ${SMA_WARNINGS})

@@ -4,16 +4,22 @@ add_library(sma_plant STATIC
   plant/plant_params.c
   plant/plant_thesis.c
   plant/plant_thermal.c
-  plant/sensors.c
-  ${CMAKE_SOURCE_DIR}/hal/sim/hal_sim.c)
+  plant/sensors.c)
 target_include_directories(sma_plant PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/plant
-  ${CMAKE_SOURCE_DIR}/hal/include
-  ${CMAKE_SOURCE_DIR}/hal/sim)
+  ${CMAKE_SOURCE_DIR}/hal/include)
 target_link_libraries(sma_plant PUBLIC sma_core m)
 target_compile_options(sma_plant PRIVATE ${SMA_HOST_WARNINGS})
 
-add_library(sma_simlib STATIC scenario.c sim.c bed.c csv.c metrics.c summary.c fault.c)
+# hal/sim: host_sim's port of hal/include (CAN controller, configuration
+# flash, system), which the board service runs over.
+add_library(sma_hal_sim STATIC ${CMAKE_SOURCE_DIR}/hal/sim/hal_can_sim.c
+  ${CMAKE_SOURCE_DIR}/hal/sim/hal_flash_file.c ${CMAKE_SOURCE_DIR}/hal/sim/hal_sys_sim.c)
+target_include_directories(sma_hal_sim PUBLIC ${CMAKE_SOURCE_DIR}/hal/sim ${CMAKE_SOURCE_DIR}/hal/include)
+target_compile_definitions(sma_hal_sim PRIVATE _POSIX_C_SOURCE=200809L)
+target_compile_options(sma_hal_sim PRIVATE ${SMA_HOST_WARNINGS})
+
+add_library(sma_simlib STATIC scenario.c sim.c bed.c bed_io.c csv.c metrics.c summary.c fault.c)
 target_include_directories(sma_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(sma_simlib PRIVATE
   SMA_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
@@ -41,11 +47,11 @@ target_include_directories(sma_config PUBLIC
   ${CMAKE_SOURCE_DIR}/firmware/config ${CMAKE_SOURCE_DIR}/hal/include)
 target_link_libraries(sma_config PUBLIC sma_core m)
 target_compile_options(sma_config PRIVATE ${SMA_WARNINGS})
-target_link_libraries(sma_service PUBLIC sma_config) # TARE's cal_tare
-add_library(sma_store STATIC board_store.c hal_flash_file.c)
+target_link_libraries(sma_service PUBLIC sma_config sma_hal_sim) # TARE's cal_tare; the port
+add_library(sma_store STATIC board_store.c)
 target_include_directories(sma_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(sma_store PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(sma_store PUBLIC sma_config)
+target_link_libraries(sma_store PUBLIC sma_config sma_hal_sim)
 target_compile_options(sma_store PRIVATE ${SMA_HOST_WARNINGS})
 target_sources(sma_simlib PRIVATE calibrate.c)
 target_link_libraries(sma_simlib PUBLIC sma_store)

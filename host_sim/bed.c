@@ -4,7 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "hal_sim.h"
+#include "bed_io.h"
 
 int sim_bed_init(sim_bed_t *b, int thermal, const plant_params_t *p, double rate_hz, uint64_t seed)
 {
@@ -42,12 +42,12 @@ void sim_bed_free(sim_bed_t *b)
 
 void sim_bed_sample(sim_bed_t *b, ctl_raw_t *raw)
 {
-    hal_sim_sample(b->sens, b->po, b->i_a, raw);
+    bed_io_sample(b->sens, b->po, b->i_a, raw);
 }
 
 void sim_bed_drive(sim_bed_t *b, const ctl_out_t *out)
 {
-    hal_sim_drive(b->sens, out, b->i_a);
+    bed_io_drive(b->sens, out, b->i_a);
     b->i_cmd[0] = b->i_a[0];
     b->i_cmd[1] = b->i_a[1];
 }

@@ -8,7 +8,7 @@
 #include "board_store.h"
 #include "cal_proc.h"
 #include "ctl_params.h"
-#include "hal_sim.h"
+#include "bed_io.h"
 #include "plant.h"
 #include "plant_thermal.h"
 #include "sensors.h"
@@ -75,9 +75,9 @@ static void s_bed_free(s_bed_t *b)
  * (V = I R with the current of the last tick, as hal_sim), then drive. */
 static void s_bed_tick(s_bed_t *b, uint16_t dac, double i_a[2], ctl_raw_t *raw)
 {
-    hal_sim_sample(&b->sens, b->po, i_a, raw);
+    bed_io_sample(&b->sens, b->po, i_a, raw);
     const ctl_out_t out = {{dac, dac}, (uint8_t)(dac != 0U)};
-    hal_sim_drive(&b->sens, &out, i_a);
+    bed_io_drive(&b->sens, &out, i_a);
     const plant_in_t in = {{i_a[0], i_a[1]}, 0.0};
     if (b->pt != NULL) {
         plant_thermal_step(b->pt, &in);

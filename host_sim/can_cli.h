@@ -15,8 +15,6 @@
 
 #include "can_dump.h"
 #include "can_sock.h"
-#include "board_store.h"
-#include "sma_rawtx.h"
 #include "sim.h"
 
 typedef struct {
@@ -25,20 +23,11 @@ typedef struct {
     long node;
     int classic;
     int node_set;
-    board_store_t *store;  /* --flash: param SAVE and config_req use it */
-    uint8_t cfg_status;    /* sma_cfg_status_t of the last save or load */
-    sma_tare_buf_t tare;   /* TARE over the bus: the codes collected so far */
-    sma_capture_t *cap;    /* the board's capture buffer (64 kB, allocated by can_cli_open) */
     const char *streams;   /* --stream, checked by can_cli_open */
     uint16_t stream_div[SMA_STREAM__COUNT];
     uint8_t stream_given[SMA_STREAM__COUNT];
     int streams_applied;
-    /* The replay stream (TLM_RAW): its encoder, and the state and command
-     * before the current tick (the previous tick's) for its keyframes. */
-    sma_rawtx_t rtx;
-    ctl_core_t prev;
-    ctl_cmd_t prev_cmd;
-    int have_prev, raw_on;
+    uint32_t tare_refused_seen; /* refusals already told on stderr */
     can_dump_t dump;
     can_sock_t sock;
     int dump_open, sock_open;
@@ -49,17 +38,21 @@ typedef struct {
 int can_cli_opt(can_cli_t *c, const char *a, const char *v);
 
 /* Before the run: open the outputs asked for and tell the run which board
- * it is (node, FD or classic, whether a live bus drives it). 0, or -1 (one
- * line on stderr). */
+ * it is (node, FD or classic, whether a live bus drives it) and where its
+ * frames go (su->after_pass). 0, or -1 (one line on stderr). */
 int can_cli_open(can_cli_t *c, sim_setup_t *su);
 
 /* Whether any CAN output is open. */
 int can_cli_active(const can_cli_t *c);
 
-/* sim_sink_fn: per tick, pace to real time (--can), send the tick's
- * frames (and log them, --candump), then hand every received frame to the
- * board's command path (svc_cmd_rx) and send its answer. */
+/* sim_sink_fn: per tick, pace to real time (--can) and deliver every
+ * received frame to the simulated controller, which the board service's
+ * pass after this tick takes (hal_can_sim.h). */
 void can_cli_sink(void *ctx, const sim_tick_t *tk);
+
+/* sim_setup_t.after_pass: the frames the pass sent, to the candump log
+ * and the socket, stamped with the tick's time. */
+void can_cli_after_pass(void *ctx, const sim_tick_t *tk);
 
 /* After the run: 0, or -1 if writing failed (one line on stderr). */
 int can_cli_close(can_cli_t *c);

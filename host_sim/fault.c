@@ -224,22 +224,23 @@ void flt_raw(flt_plan_t *p, double t, double rate_hz, const double i_a_cmd[2],
     }
 }
 
-void flt_cmd(flt_plan_t *p, double t, double rate_hz, int operator_keepalive, ctl_cmd_t *cmd)
+void flt_cmd(flt_plan_t *p, double t, double rate_hz, int operator_keepalive, ctl_cmd_t *cmd,
+             uint8_t *req, uint8_t *bus_off)
 {
     const double dt = 1.0 / rate_hz * 0.999;
     int keepalive = 1;
-    cmd->link = 0U;
+    *req = (uint8_t)SUP_REQ_NONE;
+    *bus_off = 0U;
     for (int i = 0; i < p->n; ++i) {
         const flt_event_t *e = &p->ev[i];
         if (e->kind == FLT_KEEPALIVE_LOST && s_on(e, t)) {
             keepalive = 0;
         } else if (e->kind == FLT_BUS_OFF && s_on(e, t)) {
-            cmd->link |= SUP_LINK_BUS_OFF;
+            *bus_off = 1U;
         } else if (e->kind >= FLT_REQ_CLEAR && s_once(e, t, dt)) {
             static const uint8_t reqs[] = {SUP_REQ_CLEAR, SUP_REQ_ARM, SUP_REQ_DISARM,
                                            SUP_REQ_ESTOP};
-            cmd->req = reqs[e->kind - FLT_REQ_CLEAR];
-            cmd->req_seq++;
+            *req = reqs[e->kind - FLT_REQ_CLEAR];
         }
     }
     /* The virtual operator's keepalives: one per tick unless lost (on a

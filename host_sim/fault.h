@@ -57,10 +57,14 @@ uint8_t flt_boot_flags(const flt_plan_t *p);
 /* Hooks, once per tick at time t:
  *  - currents: what actually flows in the wires (an open wire carries none);
  *  - raw: what the ADCs, encoder and inputs read;
- *  - cmd: link state, keepalives, operator requests. */
+ *  - cmd: the virtual operator's keepalive (on cmd) and the plan's
+ *    request for this tick (*req, SUP_REQ_NONE when none) and bus-off
+ *    state (*bus_off), which host_sim hands to the board's own paths
+ *    (svc_cmd_request, the simulated controller's bus-off). */
 void flt_currents(const flt_plan_t *p, double t, double i_a[2]);
 void flt_raw(flt_plan_t *p, double t, double rate_hz, const double i_a_cmd[2],
              double v_range, ctl_raw_t *raw);
-void flt_cmd(flt_plan_t *p, double t, double rate_hz, int operator_keepalive, ctl_cmd_t *cmd);
+void flt_cmd(flt_plan_t *p, double t, double rate_hz, int operator_keepalive, ctl_cmd_t *cmd,
+             uint8_t *req, uint8_t *bus_off);
 
 #endif

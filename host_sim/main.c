@@ -337,6 +337,7 @@ static int s_setup(const s_opts_t *o, sim_setup_t *su)
         }
         su->ctl = stored;
         su->uncalibrated = !s_store.calibrated;
+        su->cfg_info = s_store.info;
         for (int i = 0; i < su->scn.nset; ++i) {
             char v[32];
             snprintf(v, sizeof v, "%.9g", (double)su->scn.set[i].value);
@@ -407,12 +408,6 @@ static int s_cmd_run(int argc, char **argv)
     if (can_cli_open(&o.can, &su) != 0) {
         return EXIT_BAD_INPUT;
     }
-    if (o.flash != NULL) {
-        /* The bus's SAVE and config_req reach the same store. */
-        o.can.store = &s_store;
-    }
-    o.can.cfg_status = (o.flash != NULL && s_store.calibrated) ? SMA_CFG_STATUS_OK
-                                                                : SMA_CFG_STATUS_DEFAULTS;
     if (can_cli_active(&o.can)) {
         fan.can = &o.can;
     }

@@ -11,6 +11,12 @@
 #include "ctl_config.h"
 #include "ctl_tick.h"
 #include "bed.h"
+#include "hal_can_sim.h"
+#include "hal_clock.h"
+#include "hal_flash.h"
+#include "hal_sys_sim.h"
+#include "svc_loop.h"
+#include "sup_supervisor.h"
 
 static void s_range_msg(const prm_def_t *d, prm_err_t e, const char *value,
                         char *err, size_t errlen)
@@ -166,53 +172,68 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
         snprintf(err, errlen, "plant: expected thesis or thermal");
         return -1;
     }
-    /* The board's path for parameters: validated and compiled by the main
-     * loop, handed to the tick through the double buffer. */
-    ctl_cfgbuf_t *cfgbuf = malloc(sizeof *cfgbuf);
+    flt_plan_t *faults = malloc(sizeof *faults);
+    svc_t *svc = malloc(sizeof *svc);
+    if (faults == NULL || svc == NULL) {
+        free(faults);
+        free(svc);
+        snprintf(err, errlen, "out of memory");
+        return -1;
+    }
+    *faults = su->faults;
+    /* The board's bring-up, as firmware/app/main.c does it over hal/sim:
+     * the tick wrapper's state and the parameter set (validated and
+     * compiled, handed to the tick through the double buffer), then the
+     * board service. */
     int bad = -1;
-    if (cfgbuf == NULL || ctl_cfgbuf_init(cfgbuf, &su->ctl, &bad) != PRM_OK) {
-        free(cfgbuf);
+    if (app_init(&su->ctl, flt_boot_flags(faults), &bad) != PRM_OK) {
+        free(faults);
+        free(svc);
         snprintf(err, errlen, "parameter set does not compile");
         return -1;
     }
-    const double rate = (double)isr_ctl_cfgbuf_current(cfgbuf)->rate_hz;
+    const double rate = (double)isr_ctl_cfgbuf_current(&g_app.cfg)->rate_hz;
     sim_bwave_t bw;
     if (sim_board_wave(&su->scn, rate, &bw) != 0) {
-        free(cfgbuf);
+        free(faults);
+        free(svc);
         snprintf(err, errlen, "%s", s_bwave_range_msg);
         return -1;
     }
+    hal_can_sim_reset();
+    hal_sys_sim_reset();
+    svc_boot_t boot;
+    memset(&boot, 0, sizeof boot);
+    boot.node = su->node;
+    boot.can_mode = su->canfd != 0U ? HAL_CAN_FD_1M_5M : HAL_CAN_CLASSIC_1M;
+    boot.rate_hz = (uint32_t)lround(rate);
+    boot.params = &su->ctl;
+    boot.store.page[0] = HAL_FLASH_CFG_PAGE0;
+    boot.store.page[1] = HAL_FLASH_CFG_PAGE1;
+    boot.info = su->cfg_info;
+    boot.uncal = su->uncalibrated ? 1U : 0U;
+    svc_init(svc, &boot);
+    /* Cycles of the core clock per tick: the service's watch reads time. */
+    const double cycles_per_tick = (double)HAL_SYSCLK_HZ / rate;
 
-    /* The bed and the controller state are large; keep them off the stack. */
+    /* The bed is large; keep it off the stack. */
     sim_bed_t bed;
     const int thermal = su->plant_kind == SIM_PLANT_THERMAL;
-    const int bed_ok = sim_bed_init(&bed, thermal, &su->plant, rate, su->seed) == 0;
-    ctl_core_t *cs = malloc(sizeof *cs);
-    flt_plan_t *faults = malloc(sizeof *faults);
-    svc_cmd_t *bd = malloc(sizeof *bd);
-    if (!bed_ok || cs == NULL || faults == NULL || bd == NULL) {
-        free(bd);
+    if (sim_bed_init(&bed, thermal, &su->plant, rate, su->seed) != 0) {
         sim_bed_free(&bed);
-        free(cs);
-        free(cfgbuf);
         free(faults);
+        free(svc);
         snprintf(err, errlen, "out of memory");
         return -1;
     }
     const plant_out_t *po = bed.po;
-    *faults = su->faults;
-    ctl_core_init(cs, flt_boot_flags(faults));
     const double v_range = bed.v_range;
 
     const long n_settle = lround(su->scn.settle * rate);
     const long n_run = lround(su->duration * rate);
     ctl_raw_t raw;
     ctl_out_t out;
-    tlm_snapshot_t tlm;
-    /* The board's main-loop side: the command the tick is handed, the live
-     * parameter set, what arrives over CAN (svc_cmd.h). */
-    svc_cmd_init(bd, su->node, su->canfd, (uint32_t)lround(rate), &su->ctl, cfgbuf);
-    bd->uncal = su->uncalibrated ? 1U : 0U;
+    svc_cmd_t *bd = &svc->cmd;
     /* A scenario's board_wave is loaded at power-up, as a laptop would send
      * it: one segment, played forever from the first tick. */
     long logged = 0;
@@ -241,15 +262,20 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
 
         sim_bed_sample(&bed, &raw);
         flt_raw(faults, t, rate, bed.i_cmd, v_range, &raw);
-        flt_cmd(faults, t, rate, su->bus == 0U, cmd);
-        svc_cmd_link(bd, cmd); /* SUP_LINK_UNCAL until a calibration is stored */
+        uint8_t req = (uint8_t)SUP_REQ_NONE;
+        uint8_t bus_off = 0U;
+        flt_cmd(faults, t, rate, su->bus == 0U, cmd, &req, &bus_off);
+        hal_can_sim_set_bus_off(bus_off);
+        if (req != (uint8_t)SUP_REQ_NONE) {
+            (void)svc_cmd_request(bd, req);
+        }
         /* Mid-run parameter changes (scenario 'change' lines) take the
          * board's path: main loop compiles, the next tick sees it whole. */
         while (next_change < su->scn.nchange && su->scn.change[next_change].t <= t) {
             const scn_change_t *ch = &su->scn.change[next_change++];
             const int idx = prm_find(ctl_param_defs, CTL_P_COUNT, ch->key);
             live->v[idx] = ch->value;
-            if (ctl_cfgbuf_apply(cfgbuf, live, &bad) != PRM_OK) {
+            if (ctl_cfgbuf_apply(&g_app.cfg, live, &bad) != PRM_OK) {
                 snprintf(err, errlen, "change at %g s: %s rejected", ch->t, ch->key);
                 logged = -1;
                 break;
@@ -262,39 +288,44 @@ long sim_run(const sim_setup_t *su, sim_sink_fn sink, void *ctx, char *err,
          * (the supervisor takes it when its boot ticks are over); on a bus
          * the operator is whoever sends ARM. */
         if (k == -n_settle + 1 && su->bus == 0U) {
-            cmd->req = SUP_REQ_ARM;
-            cmd->req_seq++;
+            (void)svc_cmd_request(bd, (uint8_t)SUP_REQ_ARM);
         }
-        svc_cmd_pre_tick(bd);
-        /* As the firmware's tick (isr_app_tick): the generator writes into
-         * a copy, so the published setpoint stands again once it stops. */
-        ctl_cmd_t tick_cmd = *cmd;
-        (void)isr_svc_cmd_ref_q22(bd, &tick_cmd.ref_q22);
-        uint32_t tick_gen;
-        const ctl_cfg_t *tick_cfg = isr_ctl_cfgbuf_current_gen(cfgbuf, &tick_gen);
-        isr_ctl_tick(cs, tick_cfg, &tick_cmd, &raw, &out, &tlm);
+        svc_publish(svc);
+        hal_sys_sim_set_cycles((uint32_t)fmod((double)(k + n_settle) * cycles_per_tick, 4294967296.0));
+        isr_app_tick(&raw, &out);
         sim_bed_drive(&bed, &out);
         flt_currents(faults, t, bed.i_a);
 
-        if (k >= 0 && sink != NULL) {
-            /* Log what the bed and the board hold at this tick, before the
-             * plant moves on. */
-            /* With the board's generator playing, the reference is the one
-             * it produced this tick (what the controller tracked). */
-            const double ref_used = (bw.shape != 0U) ? (double)tick_cmd.ref_q22 / 4194304.0 : ref;
-            sim_tick_t tk = {t, ref_used, slide_m, po, &tlm, &out, &raw, cs,
-                             &tick_cmd, tick_cfg, tick_gen, bd};
-            sink(ctx, &tk);
+        const app_tlm_t *rec = g_app.last_rec;
+        uint32_t tick_gen;
+        const ctl_cfg_t *tick_cfg = ctl_cfgbuf_current_gen(&g_app.cfg, &tick_gen);
+        /* With the board's generator playing, the reference is the one it
+         * produced this tick (what the controller tracked). */
+        const double ref_used = (bw.shape != 0U) ? (double)rec->cmd.ref_q22 / 4194304.0 : ref;
+        sim_tick_t tk = {t, ref_used, slide_m, po, &rec->tlm, &out, &rec->raw, &g_app.core,
+                         &rec->cmd, tick_cfg, rec->cfg_generation, svc};
+        if (k >= 0) {
+            /* What the bed and the board hold at this tick, before the
+             * plant moves on; a bus link hands the board its received
+             * frames here, before the main loop's pass. */
+            if (sink != NULL) {
+                sink(ctx, &tk);
+            }
+            svc_service(svc);
+            if (su->after_pass != NULL) {
+                su->after_pass(su->after_ctx, &tk);
+            }
+            ++logged;
+        } else {
+            /* The settle time is the bed reaching its start before the
+             * board's log begins: the main loop only hands the operator's
+             * requests on (svc_discard), it streams nothing. */
+            svc_discard(svc);
         }
         sim_bed_step(&bed, slide_m);
-        if (k >= 0) {
-            ++logged;
-        }
     }
-    free(bd);
     sim_bed_free(&bed);
-    free(cs);
-    free(cfgbuf);
     free(faults);
+    free(svc);
     return logged;
 }

@@ -13,7 +13,9 @@
 #include "plant.h"
 #include "plant_params.h"
 #include "scenario.h"
-#include "svc_cmd.h"
+#include "svc_loop.h"
+
+struct sim_tick;
 
 typedef enum { SIM_PLANT_THESIS = 0, SIM_PLANT_THERMAL = 1 } sim_plant_kind_t;
 
@@ -35,10 +37,15 @@ typedef struct {
      * until frames set them; the scenario drives neither (the emulated
      * board's comparison run, host_sim/emu/emu_pil.c). */
     uint8_t board_boot;
+    cfg_info_t cfg_info; /* what the store held at boot (--flash) */
+    /* After each logged tick's main-loop pass: the frames the board sent
+     * are in the simulated controller's TX queue (hal_can_sim_take). */
+    void (*after_pass)(void *ctx, const struct sim_tick *tk);
+    void *after_ctx;
 } sim_setup_t;
 
 /* What one tick exposes to a sink (CSV writer, tests, metrics). */
-typedef struct {
+typedef struct sim_tick {
     double t_s;
     double ref;        /* the scenario's reference (N, deg or W) */
     double slide_m;
@@ -50,9 +57,10 @@ typedef struct {
     const ctl_cmd_t *cmd;     /* the command the tick ran (the generator's reference in) */
     const ctl_cfg_t *cfg;     /* the parameter set the tick ran */
     uint32_t cfg_gen;         /* its generation (ctl_cfgbuf_t.generation) */
-    /* The board's main-loop command state: a sink that is a CAN link hands
-     * it received frames (svc_cmd_rx); changes act from the next tick. */
-    svc_cmd_t *io;
+    /* The board service (firmware/service/svc_loop.h) the run drives; a
+     * sink that is a CAN link delivers received frames to the simulated
+     * controller (hal_can_sim.h) before the pass that takes them. */
+    svc_t *svc;
 } sim_tick_t;
 
 typedef void (*sim_sink_fn)(void *ctx, const sim_tick_t *tk);

@@ -84,8 +84,8 @@ static void s_sink(void *vctx, const sim_tick_t *tk)
     int32_t ref = 0;
     uint8_t pt = 0U;
     if (c->err == 0 && isr_ctl_sweep_step(&c->sweep, &ref, &pt) != (uint8_t)CTL_SWEEP_IDLE) {
-        tk->io->cmd.ref_q22 = ref;
-        tk->io->ref_set = 1U;
+        tk->svc->cmd.cmd.ref_q22 = ref;
+        tk->svc->cmd.ref_set = 1U;
     }
 }
 

@@ -56,14 +56,16 @@ if [ "$update" -eq 0 ]; then
   [ "$n" -eq 0 ] || status=1
 fi
 
-# MISRA. hal/sim (host_sim's board I/O) needs the simulator's plant headers
-# to parse; findings are counted only in firmware/core and hal/.
-msrcs=(firmware/core/*.c hal/stm32g4/*.c hal/sim/*.c)
-echo "== cppcheck MISRA C:2012 addon, ${#msrcs[@]} files (firmware/core, hal)"
+# MISRA on the code the board runs: the control core and the reference
+# board's HAL port. hal/sim is host_sim's port (POSIX files, a process's
+# queues), host code like host_sim, and defines the same HAL functions, so
+# it is not analysed with hal/stm32g4 (rule 8.6 would see two definitions).
+msrcs=(firmware/core/*.c hal/stm32g4/*.c)
+echo "== cppcheck MISRA C:2012 addon, ${#msrcs[@]} files (firmware/core, hal/stm32g4, hal/include)"
 mkdir -p "$tmp/misra"
 cppcheck --addon=misra --addon-python="$(command -v "$py")" --std=c11 --quiet \
   -j"$jobs" --cppcheck-build-dir="$tmp/misra" --template='{file}:{line}:{id}' \
-  -I firmware/core -I hal/include -I hal/stm32g4 -I host_sim/plant \
+  -I firmware/core -I hal/include -I hal/stm32g4 \
   "${msrcs[@]}" 2>"$tmp/misra.raw" || true
 # One finding per file, line and rule (a header is seen from several files).
 grep -E '^[^:]+:[0-9]+:[A-Za-z0-9_.-]+$' "$tmp/misra.raw" | sed 's|^\./||' | sort -u \

@@ -3,11 +3,16 @@
 # candump log of every scenario (sma_sim list) on both plants, with the
 # default streams and with the replay stream (tlm_raw=1, keyframes). Two
 # trees that print the same fingerprint behave the same on every scenario.
-#   tools/neutral.sh SMA_SIM [OUT]   one "scenario plant streams csv log" line
+#   tools/neutral.sh SMA_SIM [OUT]   one "scenario plant streams csv log log-no-uptime" line
 #                                    each, to OUT (default stdout)
 # A refactor is behaviour-neutral when the fingerprints of the tree before
 # and after are byte-identical (diff prints nothing).
 set -euo pipefail
+# The candump log with the heartbeat's uptime (bytes 4-6 of function 1,
+# docs/protocol.md) blanked: the same run on a board booted earlier.
+mask_uptime() {
+    perl -pe 'if (/^\S+ \S+ ([0-9A-F]{3})#/ && (hex($1) >> 5) == 1) { s/^(\S+ \S+ [0-9A-F]{3}#[0-9A-F]{8})[0-9A-F]{6}/${1}xxxxxx/ }'
+}
 sim=${1:?usage: tools/neutral.sh SMA_SIM [OUT]}
 out=${2:-/dev/stdout}
 tmp=$(mktemp -d)
@@ -24,8 +29,9 @@ for s in $scns; do
             args=(run --scenario "$s" --plant "$plant" --quiet --csv "$tmp/c" --candump "$tmp/l")
             [ "$streams" = default ] || args+=(--stream "$streams")
             "$sim" "${args[@]}" > /dev/null
-            printf '%s %s %s %s %s\n' "$s" "$plant" "$streams" \
-                "$(sha256sum < "$tmp/c" | cut -c1-16)" "$(sha256sum < "$tmp/l" | cut -c1-16)" >> "$tmp/fp"
+            printf '%s %s %s %s %s %s\n' "$s" "$plant" "$streams" \
+                "$(sha256sum < "$tmp/c" | cut -c1-16)" "$(sha256sum < "$tmp/l" | cut -c1-16)" \
+                "$(mask_uptime < "$tmp/l" | sha256sum | cut -c1-16)" >> "$tmp/fp"
         done
     done
 done

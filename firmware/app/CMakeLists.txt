@@ -13,10 +13,6 @@ target_compile_options(sma_hal_stm32g4 PRIVATE ${SMA_WARNINGS})
 # Board-independent part of the ISR and the telemetry ring (also run by the
 # QEMU cost harness); the board service and the protocol under it
 # (firmware/CMakeLists.txt) are shared with host_sim.
-add_library(sma_app STATIC app_tick.c tlm_ring.c)
-target_include_directories(sma_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/hal/include)
-target_link_libraries(sma_app PUBLIC sma_service sma_core)
-target_compile_options(sma_app PRIVATE ${SMA_WARNINGS})
 target_compile_definitions(sma_app PRIVATE SMA_TARGET_STM32G4)
 
 # The reset handler's copy loops run before CCM holds code: they must not
@@ -33,7 +29,7 @@ function(sma_firmware_image name startup)
 )
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/firmware/config)
   set_target_properties(${name} PROPERTIES SUFFIX ".elf")
-  target_link_libraries(${name} PRIVATE sma_app sma_hal_stm32g4 sma_core m)
+  target_link_libraries(${name} PRIVATE sma_service sma_app sma_hal_stm32g4 sma_core m)
   target_compile_options(${name} PRIVATE ${SMA_WARNINGS})
   target_link_options(${name} PRIVATE -T${SMA_HAL_DIR}/stm32g474re.ld
     -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${name}.map -Wl,--print-memory-usage)

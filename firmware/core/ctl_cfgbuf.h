@@ -55,4 +55,12 @@ static inline const ctl_cfg_t *isr_ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint3
     return &b->slot[i];
 }
 
+/* Main loop: the set the next tick runs and its generation (the replay
+ * stream's keyframe and CONFIG blob). The main loop is the only writer,
+ * so between two of its own publications this is the published set. */
+static inline const ctl_cfg_t *ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint32_t *gen)
+{
+    return isr_ctl_cfgbuf_current_gen(b, gen);
+}
+
 #endif

@@ -20,9 +20,7 @@ void svc_cmd_init(svc_cmd_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
     sma_streamer_init(&b->st, node, fd, rate_hz);
 }
 
-/* 0 queued, or BUSY. An e-stop goes first and, with the queue full,
- * replaces the newest request: it is never dropped. */
-static sma_proto_err_t s_queue(svc_cmd_t *b, uint8_t req)
+sma_proto_err_t svc_cmd_request(svc_cmd_t *b, uint8_t req)
 {
     if (req == (uint8_t)SUP_REQ_ESTOP) {
         const uint8_t n = (b->req_n < SVC_CMD_REQ_QUEUE) ? b->req_n : (uint8_t)(SVC_CMD_REQ_QUEUE - 1U);
@@ -45,13 +43,13 @@ static sma_proto_err_t s_command(svc_cmd_t *b, uint8_t cmd)
         b->cmd.keepalive_seq++;
         return SMA_PROTO_ERR_OK;
     case SMA_COMMAND_ARM:
-        return s_queue(b, (uint8_t)SUP_REQ_ARM);
+        return svc_cmd_request(b, (uint8_t)SUP_REQ_ARM);
     case SMA_COMMAND_DISARM:
-        return s_queue(b, (uint8_t)SUP_REQ_DISARM);
+        return svc_cmd_request(b, (uint8_t)SUP_REQ_DISARM);
     case SMA_COMMAND_CLEAR_FAULTS:
-        return s_queue(b, (uint8_t)SUP_REQ_CLEAR);
+        return svc_cmd_request(b, (uint8_t)SUP_REQ_CLEAR);
     case SMA_COMMAND_ESTOP:
-        return s_queue(b, (uint8_t)SUP_REQ_ESTOP);
+        return svc_cmd_request(b, (uint8_t)SUP_REQ_ESTOP);
     case SMA_COMMAND_TARE:
         /* Needs the load cells over many ticks, unloaded: refused while
          * the board may heat (the wires would pull during the tare); the

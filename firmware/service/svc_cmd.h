@@ -104,6 +104,11 @@ void svc_cmd_init(svc_cmd_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
  * broadcast, or a request the application answers). */
 int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out);
 
+/* Queue a supervisor request (sup_req_t), as a command frame would: 0
+ * (SMA_PROTO_ERR_OK) queued, or BUSY. An e-stop goes first and, with the
+ * queue full, replaces the newest request: it is never dropped. */
+sma_proto_err_t svc_cmd_request(svc_cmd_t *b, uint8_t req);
+
 /* Before each control tick: hand the next queued request to the tick. */
 void svc_cmd_pre_tick(svc_cmd_t *b);
 

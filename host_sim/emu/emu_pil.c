@@ -23,6 +23,7 @@
 #include "cfg_store.h"
 #include "ctl_config.h"
 #include "hal_flash.h"
+#include "hal_can_sim.h"
 #include "hal_flash_file.h"
 #include "sma_proto.h"
 
@@ -123,11 +124,17 @@ static void s_host_sink(void *ctx, const sim_tick_t *tk)
 {
     s_host_t *h = ctx;
     can_cli_sink(&h->cli, tk);
+    /* The frames due by this tick into the simulated controller: the
+     * board service's pass after the tick takes and answers them. */
     while (h->next < h->n && h->f[h->next].after <= h->tick) {
-        sma_frame_t out;
-        if (svc_cmd_rx(tk->io, &h->f[h->next].f, &out) == 1) {
-            can_dump_write(&h->cli.dump, tk->t_s, &out, 1);
-        }
+        const sma_frame_t *f = &h->f[h->next].f;
+        hal_can_frame_t hw;
+        memset(&hw, 0, sizeof hw);
+        hw.id = f->id;
+        hw.len = f->len;
+        hw.fd = f->fd;
+        memcpy(hw.data, f->data, sizeof hw.data);
+        (void)hal_can_sim_deliver(&hw);
         h->next++;
     }
     h->tick++;

@@ -308,7 +308,8 @@ static void test_fault_and_generator(void **state)
 }
 
 /* Records lost between the ISR and the main loop (the firmware's ring
- * full): the sink skips 7 ticks. The board side ends its batch, skips a
+ * full): the sink takes 7 ticks' records out of the ring before the board
+ * service's pass sees them. The board side ends its batch, skips a
  * sequence number and takes a keyframe at once, so the laptop loses those
  * ticks and the few until that keyframe is in, and nothing it replays is
  * wrong. */
@@ -329,6 +330,8 @@ static void s_gappy(void *ctx, const sim_tick_t *tk)
         r->snap[r->n].tlm = *tk->tlm;
         r->snap[r->n].out = *tk->out;
         r->n++;
+        app_tlm_t gone;
+        assert_int_equal(tlm_ring_take(&g_app.ring, &gone), 1);
         return;
     }
     s_both(g->run, tk);

@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "ctl_cfgbuf.h"
+#include "hal_can_sim.h"
 #include "sim.h"
 #include "svc_cmd.h"
 #include "sma_proto.h"
@@ -255,28 +256,40 @@ typedef struct {
     long tick;
 } s_laptop_t;
 
+/* A frame from the laptop into the simulated controller: the board
+ * service's pass after this tick takes it (hal_can_sim.h). */
+static void s_deliver(const sma_frame_t *f)
+{
+    hal_can_frame_t h;
+    memset(&h, 0, sizeof h);
+    h.id = f->id;
+    h.len = f->len;
+    h.fd = f->fd;
+    memcpy(h.data, f->data, sizeof h.data);
+    assert_int_equal(hal_can_sim_deliver(&h), 0);
+}
+
 static void s_laptop(void *ctx, const sim_tick_t *tk)
 {
     s_laptop_t *l = ctx;
     const long ms10 = lround(tk->t_s * 1e4); /* 0.1 ms units */
     const int ms = (int)(ms10 / 10);
     const int on_ms = (ms10 % 10) == 0;
-    sma_frame_t out;
     if (on_ms && ms <= l->keepalive_until_ms && ms % 10 == 0) {
         sma_frame_t f = s_cmd(SMA_COMMAND_KEEPALIVE);
-        (void)svc_cmd_rx(tk->io, &f, &out);
+        s_deliver(&f);
     }
     if (on_ms && ms == l->arm_ms) {
         l->state_at_arm = tk->tlm->sup_state;
         sma_frame_t f = s_cmd(SMA_COMMAND_ARM);
-        (void)svc_cmd_rx(tk->io, &f, &out);
+        s_deliver(&f);
     }
     if (l->running_tick < 0 && tk->tlm->sup_state == SUP_RUNNING) {
         l->running_tick = l->tick;
     }
     if (on_ms && ms == l->mode_off_ms) {
         sma_frame_t f = s_mode(SMA_MODE_OFF);
-        (void)svc_cmd_rx(tk->io, &f, &out);
+        s_deliver(&f);
         l->mode_off_tick = l->tick;
     }
     if (l->mode_off_tick >= 0 && l->off_seen_tick < 0 && tk->tlm->mode == CTL_MODE_OFF) {
@@ -320,25 +333,24 @@ static void s_wave_laptop(void *ctx, const sim_tick_t *tk)
 {
     s_wave_laptop_t *l = ctx;
     const long t01 = lround(tk->t_s * 1e4); /* 0.1 ms units */
-    sma_frame_t out;
     if (t01 == 500) {
         sma_frame_t f = s_cmd(SMA_COMMAND_ARM); /* f_ref is reported while running */
-        (void)svc_cmd_rx(tk->io, &f, &out);
+        s_deliver(&f);
     } else if (t01 == 1000) {
         sma_frame_t f = s_frame(SMA_FUNC_SETPOINT, SMA_LEN_SETPOINT);
         sma_setpoint_msg_t sp = {(int32_t)(1.25 * 65536.0)};
         f.len = sma_pack_setpoint(&sp, f.data);
-        (void)svc_cmd_rx(tk->io, &f, &out);
+        s_deliver(&f);
     } else if (t01 == 2000) {
         sma_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, 0, 0.5, 1.0, 0.01, 0);
-        (void)svc_cmd_rx(tk->io, &f, &out);
+        s_deliver(&f);
         f = s_wave(SMA_WAVE_SHAPE_OFF, 1, 0.0, 0.0, 0.001, 0);
-        (void)svc_cmd_rx(tk->io, &f, &out);
+        s_deliver(&f);
     } else if (t01 == 3000) {
         l->ref_playing = (double)tk->tlm->f_ref_q22 / 4194304.0;
     } else if (t01 == 4000) {
         sma_frame_t f = s_wave(SMA_WAVE_SHAPE_OFF, 0, 0.0, 0.0, 0.001, 0);
-        (void)svc_cmd_rx(tk->io, &f, &out);
+        s_deliver(&f);
     } else if (t01 == 5000) {
         l->ref_after_stop = (double)tk->tlm->f_ref_q22 / 4194304.0;
     }

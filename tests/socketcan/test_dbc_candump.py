@@ -25,6 +25,8 @@ sys.path.insert(0, os.path.join(REPO, "tests", "support"))
 from sma_pytest import find_sim, read_csv  # noqa: E402
 DBC = os.path.join(REPO, "tools", "can", "smadrive.dbc")
 DURATION_S = 2.0            # 10 000 ticks: 5 000 FD frames, 2 000 x 3 classic frames
+# host_sim/scenarios/fig6.22.scn: settle = 3 (s before the log begins)
+FIG622_SETTLE_S = 3.0
 RATE_HZ = 5000              # ctl.rate_hz default
 CLASSIC_DIV = 5             # sma_stream.c's classic divider at 5 kHz: 1 kHz
 
@@ -169,8 +171,13 @@ class DbcDecodesCandump(unittest.TestCase):
         f = self.db.frame_by_name("heartbeat")
         hb = [self.decode(c, d)[1] for c, d in frames if c == f.arbitration_id.id]
         self.assertEqual(len(hb), int(DURATION_S * 10))          # 10 Hz
+        # uptime counts from the board's boot, the scenario's settle time
+        # before the log's first tick (1/rate after it: the first tick is
+        # tick 1), in whole centiseconds
+        up0 = float(hb[0]["uptime"].phys_value)
+        self.assertAlmostEqual(up0, FIG622_SETTLE_S, places=6)
         for k, v in enumerate(hb):
-            self.assertAlmostEqual(float(v["uptime"].phys_value), 0.1 * k, places=6)
+            self.assertAlmostEqual(float(v["uptime"].phys_value), up0 + 0.1 * k, places=6)
             self.assertEqual(int(v["mode"].raw_value), int(float(rows[500 * k]["mode"])))
             # the DBC's value table names it: fig6.22 runs in DIFF mode
             self.assertEqual(f.signal_by_name("mode").values[int(v["mode"].raw_value)], "DIFF")

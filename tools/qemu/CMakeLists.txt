@@ -6,7 +6,7 @@ find_program(SMA_QEMU_ARM qemu-system-arm REQUIRED)
 add_executable(qemu_harness qemu_harness.c)
 set_target_properties(qemu_harness PROPERTIES SUFFIX ".elf")
 target_include_directories(qemu_harness PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host)
-target_link_libraries(qemu_harness PRIVATE sma_app sma_core m)
+target_link_libraries(qemu_harness PRIVATE sma_service sma_app sma_core m)
 target_compile_options(qemu_harness PRIVATE ${SMA_WARNINGS})
 target_link_options(qemu_harness PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld
   -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/qemu_harness.map)

@@ -91,10 +91,10 @@ static void s_sink(void *ctx, const sim_tick_t *tk)
     (void)ctx;
     if (s_h.sweep_n != 0U && s_h.sweep_tick == 0U) {
         s_h.sweep_tick = s_n;
-        if (rec_sweep_load(&s_h, &tk->io->sweep) != 0) {
+        if (rec_sweep_load(&s_h, &tk->svc->cmd.sweep) != 0) {
             s_sweep_err = 1;
         }
-        tk->io->ref_set = 1U;
+        tk->svc->cmd.ref_set = 1U;
     }
 }
 

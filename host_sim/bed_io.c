@@ -1,7 +1,7 @@
 /* host_sim's board I/O; see hal_sim.h. */
-#include "hal_sim.h"
+#include "bed_io.h"
 
-void hal_sim_sample(sensors_t *sens, const plant_out_t *po,
+void bed_io_sample(sensors_t *sens, const plant_out_t *po,
                     const double i_a[2], ctl_raw_t *raw)
 {
     for (unsigned ch = 0U; ch < 2U; ++ch) {
@@ -17,7 +17,7 @@ void hal_sim_sample(sensors_t *sens, const plant_out_t *po,
     raw->vsup_code = 24000U;
 }
 
-void hal_sim_drive(const sensors_t *sens, const ctl_out_t *out, double i_a[2])
+void bed_io_drive(const sensors_t *sens, const ctl_out_t *out, double i_a[2])
 {
     for (unsigned ch = 0U; ch < 2U; ++ch) {
         i_a[ch] = sensors_dac_current(sens, out->dac_code[ch], out->amp_enable);

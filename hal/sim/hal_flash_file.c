@@ -14,11 +14,23 @@ static char s_path[4096];
 static int s_fd = -1;
 static int s_open;
 static int s_write_failed;
+static int s_ready; /* s_img holds the flash: a file's image, or erased memory */
+
+/* Without a file the flash is memory, erased at first use: a board whose
+ * configuration lasts as long as the process. */
+static void s_prepare(void)
+{
+    if (!s_ready) {
+        memset(s_img, 0xFF, sizeof s_img);
+        s_ready = 1;
+    }
+}
 
 int hal_flash_file_open(const char *path, char *err, size_t errlen)
 {
     (void)hal_flash_file_close();
     memset(s_img, 0xFF, sizeof s_img);
+    s_ready = 1;
     if (strlen(path) >= sizeof s_path) {
         snprintf(err, errlen, "--flash %s: path too long", path);
         return -1;
@@ -62,13 +74,15 @@ int hal_flash_file_close(void)
         s_fd = -1;
     }
     s_open = 0;
+    s_ready = 0;
     return rc;
 }
 
 /* Byte offset in the image of (page, offset), or -1 if not served. */
 static long s_where(uint32_t page, uint32_t offset, uint32_t len)
 {
-    if (!s_open || page < HAL_FLASH_CFG_PAGE0 || page > HAL_FLASH_CFG_PAGE1 ||
+    s_prepare();
+    if (page < HAL_FLASH_CFG_PAGE0 || page > HAL_FLASH_CFG_PAGE1 ||
         offset > HAL_FLASH_PAGE_SIZE || len > HAL_FLASH_PAGE_SIZE - offset) {
         return -1;
     }
@@ -79,6 +93,9 @@ static long s_where(uint32_t page, uint32_t offset, uint32_t len)
  * write creates it whole (erased), so it is always 4096 bytes long. */
 static int s_write_through(long at, uint32_t len)
 {
+    if (!s_open) {
+        return 0;
+    }
     if (s_fd < 0) {
         s_fd = open(s_path, O_RDWR | O_CREAT, 0644);
         if (s_fd < 0) {

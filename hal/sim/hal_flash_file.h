@@ -1,4 +1,4 @@
-/* hal_flash.h for host_sim: the board's configuration flash as a file, so
+/* hal_flash.h for host_sim (hal/sim): the board's configuration flash as a file, so
  * a simulated board keeps its configuration across runs (power cycles).
  *
  * The file is an image of the two pages the store uses on the STM32G474,
@@ -9,7 +9,8 @@
  * PROGERR would), and every operation reaches the file before the call
  * returns, so a process killed between two steps leaves the image exactly
  * as a power cut between them leaves the chip. A missing or empty file is
- * an erased flash; the file is created by the first erase.
+ * an erased flash; the file is created by the first erase. Without a file
+ * (never opened, or closed) the flash is memory, erased, for the process.
  */
 #ifndef HAL_FLASH_FILE_H
 #define HAL_FLASH_FILE_H
