@@ -30,8 +30,8 @@
       "lagged power at which R is half-way from cold to hot")                  \
     X(RN, "plant.rn", "-", 8.0f, 0.5f, 20.0f, 0,                               \
       "steepness of R(P): R = Rhot + (Rcold-Rhot)/(1+(P/Phalf)^n)")            \
-    X(TWOWAY, "plant.twoway", "N", 0.3f, 0.0f, 5.0f, 0,                        \
-      "two-way effect: slack (force equivalent) a cold wire develops")        \
+    X(TWOWAY, "plant.twoway", "N", 0.0f, 0.0f, 5.0f, 0,                        \
+      "two-way slack a cold wire develops (bed effect, not in G(s)); 0 = off") \
     X(TWOWAY_P, "plant.twoway_p", "W", 0.05f, 0.001f, 10.0f, 0,                \
       "lagged power above which a wire stays warm enough to take up slack")   \
     X(TWOWAY_TAU, "plant.twoway_tau", "s", 0.5f, 0.01f, 100.0f, 0,             \

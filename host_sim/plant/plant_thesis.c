@@ -9,13 +9,22 @@
  * K K_h = 0.44 N per mm at low frequency. The left wire shortens as theta
  * grows, the right one lengthens.
  *
- * Additions the thesis's model lacks, both needed by the controller tests:
- *  - slack: a wire never pushes (F = max(0, z - slack)); a cold wire grows
- *    slack by the two-way effect (6.3.1) with time constant tau, which
- *    heating takes up again;
+ * At its defaults this is the thesis's model and nothing else: the force
+ * is G(P + H X) with P = I^2 Rnom. What the model leaves out is added
+ * beside it without touching that path:
+ *  - no push: F = max(0, z - slack). Inert while the wire is not
+ *    shortened (P >= 0 and z(0) = 0 keep the zero-order-hold state
+ *    z >= 0); it acts only where the linear model would have a shortened
+ *    wire push (pulley free, slide);
+ *  - slack, opt-in (plant.twoway > 0, default 0): a cold wire grows slack
+ *    by the bed's two-way effect (6.3.1) with time constant tau, which
+ *    heating takes up again; a bed effect G(s) does not have, so off unless
+ *    a scenario studies it (docs/plant.md, "Slack");
  *  - resistance: R falls from Rcold to Rhot with the thermally lagged
  *    power, like fig. 6.12's heating branch, so rapid heating (eq. 6.3) is
- *    exercised. No hysteresis or R-phase here: that is the thermal plant.
+ *    exercised. It is an output only: the force path uses Rnom, as G was
+ *    identified (4.2.2). No hysteresis or R-phase here: that is the
+ *    thermal plant.
  */
 #include "plant.h"
 

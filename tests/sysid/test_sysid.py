@@ -9,8 +9,8 @@ Run from the repository root with Debian's interpreter:
 Tolerances are docs/sysid.md's ("Results (measured)", "Tests"): K within
 +-3 % and T within +-5 % of eq. 4.15 (K = 1.7 N/W, T = 0.7579 s); K, L, T1,
 T2 of H(s) within +-10 % of eq. 7.3.  "The thesis plant" is host_sim's
-thesis plant with plant.twoway = 0: exactly F = G (P + H X) (eq. 7.5); the
-default bed model adds the two-way slack of 6.3.1, which at 1 N raises the
+thesis plant at its default plant.twoway = 0: exactly F = G (P + H X)
+(eq. 7.5); the bed model (plant.twoway = 0.3) adds the two-way slack of 6.3.1, which at 1 N raises the
 small-signal K by about 0.5 % (checked separately, same tolerances).
 Noise on = sensor.noise 0.0017 N (docs/sysid.md, "Results (measured)").
 """
@@ -42,6 +42,7 @@ TOL_K, TOL_T, TOL_H = 0.03, 0.05, 0.10       # docs/sysid.md's tolerances
 NOISE = "0.0017"
 EVERY = "10"      # 500 Hz log: 5 samples per cycle at 100 Hz (>= 4 needed)
 THESIS = ["--set", "plant.twoway=0"]
+BED = ["--set", "plant.twoway=0.3"]    # docs/plant.md, "Slack"
 
 
 def have_sim():
@@ -100,7 +101,7 @@ class Runs:
 
 def power(noisy, thesis=True):
     name = "fig4.12%s%s" % ("_noisy" if noisy else "", "" if thesis else "_bed")
-    extra = (THESIS if thesis else []) + (["--set", "sensor.noise=" + NOISE] if noisy else [])
+    extra = (THESIS if thesis else BED) + (["--set", "sensor.noise=" + NOISE] if noisy else [])
     return Runs.get(name, "fig4.12.scn", extra)
 
 
