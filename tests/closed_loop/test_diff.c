@@ -119,15 +119,22 @@ static void test_fig6_22_complete(void **state)
     cl_free(&c);
 }
 
-/* Anti-overload placements (thesis 6.3.3 and 8.2.2) on fig. 6.21: the
+/* Anti-overload placements (thesis 6.3.3 and 8.2.2) on fig. 6.22: the
  * thesis's (outside the saturation loop) lets the passive wire fall below
  * Fmin; ours (inside) keeps the anti-slack working. Chatter: reversals of
- * a heating current larger than 5 mA (25 DAC codes) while overloaded. */
+ * a heating current larger than 5 mA (25 DAC codes) while overloaded.
+ * Both run on the bed model, with the bed's two-way slack (plant.twoway =
+ * 0.3 N, as fig6.5/fig6.6 set it; docs/plant.md "Slack"): the comparison is
+ * a bed one. The switchings were seen on the bed (fig. 6.21(d)), not in the
+ * G(s) simulation (fig. 6.20), and 8.2.2 proposes the placement against
+ * them; the passive wire the thesis's placement cuts below Fmin goes slack
+ * there (6.3.1), which is where that placement's extra reversals come from
+ * (docs/results.md, "Anti-overload chatter"). */
 static void s_ao_measure(int mode, double *low, double *peak, long *chatter)
 {
     char set[32];
     snprintf(set, sizeof set, "antioverload.mode=%d", mode);
-    const char *sets[] = {set, NULL};
+    const char *sets[] = {set, "plant.twoway=0.3", NULL};
     cl_trace_t c;
     assert_int_equal(cl_run(&c, "fig6.22", sets), 0);
     const size_t i0 = cl_idx(&c, 1.0);
@@ -166,7 +173,8 @@ static void test_antioverload_placements(void **state)
     assert_true(low1 < 0.2 - 0.05);
     assert_true(low2 >= 0.2 - 0.005);
     /* Neither placement overshoots Fmax = 3.3 N by more than 0.3 N, and
-     * ours does not chatter more than the thesis's. */
+     * ours does not chatter more than the thesis's (on the bed model; on
+     * G(s) alone at 5 kHz it does: docs/results.md). */
     assert_true(peak2 <= 3.6 && peak1 <= 3.6);
     assert_true(ch2 <= ch1);
 }
