@@ -29,7 +29,7 @@ from test_sysid import (REPO, SCN_DIR, SIM, PY, K_G, T_G, TOL_K, TOL_T, THESIS, 
 SMACTL = os.path.join(REPO, "tools", "smactl", "smactl.py")
 sys.path.insert(0, os.path.join(REPO, "tools", "smactl"))
 sys.path.insert(0, os.path.join(REPO, "tools", "can"))
-import sysid as smactl_sysid  # noqa: E402
+from smactl import sysid as smactl_sysid  # noqa: E402
 import make_sweep  # noqa: E402
 import sma_sysid  # noqa: E402
 import protocol  # noqa: E402
@@ -62,7 +62,7 @@ class CandumpTest(unittest.TestCase):
             t_fit = time.monotonic() - t0
             self.assertEqual(p.returncode, 0, p.stderr)
             lines = p.stdout.splitlines()
-            m = re.match(r"^K=([0-9.]+) T=([0-9.]+)$", lines[0])
+            m = re.match(r"^K=([0-9.]+) N/W T=([0-9.]+) s$", lines[0])
             self.assertIsNotNone(m, lines[0])
             k, t = float(m.group(1)), float(m.group(2))
             print("\n[sysid] smactl sysid --candump fig4.12: %s | %s; sweep %.2f s + decode/fit %.2f s = "

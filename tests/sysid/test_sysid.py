@@ -225,7 +225,7 @@ class PowerForceTest(unittest.TestCase):
                                capture_output=True, text=True)
             self.assertEqual(p.returncode, 0, p.stderr)
             first = p.stdout.splitlines()[0]
-            self.assertRegex(first, r"^K=[0-9.]+ T=[0-9.]+$")
+            self.assertRegex(first, r"^K=[0-9.]+ N/W T=[0-9.]+ s$")
             self.assertIn("95% CI", p.stdout)
             self.assertIn("PID starting point", p.stdout)
             self.assertGreater(os.path.getsize(prefix + "_bode.png"), 10000)

@@ -280,8 +280,11 @@ class FromHostSim(unittest.TestCase):
     def test_other_node_ignored(self):
         out = os.path.join(self.tmp, "n.csv")
         rc, _, err = run_smactl(["log", "--candump", self.log, "--node", "6", "-o", out])
-        self.assertEqual(rc, 0)
-        self.assertIn("no telemetry frames from node 6", err)
+        self.assertEqual(rc, 2)
+        # one line that names the node that is there, and no header-only CSV
+        self.assertEqual(err.count("\n"), 1, err)
+        self.assertIn("no telemetry frames from node 6; the log has node 5 (--node 5)", err)
+        self.assertFalse(os.path.exists(out))
 
 
 class Decoding(unittest.TestCase):

@@ -291,8 +291,18 @@ def make_figure(d, layout, title, postfilter):
     letters = "abcdefghijklmnopqrstuvwxyz"
     # Panels are lettered top to bottom, (a), (b), ... as in the thesis.
     for k, (ax, (ylabel, series)) in enumerate(zip(axes, panels)):
+        import numpy as np
+        shown = 0
         for key, label, style in series:
+            # a signal the log does not have (all NaN, e.g. the plant's true
+            # forces in a board's log) gets no line and no legend entry
+            if key not in d or not np.isfinite(d[key]).any():
+                continue
             ax.plot(t, d[key], label=label, **style)
+            shown += 1
+        if not shown:
+            ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center",
+                    color="0.5")
         for j, (a, b) in enumerate(spans):
             # one legend entry, in the top panel only
             ax.axvspan(a, b, color="tab:red", alpha=0.12, lw=0,
@@ -303,8 +313,9 @@ def make_figure(d, layout, title, postfilter):
                 va="top", ha="left", fontsize=10, fontweight="bold",
                 bbox=dict(boxstyle="square,pad=0.15", fc="white", ec="none", alpha=0.8))
         # Legends sit outside the axes, to the right, so they never hide data.
-        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=8,
-                  frameon=False, borderaxespad=0.0)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=8,
+                      frameon=False, borderaxespad=0.0)
     axes[-1].set_xlabel("Time (s)")
     axes[-1].set_xlim(t[0], t[-1])
     fig.suptitle(title)

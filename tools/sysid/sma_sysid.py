@@ -9,14 +9,14 @@ power  (fig. 4.12): mode openloop, the left wire driven with a + b sin(wt) W
         at spot frequencies, pulley locked.  Input: the delivered power
         i_l_a^2 * Rnom (p_l_w if no current column); output: the measured force
         fm_l_n with the known sensor chain removed.  Fits G(s) = K/(T s + 1)
-        (--poles N: K / prod(T_i s + 1)) and prints `K=<N/W> T=<s>`.
+        (--poles N: K / prod(T_i s + 1)) and prints `K=<k> N/W T=<t> s`.
 strain (fig. 7.1): mode single holding a constant tension while the slide
         moves the wire sinusoidally.  Input: slide_mm (converted to m);
         output: the controller's heating power.  The residual force is
         accounted for through F = G (P + D) (eq. 7.5): the power the wire
         needs to hold its tension is H X = P - F / G, with G from --g
         (default: eq. 4.15).  Fits H(s) = -K e^{-sL} (T1 s + 1)/(T2 s + 1)
-        (eq. 7.3) and prints `K=<W/m> L=<s> T1=<s> T2=<s>`.
+        (eq. 7.3) and prints `K=<k> W/m L=<l> s T1=<t1> s T2=<t2> s`.
 
 Per spot frequency the settling part is dropped and input and output are
 fitted by linear least squares with a + b sin wt + c cos wt + drift
@@ -612,15 +612,23 @@ def plot_bode(path, res, title=None):
     plt.close(fig)
 
 
+def unit_of(res, name):
+    """A model parameter's unit: K in N/W (power -> force) or W/m (strain ->
+    power), the time constants and the delay in s."""
+    if name == "K":
+        return "N/W" if res["kind"] == "power" else "W/m"
+    return "s"
+
+
 def summary_line(res):
-    return " ".join("%s=%.5g" % (n, res["params"][n]) for n in res["names"])
+    """The headline: every parameter with its unit, e.g. `K=1.7 N/W T=0.758 s`."""
+    return " ".join("%s=%.5g %s" % (n, res["params"][n], unit_of(res, n)) for n in res["names"])
 
 
 def report(res):
     lines = [summary_line(res)]
-    unit = {"K": "N/W" if res["kind"] == "power" else "W/m"}
     ci = "  95% CI: " + ", ".join(
-        "%s %.5g +- %.3g %s" % (n, res["params"][n], res["ci95"][n], unit.get(n, "s"))
+        "%s %.5g +- %.3g %s" % (n, res["params"][n], res["ci95"][n], unit_of(res, n))
         for n in res["names"])
     lines.append(ci)
     lines.append("  %d spot frequencies %.3g-%.3g Hz, log rate %.4g Hz, weighted rms residual %.3g"
@@ -641,6 +649,15 @@ def _floats(s):
     if not v or any(not (x > 0) for x in v):
         raise argparse.ArgumentTypeError("frequencies must be positive: %s" % s)
     return v
+
+
+def make_prefix_dir(prefix):
+    """Create the folder of an output prefix (out/sysid -> out/)."""
+    d = os.path.dirname(os.path.abspath(prefix))
+    try:
+        os.makedirs(d, exist_ok=True)
+    except OSError as exc:
+        raise SysidError("-o %s: cannot create folder %s: %s" % (prefix, d, exc.strerror))
 
 
 class _Parser(argparse.ArgumentParser):
@@ -678,10 +695,12 @@ def main(argv=None):
         sys.stderr.write("sma_sysid: error: --poles must be 1, 2 or 3\n")
         return 2
     try:
+        make_prefix_dir(a.out or a.csv)
         res = analyse(a.csv, a.kind, a.scn, a.freqs, a.settle, a.poles, a.g,
                       a.antialias, a.resonance, a.rate, a.wc, a.rnom, force_col=a.force_col,
                       weighted=not a.unweighted, lsb=a.lsb)
         prefix = a.out or (a.csv[:-4] if a.csv.endswith(".csv") else a.csv)
+        make_prefix_dir(prefix)
         write_bode_csv(prefix + "_bode.csv", res)
         plot_bode(prefix + "_bode.png", res)
     except SysidError as e:

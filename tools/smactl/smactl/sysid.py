@@ -21,7 +21,7 @@ record cycles from sma_sysid's settle_time / record_time, sends keepalives
 while it records the telemetry, then fits as offline.  The board must be
 armed; the supervisor and the power ceilings stay in force in open loop.
 
-Prints `K=<N/W> T=<s>` first, then the intervals.  Bad input (no sine,
+Prints `K=<k> N/W T=<t> s` first, then the intervals.  Bad input (no sine,
 frequencies beyond the log's sample rate, too few cycles, no telemetry)
 prints one line and exits with status 2.
 """
@@ -33,11 +33,7 @@ import sys
 import tempfile
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-SYSID_DIR = os.path.join(HERE, "..", "sysid")
-if SYSID_DIR not in sys.path:
-    sys.path.insert(0, SYSID_DIR)
-
+from . import common  # noqa: F401  (puts tools/sysid on the path)
 import sma_sysid  # noqa: E402
 import make_sweep  # noqa: E402
 
@@ -48,10 +44,11 @@ class _Err(Exception):
     pass
 
 
-def add_parser(sub, bus_opts, src_opts):
+def add_parser(sub, bus_opts, src_opts, **kw):
     """Register `sysid` on smactl's subparsers (bus_opts / src_opts are
     smactl's option groups)."""
-    p = sub.add_parser("sysid", help="power -> force model from a frequency sweep (thesis 4.2)")
+    p = sub.add_parser("sysid", help="power -> force model from a frequency sweep (thesis 4.2)",
+                       **kw)
     src_opts(p)
     p.add_argument("csv", nargs="?", help="a CSV written by smactl log or sma_sim run --csv")
     p.add_argument("--scn", help="the scenario that drove a simulated run (segment times)")
@@ -67,7 +64,6 @@ def add_parser(sub, bus_opts, src_opts):
     p.add_argument("--b0", type=float, default=0.05, help="live: low-frequency power amplitude, W")
     p.add_argument("--bmax", type=float, help="live: cap on the power amplitude, W (default 0.8 a)")
     p.add_argument("--timeout", type=float, default=1.0, help="live: seconds to wait for an ACK")
-    p.add_argument("--quiet", action="store_true")
     return p
 
 
@@ -94,6 +90,7 @@ def decode_to_csv(ctl, proto, frames, node, rate, every, out_csv, quiet):
     """Telemetry frames -> smactl log's CSV (every Nth row). Returns (rows,
     FD stream seen, lost frames)."""
     dec = ctl.Decoder(proto, node, rate)
+    prog = ctl.Progress("sysid", quiet)
     rows = k = nframes = 0
     t_last = time.monotonic()
     with open(out_csv, "w", newline="") as fh:
@@ -103,12 +100,11 @@ def decode_to_csv(ctl, proto, frames, node, rate, every, out_csv, quiet):
             nframes += 1
             for r in dec.feed(ts, cid, data):
                 if k % every == 0:
-                    w.writerow([ctl.fmt(r.get(c, float("nan"))) for c in ctl.CSV_COLUMNS])
+                    w.writerow(ctl.row_cells(r))
                     rows += 1
                 k += 1
-            if not quiet and time.monotonic() - t_last > 2.0:
-                t_last = time.monotonic()
-                sys.stderr.write("%s: sysid: %d frames decoded\n" % (PROG, nframes))
+            if nframes & 1023 == 0:
+                prog.tick(nframes, dec.t_last)
     if not dec.seq:
         raise _Err("no telemetry frames from node %d: nothing to identify" % node)
     return rows, "tlm_fd" in dec.seq, dec.lost_total()
@@ -144,7 +140,7 @@ def live(ctl, a, proto, freqs, prefix):
     if a.mean is None or not (a.mean > 0.0):
         raise _Err("live sysid needs --mean W (the open-loop mean power a > 0)")
     sched = schedule(freqs or make_sweep.POWER_FREQS, a.mean, a.b0, a.bmax, a.rate)
-    bus = ctl.open_bus(a)
+    bus = ctl.open_bus(a.interface, a.channel, a.fd, a.bitrate, a.data_bitrate)
     frames = []
     try:
         node = a.node
@@ -182,7 +178,7 @@ def live(ctl, a, proto, freqs, prefix):
 
 
 def cmd_sysid(a, proto):
-    import smactl as ctl   # smactl's decoder and bus helpers (imported late: it imports us)
+    from . import _sysid_ctl as ctl   # smactl's decoder and bus helpers
     try:
         return _run(ctl, a, proto)
     except (_Err, sma_sysid.SysidError, ctl.UserError) as exc:
@@ -212,6 +208,7 @@ def _run(ctl, a, proto):
     else:
         src = a.candump or "%s_%s" % (a.interface, a.channel)
         prefix0 = a.sysid_out or os.path.splitext(src)[0]
+        sma_sysid.make_prefix_dir(prefix0)
         if a.candump:
             # Offline the decoded telemetry is scratch (bad input leaves
             # nothing behind); a live recording is kept.
@@ -234,6 +231,7 @@ def _run(ctl, a, proto):
             sys.stderr.write("%s: sysid: %d telemetry rows (%s), %d frames lost -> %s\n"
                              % (PROG, rows, "CAN FD" if fd else "classic", lost, csv_path))
     prefix = a.sysid_out or os.path.splitext(src)[0]
+    sma_sysid.make_prefix_dir(prefix)
     try:
         res = sma_sysid.analyse(csv_path, kind="power", scn=a.scn,
                                 freqs=freqs if not a.channel else None,
