@@ -5,10 +5,14 @@ set -euo pipefail
 
 pkgs=(build-essential cmake pkg-config libcmocka-dev libeigen3-dev
       python3 python3-numpy python3-matplotlib python3-yaml python3-can python3-canmatrix
+      python3-tk python3-argcomplete xvfb xauth
       gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
       cppcheck clang-tidy clang libclang-rt-14-dev
       qemu-system-x86 can-utils busybox-static cpio xz-utils iproute2 util-linux
       binutils libunicorn-dev)
+# python3-tk is smactl scope's window (matplotlib TkAgg), xvfb and xauth
+# run it headless in the tests (xvfb-run), python3-argcomplete completes
+# smactl's options in bash (docs/smactl_api.md).
 # The last lines: tests/socketcan (docs/socketcan.md). qemu-system-x86 boots
 # tools/vm's VM where the kernel has no vcan; busybox-static, cpio, xz-utils
 # and binutils (readelf) build its initramfs and kernel; can-utils (candump,

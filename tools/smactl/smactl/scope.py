@@ -30,6 +30,7 @@ PRESETS = {
 }
 # derived signals: the force the mode controls (fm_l in single mode, the
 # difference fm_l - fm_r otherwise) and its error against the reference
+DRAW_POINTS = 800        # min/max pairs per trace: about one per pixel column of the panel
 DERIVED = {"f_n": "controlled force", "err_n": "reference - force"}
 
 
@@ -209,8 +210,17 @@ def cmd_scope(a, proto):
         snap, arrival, k = ring.snapshot()
         if k != last_k and k > 1:
             t = snap["t_s"]
+            step = max(1, t.size // DRAW_POINTS)
+            if step > 1:          # min/max per pixel-sized group: spikes stay
+                m = (t.size // step) * step
+                tt = np.repeat(t[:m:step], 2)
             for ax, s, ln in lines:
-                ln.set_data(t, snap[s])
+                if step > 1:
+                    v = snap[s][:m].reshape(-1, step)
+                    ln.set_data(tt, np.column_stack([np.fmin.reduce(v, axis=1),
+                                                     np.fmax.reduce(v, axis=1)]).ravel())
+                else:
+                    ln.set_data(t, snap[s])
             for ax in axes:
                 ax.relim()
                 ax.autoscale_view(scalex=False)
