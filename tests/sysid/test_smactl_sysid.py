@@ -1,4 +1,4 @@
-"""`smactl sysid` (tools/smactl/sysid.py) on a candump log of the simulated
+"""`smactl sysid` (tools/smactl/smactl/sysid.py) on a candump log of the simulated
 fig. 4.12 sweep: the telemetry decoded with tools/can/protocol.yaml as
 `smactl log` does, then the fit of tools/sysid/sma_sysid.py (docs/sysid.md).
 
