@@ -1,5 +1,7 @@
 cmake_minimum_required(VERSION 3.20)
-project(smadrive C CXX)
+# The tree's one version (VERSION; sma_sim --version and smactl --version).
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/VERSION SMA_VERSION LIMIT_COUNT 1)
+project(smadrive VERSION ${SMA_VERSION} LANGUAGES C CXX)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)

@@ -28,7 +28,7 @@ target_link_libraries(sma_simlib PUBLIC sma_plant sma_core m)
 target_compile_options(sma_simlib PRIVATE ${SMA_HOST_WARNINGS})
 
 add_executable(sma_sim main.c)
-target_compile_definitions(sma_sim PRIVATE _POSIX_C_SOURCE=200809L)
+target_compile_definitions(sma_sim PRIVATE _POSIX_C_SOURCE=200809L SMA_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sma_sim PRIVATE sma_simlib)
 target_compile_options(sma_sim PRIVATE ${SMA_HOST_WARNINGS})
 

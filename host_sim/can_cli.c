@@ -166,11 +166,7 @@ void can_cli_sink(void *ctx, const sim_tick_t *tk)
     sma_frame_t in;
     while (can_sock_recv(&c->sock, &in) == 1) {
         hal_can_frame_t h;
-        memset(&h, 0, sizeof h);
-        h.id = in.id;
-        h.len = in.len;
-        h.fd = in.fd;
-        memcpy(h.data, in.data, sizeof h.data);
+        svc_frame_to_hal(&in, (uint8_t)!c->classic, &h);
         (void)hal_can_sim_deliver(&h); /* a full queue counts the loss */
     }
 }
@@ -181,11 +177,7 @@ void can_cli_after_pass(void *ctx, const sim_tick_t *tk)
     hal_can_frame_t h;
     while (hal_can_sim_take(&h) == 1) {
         sma_frame_t f;
-        memset(&f, 0, sizeof f);
-        f.id = h.id;
-        f.len = h.len;
-        f.fd = h.fd;
-        memcpy(f.data, h.data, sizeof f.data);
+        svc_frame_from_hal(&h, &f);
         if (c->dump_open) {
             can_dump_write(&c->dump, tk->t_s, &f, 1);
         }

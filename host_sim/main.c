@@ -730,6 +730,11 @@ int main(int argc, char **argv)
         s_usage(stdout);
         return 0;
     }
+    if (strcmp(cmd, "--version") == 0) {
+        printf("sma_sim %s (configuration layout %u, replay stream %u)\n", SMA_VERSION,
+               (unsigned)CFG_LAYOUT_VERSION, (unsigned)SMA_RAWTX_VERSION);
+        return 0;
+    }
     fprintf(stderr, "error: unknown command '%s' (run, calibrate, config, sysid, replay, list, "
             "faults, params, bench; see 'sma_sim help')\n", cmd);
     return EXIT_BAD_INPUT;

@@ -55,6 +55,23 @@ static int s_is_tlm(uint32_t id)
            func == SMA_FUNC_REPLAY_BLOB || func == SMA_FUNC_CAPTURE_DATA;
 }
 
+void svc_frame_to_hal(const sma_frame_t *f, uint8_t brs, hal_can_frame_t *h)
+{
+    h->id = f->id;
+    h->len = f->len;
+    h->fd = f->fd;
+    h->brs = (uint8_t)(f->fd != 0U && brs != 0U);
+    memcpy(h->data, f->data, sizeof h->data);
+}
+
+void svc_frame_from_hal(const hal_can_frame_t *h, sma_frame_t *f)
+{
+    f->id = h->id;
+    f->len = h->len;
+    f->fd = h->fd;
+    memcpy(f->data, h->data, sizeof f->data);
+}
+
 int svc_send(svc_t *s, const sma_frame_t *f)
 {
     s_tx_pump(s);
@@ -63,12 +80,7 @@ int svc_send(svc_t *s, const sma_frame_t *f)
         s->tx_full++;
         return -1;
     }
-    hal_can_frame_t *h = &s->txq[s->txq_head % SVC_TXQ_LEN];
-    h->id = f->id;
-    h->len = f->len;
-    h->fd = f->fd;
-    h->brs = (uint8_t)(f->fd != 0U && s->can_mode == HAL_CAN_FD_1M_5M);
-    memcpy(h->data, f->data, sizeof h->data);
+    svc_frame_to_hal(f, (uint8_t)(s->can_mode == HAL_CAN_FD_1M_5M), &s->txq[s->txq_head % SVC_TXQ_LEN]);
     s->txq_head++;
     s_tx_pump(s);
     return 0;
@@ -292,10 +304,7 @@ void svc_service(svc_t *s)
         s_record(s, &s->rec);
     }
     while (hal_can_recv(&s->hw) == HAL_CAN_OK) {
-        s->in.id = s->hw.id;
-        s->in.len = s->hw.len;
-        s->in.fd = s->hw.fd;
-        memcpy(s->in.data, s->hw.data, sizeof s->in.data);
+        svc_frame_from_hal(&s->hw, &s->in);
         if (svc_cmd_rx(&s->cmd, &s->in, &s->out) == 1) {
             (void)svc_send(s, &s->out);
         }

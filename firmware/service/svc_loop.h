@@ -127,6 +127,11 @@ static inline void svc_poll(svc_t *s)
     svc_publish(s);
 }
 
+/* A protocol frame as the controller's (brs: bit-rate switch, FD only),
+ * and back. */
+void svc_frame_to_hal(const sma_frame_t *f, uint8_t brs, hal_can_frame_t *h);
+void svc_frame_from_hal(const hal_can_frame_t *h, sma_frame_t *f);
+
 /* Queue one frame: 0, or -1 when the queue (for telemetry: its share) is
  * full (dropped and counted). */
 int svc_send(svc_t *s, const sma_frame_t *f);

@@ -127,13 +127,8 @@ static void s_host_sink(void *ctx, const sim_tick_t *tk)
     /* The frames due by this tick into the simulated controller: the
      * board service's pass after the tick takes and answers them. */
     while (h->next < h->n && h->f[h->next].after <= h->tick) {
-        const sma_frame_t *f = &h->f[h->next].f;
         hal_can_frame_t hw;
-        memset(&hw, 0, sizeof hw);
-        hw.id = f->id;
-        hw.len = f->len;
-        hw.fd = f->fd;
-        memcpy(hw.data, f->data, sizeof hw.data);
+        svc_frame_to_hal(&h->f[h->next].f, 1U, &hw);
         (void)hal_can_sim_deliver(&hw);
         h->next++;
     }

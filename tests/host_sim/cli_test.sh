@@ -102,6 +102,11 @@ check_bad help-as-value "--scenario NAME is required" run --csv --help
 if "$SIM" help | grep -q '^       sma_sim sysid ' && "$SIM" help | grep -q '^       sma_sim bench '; then
   pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL help lists every command"; fi
 
+# --version: the tree's VERSION file, as smactl --version prints it.
+want="sma_sim $(cat "$(dirname "$0")/../../VERSION") "
+if "$SIM" --version | grep -q "^$want"; then
+  pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL --version: $("$SIM" --version 2>&1) (want $want...)"; fi
+
 # A CSV that cannot be written fails before the run starts: quickly, even
 # for a simulated hour, and without output on stdout.
 start=$(date +%s%N)

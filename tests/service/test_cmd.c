@@ -261,11 +261,7 @@ typedef struct {
 static void s_deliver(const sma_frame_t *f)
 {
     hal_can_frame_t h;
-    memset(&h, 0, sizeof h);
-    h.id = f->id;
-    h.len = f->len;
-    h.fd = f->fd;
-    memcpy(h.data, f->data, sizeof h.data);
+    svc_frame_to_hal(f, 1U, &h);
     assert_int_equal(hal_can_sim_deliver(&h), 0);
 }
 

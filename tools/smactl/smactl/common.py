@@ -17,7 +17,10 @@ for _p in (os.path.join(REPO, "tools", "can"), os.path.join(REPO, "tools", "plot
 import protocol  # noqa: E402,F401  (tools/can/protocol.py, from protocol.yaml)
 
 PROG = "smactl"
-VERSION = "1.1.0"
+# The tree's one version (VERSION at its root; sma_sim prints the same).
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..",
+                       "VERSION")) as _f:
+    VERSION = _f.read().strip()
 
 
 class UserError(Exception):
