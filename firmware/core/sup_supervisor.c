@@ -15,9 +15,9 @@
  * whether the tick is one (past BOOT, nothing latched, no request, every
  * 1-tick check clear) and otherwise hands it to s_full; then stores what
  * s_full would, with the rotated group's own rare cases handed to s_group
- * and a stuck or no-response fault to s_tail. tests/core/test_sup_ref.c
- * runs both against an exact reference supervisor on its own copy of the
- * state: output and every state field equal on every tick.
+ * and a stuck or no-response fault to s_tail. tests/core/test_sup_spec.c
+ * runs the tick against a model of docs/safety.md ("Faults, bounds and
+ * measured detection").
  *
  * A rotated check with a debounce of W ticks counts checks, not ticks: it
  * trips after k = ceil((W - 1) / P) + 1 consecutive checks that see the
