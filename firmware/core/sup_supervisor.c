@@ -1,23 +1,36 @@
-/* Safety supervisor; see sup_supervisor.h. Each check states its
- * detection bound in ticks (5 kHz: 1 tick = 0.2 ms), counted from the
- * first tick its cause is present to the tick that cuts the output.
+/* Safety supervisor; see sup_supervisor.h. It implements the fault table
+ * of docs/safety.md ("Faults, bounds and measured detection") and its
+ * states and requests ("States"). Each check states its detection bound in
+ * ticks (5 kHz: 1 tick = 0.2 ms), counted from the first tick its cause is
+ * present to the tick that cuts the output.
  *
- * Every tick runs the 1-tick checks, the ADC stuck check, one group of the
- * rotated checks (P = SUP_ROT_TICKS) and then latches, takes requests and
- * steps the state:
- *   tick % P == 0  wire open/short, both wires
- *               1  over-temperature, both wires
- *               2  no response, both wires
- *               3  keepalive, supply
- * s_full does all of it check by check. isr_sup_step is the same for the
- * tick that must be cheap, a healthy one (docs/firmware.md, ISR cost): a
- * straight path without calls that tests, before it stores anything,
- * whether the tick is one (past BOOT, nothing latched, no request, every
- * 1-tick check clear) and otherwise hands it to s_full; then stores what
- * s_full would, with the rotated group's own rare cases handed to s_group
- * and a stuck or no-response fault to s_tail. tests/core/test_sup_spec.c
- * runs the tick against a model of docs/safety.md ("Faults, bounds and
- * measured detection").
+ * isr_sup_step is the one tick, the same sequence on every tick:
+ *   1. the 1-tick checks and ADC stale (s_inputs): load cells on a rail,
+ *      overforce, e-stop, limits, bus off, ISR overrun, encoder step;
+ *   2. ADC stuck (s_stuck), every tick;
+ *   3. one group of the rotated checks (s_rotated, P = SUP_ROT_TICKS):
+ *        tick % P == 0  wire open/short, both wires
+ *                    1  over-temperature, both wires
+ *                    2  no response, both wires
+ *                    3  keepalive, supply
+ *   4. latch this tick's causes, take a request, step the state and decide
+ *      the output (s_tail).
+ * Every cause is gathered before anything latches, so the tick that
+ * detects a fault already returns 0 (docs/safety.md S3), and the output is
+ * 1 only in RUNNING with nothing latched. tests/core/test_sup_spec.c runs
+ * the tick against a model of docs/safety.md.
+ *
+ * Cost (docs/firmware.md, "ISR cost": at most 2000 est. cycles per tick in
+ * the worst mode). A running board's ticks are healthy ones (past BOOT,
+ * nothing present, nothing latched, no request), so the tick is written
+ * for that case, check by check: what is clear on a healthy board is
+ * merged into one word and one test (the load-cell rails, s_rail; the
+ * HAL's flags, the inputs and the link with the stale count; a cause, BOOT
+ * or a new request in s_tail) whose rare side is out of line (S_COLD); the
+ * rotated checks' conditions are arithmetic, without a branch per wire,
+ * and a group that neither wire trips zeroes its counts without reading
+ * them. The rotation itself is for cost: the worst tick pays for one group
+ * of rotated checks, not all four.
  *
  * A rotated check with a debounce of W ticks counts checks, not ticks: it
  * trips after k = ceil((W - 1) / P) + 1 consecutive checks that see the
@@ -50,14 +63,13 @@
 #define S_STUCK_N 0x7FFFFFFFU
 #define S_STUCK_MOVED 0x80000000U
 
-/* The paths a healthy tick does not take stay out of line, so that the
- * tick's own path keeps its values in registers instead of saving them for
- * code it skips (GCC would otherwise inline them into isr_sup_step). */
+/* The sides of a test that a healthy tick does not take (a load cell on a
+ * rail, a flag or input set, a cause, BOOT or a request): out of line, so
+ * that the healthy path keeps its values in registers instead of saving
+ * them for code it skips. */
 #define S_COLD __attribute__((cold, noinline))
-/* ... and the healthy tick's body inline in isr_sup_step. */
-#define S_INLINE inline __attribute__((always_inline))
-/* A branch GCC is to lay out as taken, its other side as the fall-through
- * (a taken branch costs a pipeline refill). */
+/* A test that is false on a healthy tick: its false side is laid out as
+ * the fall-through (a taken branch costs a pipeline refill). */
 #define S_RARELY(x) (__builtin_expect((x) ? 1L : 0L, 0L) != 0L)
 
 /* Fault f's bit in the latched mask. */
@@ -139,47 +151,73 @@ static bool s_enc_bad(int32_t count, int32_t last, int32_t max)
     return wide || (((uint32_t)d + m) > (2U * m));
 }
 
-/* The 1-tick checks, classified (s_full; isr_sup_step's chain of tests is
- * all-clear exactly when this finds nothing and the stale count is 0). */
-static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* The load-cell and voltage codes, two to a word. */
+static uint32_t s_lc(const ctl_raw_t *raw)
 {
-    const ctl_raw_t *raw = in->raw;
-    const tlm_snapshot_t *tlm = in->tlm;
+    return (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
+}
+
+static uint32_t s_vw(const ctl_raw_t *raw)
+{
+    return (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
+}
+
+/* Either load-cell code of the pair lc (two 16-bit codes) on a rail, 0 or
+ * 0xFFFF: a code with all its 16 bits equal. y = lc ^ (lc << 1) has bit i
+ * = bit i ^ bit i - 1, so each half's bits 1-15 are zero exactly for a
+ * rail code; with each half's bit 0 cleared (z), a rail half is a zero
+ * half, and (z - 0x00010001) & ~z has bit 15 of a half set exactly when
+ * that half is zero (a borrow from a zero low half only reaches the high
+ * half when the low one already answers). */
+static bool s_rail(uint32_t lc)
+{
+    const uint32_t z = (lc ^ (lc << 1)) & ~0x00010001U;
+    return ((z - 0x00010001U) & ~z & 0x80008000U) != 0U;
+}
+
+/* Load cells on a rail, bound 1 tick (s_rail found one). A top-rail code
+ * reached from below fover - jump in one tick is an open bridge (a real
+ * force rises at most ~0.01 N per tick, 50 N/s, thesis 6.3.2); otherwise
+ * the top rail is an overforce (thesis B.2: 9 N). The bottom rail is a
+ * short (a wire cannot push 9 N). */
+S_COLD static uint32_t s_rails(const sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+{
     uint32_t cause = 0U;
     for (unsigned ch = 0U; ch < 2U; ++ch) {
-        /* Load cells, bound 1 tick: the unfiltered force, so the filter's
-         * lag cannot delay the trip (thesis B.2: 9 N). A top-rail code
-         * reached from below fover - jump in one tick is an open bridge
-         * (a real force rises at most ~0.01 N per tick, 50 N/s, 6.3.2); the
-         * bottom rail is a short (a wire cannot push 9 N). */
-        if (raw->lc_code[ch] == 0U) {
+        const uint16_t code = in->raw->lc_code[ch];
+        if (code == 0U) {
             cause |= s_bit(SUP_F_LC_SHORT);
-        } else if (raw->lc_code[ch] == 0xFFFFU) {
+        } else if (code == 0xFFFFU) {
             if ((s->primed != 0U) &&
-                (tlm->fm_q22[ch] < q_sub(c->fover_q22, c->lc_jump_q22))) {
+                (in->tlm->fm_q22[ch] < q_sub(c->fover_q22, c->lc_jump_q22))) {
                 cause |= s_bit(SUP_F_LC_OPEN);
             } else {
                 cause |= s_bit(SUP_F_OVERFORCE);
             }
         } else {
-            /* a code inside the rails: only the force test below */
-        }
-        if ((tlm->fraw_q22[ch] >= c->fover_q22) || (tlm->fraw_q22[ch] <= -c->fover_q22)) {
-            cause |= s_bit(SUP_F_OVERFORCE);
+            /* a code inside the rails */
         }
     }
-    /* ADC stale, bound sup.stale_ticks consecutive flags from the HAL,
-     * counted every tick: stale samples blind the overforce check, so this
-     * one is not rotated. (The fast test comes here while the count is
-     * nonzero, so the clean tick that resets it does too.) */
-    cause |= s_seen(&s->stale_n, (raw->status & SUP_ST_ADC_STALE) != 0U, c->stale_ticks,
-                    s_bit(SUP_F_ADC_STALE));
-    /* Encoder, bound 1 tick: a step beyond sup.enc_max_step counts (not on
-     * the first tick: there is no last count). */
-    if ((s->primed != 0U) && s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
-        cause |= s_bit(SUP_F_ENC_GLITCH);
-    }
-    /* Inputs, bound 1 tick. */
+    return cause;
+}
+
+/* |F| >= fover for the unfiltered force F (so the filter's lag cannot
+ * delay the trip): F + fover - 1 outside [0, 2 fover - 2] as an unsigned
+ * compare, exact for every int32 F since 0 < fover < 2^31 (sup.fover >=
+ * 0.5 N; sup_cfg_derive). */
+static bool s_over(const sup_cfg_t *c, int32_t f_q22)
+{
+    return ((uint32_t)f_q22 + c->fover_m1) >= c->fover_win;
+}
+
+/* ADC stale, bound sup.stale_ticks consecutive flags from the HAL,
+ * counted every tick: stale samples blind the overforce check, so this one
+ * is not rotated. The inputs, the link and an overrun, bound 1 tick. */
+S_COLD static uint32_t s_flags(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+{
+    const ctl_raw_t *raw = in->raw;
+    uint32_t cause = s_seen(&s->stale_n, (raw->status & SUP_ST_ADC_STALE) != 0U,
+                            c->stale_ticks, s_bit(SUP_F_ADC_STALE));
     if ((raw->din & SUP_DIN_ESTOP) != 0U) {
         cause |= s_bit(SUP_F_ESTOP);
     }
@@ -191,6 +229,41 @@ static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     }
     if ((raw->status & SUP_ST_ISR_OVERRUN) != 0U) {
         cause |= s_bit(SUP_F_ISR_OVERRUN);
+    }
+    return cause;
+}
+
+/* The 1-tick checks and ADC stale: the causes of this tick, or'd (their
+ * order does not change the result). The encoder compares with the last
+ * tick's count, which isr_sup_step stores after this. On a healthy tick the
+ * rails and the flags are two merged tests, both clear, and their
+ * check-by-check classifications s_rails and s_flags are not called. */
+static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+{
+    const ctl_raw_t *raw = in->raw;
+    const tlm_snapshot_t *tlm = in->tlm;
+    uint32_t cause = 0U;
+    if (S_RARELY(s_rail(s_lc(raw)))) {
+        cause = s_rails(s, c, in);
+    }
+    /* Overforce, bound 1 tick, either load cell. */
+    if (s_over(c, tlm->fraw_q22[0]) || s_over(c, tlm->fraw_q22[1])) {
+        cause |= s_bit(SUP_F_OVERFORCE);
+    }
+    /* The HAL's flags, the inputs and the link: all zero on a healthy
+     * board, and so is the stale count (nonzero until a clean tick resets
+     * it). */
+    const uint32_t flags = ((uint32_t)raw->status & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN)) |
+                           ((uint32_t)raw->din & (SUP_DIN_ESTOP | SUP_DIN_LIMIT_LO |
+                                                  SUP_DIN_LIMIT_HI)) |
+                           ((uint32_t)in->cmd->link & SUP_LINK_BUS_OFF) | s->stale_n;
+    if (S_RARELY(flags != 0U)) {
+        cause |= s_flags(s, c, in);
+    }
+    /* Encoder, bound 1 tick: a step beyond sup.enc_max_step counts (not on
+     * the first tick: there is no last count). */
+    if ((s->primed != 0U) && s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
+        cause |= s_bit(SUP_F_ENC_GLITCH);
     }
     return cause;
 }
@@ -264,14 +337,23 @@ static uint32_t s_reached(uint32_t v0, uint32_t v1, uint32_t k)
     return ((k - 1U - v0) | (k - 1U - v1)) >> 31;
 }
 
-/* Both wires' counts of a rotated check; fault f once either reaches k. */
+/* Both wires' counts of a rotated check; fault f once either reaches k.
+ * Neither wire showing the condition, the tick of a healthy board, zeroes
+ * both counts without reading them (s_next's value then, whatever n). */
 static uint32_t s_counts(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t k, uint32_t f)
 {
-    const uint32_t v0 = s_next(n[0], cond0, k);
-    const uint32_t v1 = s_next(n[1], cond1, k);
-    n[0] = v0;
-    n[1] = v1;
-    return s_reached(v0, v1, k) << f;
+    uint32_t hit = 0U;
+    if (((cond0 | cond1) >> 31) == 0U) {
+        n[0] = 0U;
+        n[1] = 0U;
+    } else {
+        const uint32_t v0 = s_next(n[0], cond0, k);
+        const uint32_t v1 = s_next(n[1], cond1, k);
+        n[0] = v0;
+        n[1] = v1;
+        hit = s_reached(v0, v1, k) << f;
+    }
+    return hit;
 }
 
 /* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
@@ -481,9 +563,10 @@ static void s_boot(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t ca
     }
 }
 
-/* The end of a tick: latch, requests, then the state and the output
- * decision. */
-static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+/* What changes the latched set or acts on a request: latch this tick's
+ * causes, then a BOOT tick or a new request. Out of line: a healthy tick
+ * has none of it. */
+S_COLD static void s_events(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
 {
     if (cause != 0U) {
         s_latch(s, cause);
@@ -495,8 +578,20 @@ static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t
     } else {
         /* no request */
     }
+}
+
+/* The end of a tick: latch, requests, then the state and the output
+ * decision. */
+static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+{
+    /* One test for the three (a cause, BOOT, a new request), so that the
+     * tick without any takes one branch. */
+    if (S_RARELY((cause | ((s->state == (uint8_t)SUP_BOOT) ? 1U : 0U) |
+                  ((uint32_t)in->cmd->req_seq ^ (uint32_t)s->req_seq_seen)) != 0U)) {
+        s_events(s, c, in, cause);
+    }
     uint8_t st = s->state;
-    if (s->latched != 0U) {
+    if (S_RARELY(s->latched != 0U)) {
         if (st != (uint8_t)SUP_BOOT) {
             st = ((s->latched & s_bit(SUP_F_ESTOP)) != 0U) ? (uint8_t)SUP_ESTOP
                                                            : (uint8_t)SUP_FAULT;
@@ -535,17 +630,6 @@ static uint32_t s_stuck_trip(uint32_t stuck, uint32_t k)
     return (k - 1U - n) & stuck;
 }
 
-/* The load-cell and voltage codes, two to a word. */
-static uint32_t s_lc(const ctl_raw_t *raw)
-{
-    return (uint32_t)raw->lc_code[0] | ((uint32_t)raw->lc_code[1] << 16);
-}
-
-static uint32_t s_vw(const ctl_raw_t *raw)
-{
-    return (uint32_t)raw->v_code[0] | ((uint32_t)raw->v_code[1] << 16);
-}
-
 /* This tick's group of rotated checks, check by check. */
 static uint32_t s_rotated(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t now)
 {
@@ -568,216 +652,49 @@ static uint32_t s_rotated(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint
     return cause;
 }
 
-/* The whole tick, check by check: every tick that is not healthy in the
- * sense of isr_sup_step (a 1-tick cause or the stale count, a rotated
- * condition a healthy board does not show, a stuck or no-response fault, a
- * keepalive timeout, the supply out of its window, a latched fault, a
- * request, BOOT) comes here with the state untouched. Out of line: the
- * healthy tick need not save the registers it needs. */
-S_COLD static uint8_t s_full(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+/* ADC stuck, bound sup.stuck_ticks + 1 = 501, every tick: every
+ * converted code identical to the last tick's for that many ticks while
+ * the DAC output changed at least once in the meantime (a live channel
+ * moves when the current does: a one-code DAC step changes the wire
+ * voltage by ~11 ADC codes). Not rotated: a sample every P ticks cannot
+ * see a change and its return in between (a DAC dithering by a code every
+ * tick, say). Not on the first tick: there are no last codes. */
+static uint32_t s_stuck(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
-    const ctl_raw_t *raw = in->raw;
-    const uint32_t now = s->tick + 1U;
-    s->tick = now;
-    uint32_t cause = s_inputs(s, c, in);
-    s->enc_prev = raw->enc_count;
-
-    /* ADC stuck, bound sup.stuck_ticks + 1 = 501, every tick: every
-     * converted code identical to the last tick's for that many ticks
-     * while the DAC output changed at least once in the meantime (a live
-     * channel moves when the current does: a one-code DAC step changes the
-     * wire voltage by ~11 ADC codes). Not rotated: a sample every P ticks
-     * cannot see a change and its return in between (a DAC dithering by a
-     * code every tick, say). Not on the first tick: there are no last
-     * codes. */
-    const uint32_t lc = s_lc(raw);
-    const uint32_t vw = s_vw(raw);
+    const uint32_t lc = s_lc(in->raw);
+    const uint32_t vw = s_vw(in->raw);
     const uint32_t dw = s_dac(in);
+    uint32_t cause = 0U;
     if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) != 0U) {
         s->stuck = 0U;
     } else if ((s->primed != 0U) && (c->stuck_ticks != 0U)) {
         s->stuck = s_stuck_next(s->stuck, c->stuck_ticks, dw ^ s->prev_codes[2]);
-        cause |= s_stuck_trip(s->stuck, c->stuck_ticks) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
+        cause = s_stuck_trip(s->stuck, c->stuck_ticks) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
     } else {
         /* the first tick, or the check is off */
     }
     s->prev_codes[0] = lc;
     s->prev_codes[1] = vw;
     s->prev_codes[2] = dw;
-
-    return s_tail(s, c, in, cause | s_rotated(s, c, in, now));
+    return cause;
 }
 
-/* Either load-cell code of the pair lc (two 16-bit codes) on a rail, 0 or
- * 0xFFFF: a code with all its 16 bits equal. y = lc ^ (lc << 1) has bit i
- * = bit i ^ bit i - 1, so each half's bits 1-15 are zero exactly for a
- * rail code; with each half's bit 0 cleared (z), a rail half is a zero
- * half, and (z - 0x00010001) & ~z has bit 15 of a half set exactly when
- * that half is zero (a borrow from a zero low half only reaches the high
- * half when the low one already answers). */
-static bool s_rail(uint32_t lc)
-{
-    const uint32_t z = (lc ^ (lc << 1)) & ~0x00010001U;
-    return ((z - 0x00010001U) & ~z & 0x80008000U) != 0U;
-}
-
-/* A rotated group whose condition isr_sup_step saw is not the healthy
- * one: it has done the rest of the tick and left this tick's group state
- * untouched; the group check by check, then the end of the tick. */
-S_COLD static uint8_t s_group(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
-{
-    return s_tail(s, c, in, cause | s_rotated(s, c, in, s->tick));
-}
-
-/* The rest of isr_sup_step's healthy tick (below), inline in it: one
- * function, one exit each. */
-static S_INLINE uint8_t s_healthy(sup_t *s, const sup_cfg_t *c, const sup_in_t *in,
-                                  uint32_t lc)
-{
-    const uint8_t st = s->state;
-    const ctl_cmd_t *cmd = in->cmd;
-    const uint32_t now = s->tick + 1U;
-    s->tick = now;
-    s->enc_prev = in->raw->enc_count;
-    /* From here on the tick's pointers are read again from in where they
-     * are used rather than held in registers through the rest of the tick:
-     * a compiler barrier (it emits nothing; the data does not change
-     * during the tick), so that fewer values are live at once. */
-    atomic_signal_fence(memory_order_seq_cst);
-
-    /* ADC stuck (s_full), its count and fault as there: on a live board
-     * the codes change every tick and the count is 0; with the check off
-     * (k = 0) the count stays. */
-    const uint32_t vw = s_vw(in->raw);
-    const uint32_t dw = s_dac(in);
-    uint32_t cause = 0U;
-    uint32_t stuck = 0U;
-    if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) == 0U) {
-        const uint32_t k = c->stuck_ticks;
-        stuck = s->stuck;
-        if (k != 0U) {
-            stuck = s_stuck_next(stuck, k, dw ^ s->prev_codes[2]);
-            cause = s_stuck_trip(stuck, k) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
-        }
-    }
-    s->prev_codes[0] = lc;
-    s->prev_codes[1] = vw;
-    s->prev_codes[2] = dw;
-    s->stuck = stuck;
-    atomic_signal_fence(memory_order_seq_cst); /* again, for the group */
-
-    /* This tick's group of rotated checks, chosen bit by bit (two tests of
-     * the tick's low bits, where a compare chain on now % P takes up to
-     * three): no response counted as in s_resp, laid out as the
-     * fall-through (it is the group that counts on a healthy board, and
-     * the heaviest); keepalive and supply as in s_signals; wire and
-     * over-temperature as one test of both wires, their counts zero. */
-    const int32_t *r = in->tlm->r_fresh_q16;
-    const int32_t *p = in->p_prev_q22;
-    bool own = false; /* the group is s_group's */
-    if ((now & 2U) != 0U) {
-        if (S_RARELY((now & 1U) != 0U)) {
-            const uint32_t seq = cmd->keepalive_seq;
-            const bool vsup = c->vsup_max_q16 > 0;
-            if (((seq == s->ka_seq) && s_keepalive(s, c, now)) ||
-                (vsup && s_supply_out(c, in->raw))) {
-                own = true;
-            } else {
-                if (seq != s->ka_seq) {
-                    s->ka_seq = seq;
-                    s->ka_tick = now;
-                }
-                if (vsup) {
-                    s->vsup_n = 0U;
-                }
-            }
-        } else {
-            cause |= s_resp(s, c, in->tlm->fm_q22, p);
-        }
-    } else if ((now & 1U) == 0U) {
-        if (((s_open(c, r[0]) | s_open(c, r[1]) | s_short(c, r[0]) | s_short(c, r[1])) >> 31) !=
-            0U) {
-            own = true;
-        } else {
-            s->wire_open_n[0] = 0U;
-            s->wire_open_n[1] = 0U;
-            s->wire_short_n[0] = 0U;
-            s->wire_short_n[1] = 0U;
-        }
-    } else if (((s_hot(c, r[0], p[0]) | s_hot(c, r[1], p[1])) >> 31) != 0U) {
-        own = true;
-    } else {
-        s->hot_n[0] = 0U;
-        s->hot_n[1] = 0U;
-    }
-
-    uint8_t allowed;
-    if (own) {
-        allowed = s_group(s, c, in, cause);
-    } else if (cause != 0U) {
-        allowed = s_tail(s, c, in, cause);
-    } else {
-        /* st is DISARMED, ARMED or RUNNING: a = st >> 1 is 1 for the two
-         * that follow the mode, and the state becomes 1 + a + (a & run)
-         * (the enum's values: the asserts below). */
-        _Static_assert((((uint32_t)SUP_DISARMED >> 1) == 0U) && (((uint32_t)SUP_ARMED >> 1) == 1U) &&
-                           (((uint32_t)SUP_RUNNING >> 1) == 1U) && ((uint32_t)SUP_DISARMED == 1U) &&
-                           ((uint32_t)SUP_ARMED == 2U) && ((uint32_t)SUP_RUNNING == 3U),
-                       "the healthy tick's state arithmetic takes DISARMED 1, ARMED 2, RUNNING 3");
-        const uint32_t a = (uint32_t)st >> 1;
-        const uint32_t run = a & ((0U - (uint32_t)cmd->mode) >> 31); /* mode != 0 */
-        s->state = (uint8_t)(1U + a + run);
-        allowed = (uint8_t)run;
-    }
-    return allowed;
-}
-
-/* A healthy tick, the one that must be cheap (docs/firmware.md, ISR cost):
- * past BOOT, nothing latched, no request, no 1-tick cause. Any of those
- * hands the tick, before anything is stored, to s_full, which does it
- * check by check. Then the tick does what s_full would, for the stuck
- * check and the rotated group as a healthy board sees them: a rotated
- * condition that a healthy board does not show (wire, over-temperature), a
- * keepalive timeout or a supply outside its window hand the group to
- * s_group; the no-response and stuck counts' faults go to s_tail. Without
- * a fault the state only follows the mode (ARMED to RUNNING and back,
- * DISARMED stays; FAULT and ESTOP come with a latched fault). Past BOOT
- * the first tick, which has no last codes, is over (s_boot primes). */
+/* One tick (the file comment): the 1-tick checks, ADC stuck, this tick's
+ * group of rotated checks, then latch, requests and the state. The tick
+ * counter advances first (the group is now % P, the keepalive's age is
+ * counted against now); the checks run before anything latches, so their
+ * causes cut this tick's output; primed is still 0 on the first tick after
+ * sup_init (s_boot sets it in s_tail), so the checks that compare with the
+ * last tick (encoder, stuck, the open bridge) skip that tick. */
 uint8_t isr_sup_step(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
-    const ctl_raw_t *raw = in->raw;
-    const ctl_cmd_t *cmd = in->cmd;
-    const tlm_snapshot_t *tlm = in->tlm;
-    const uint8_t st = s->state;
-
-    /* The state, then the 1-tick checks as one chain of tests, each clear
-     * on a healthy tick: HAL flags (stale, overrun) and inputs (e-stop,
-     * limits) in one word; the stale count (nonzero until a clean tick
-     * resets it); bus-off; either load-cell code on a rail (s_rail);
-     * either unfiltered force with |F| >= fover (F + fover - 1 outside
-     * [0, 2 fover - 2] unsigned; fover >= 0.5 N); the encoder step
-     * (s_enc_bad). */
-    const uint32_t lc = s_lc(raw);
-    const uint32_t flags = (uint32_t)raw->status | ((uint32_t)raw->din << 8);
-    const uint32_t fm1 = c->fover_m1;
-    const uint32_t fwin = c->fover_win;
-    uint8_t allowed;
-    if ((s->latched != 0U) || (cmd->req_seq != s->req_seq_seen) ||
-        ((uint8_t)(st - (uint8_t)SUP_DISARMED) > 2U) ||
-        (((flags & (SUP_ST_ADC_STALE | SUP_ST_ISR_OVERRUN |
-                    (((uint32_t)SUP_DIN_ESTOP | (uint32_t)SUP_DIN_LIMIT_LO |
-                      (uint32_t)SUP_DIN_LIMIT_HI)
-                     << 8U))) |
-          s->stale_n) != 0U) ||
-        ((cmd->link & SUP_LINK_BUS_OFF) != 0U) || s_rail(lc) ||
-        (((uint32_t)tlm->fraw_q22[0] + fm1) >= fwin) ||
-        (((uint32_t)tlm->fraw_q22[1] + fm1) >= fwin) ||
-        s_enc_bad(raw->enc_count, s->enc_prev, c->enc_max_step)) {
-        allowed = s_full(s, c, in);
-    } else {
-        allowed = s_healthy(s, c, in, lc);
-    }
-    return allowed;
+    const uint32_t now = s->tick + 1U;
+    s->tick = now;
+    uint32_t cause = s_inputs(s, c, in);
+    s->enc_prev = in->raw->enc_count;
+    cause |= s_stuck(s, c, in);
+    cause |= s_rotated(s, c, in, now);
+    return s_tail(s, c, in, cause);
 }
 
 const char *sup_fault_name(unsigned code)
