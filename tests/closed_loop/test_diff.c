@@ -45,7 +45,8 @@ static void test_fig6_16_rapid_heating(void **state)
     /* +-2.5 N steps with Phi 14.4 W: the thesis measured 0.1 s (fig. 6.16).
      * On the thesis plant the fastest possible rise, heating at 14.4 W
      * from 0.2 N while the other wire cools from 2.7 N with T = 0.7579 s,
-     * is 0.152 s; the issue's bound is 0.18 s. */
+     * is 0.152 s; the bound allows the PID's approach to that floor
+     * 0.03 s (a fifth of it) more. */
     assert_true(r.worst_rise <= 0.18);
     /* Passive wire held at Fmin = 0.2 N by anti-slack (fig. 6.16(c)); the
      * proportional anti-slack settles at or above Fmin because S(0) = a. */

@@ -133,7 +133,7 @@ static void test_fig5_7_claims_hf_noise(void **state)
 {
     (void)state;
     /* fig. 5.7: < 0.001 N at 1 Hz; at 2 Hz the model's ~0.0012 N, the
-     * issue's bound 1.5 mN. */
+     * bound 1.5 mN: that reading of fig. 5.7(d), (f) plus a quarter. */
     static const char *const sines[] = {"fig5.7", "fig5.7b", "fig5.7c", "fig5.7d"};
     static const double bound[] = {1.0e-3, 1.0e-3, 1.5e-3, 1.5e-3};
     for (int s = 0; s < 4; ++s) {

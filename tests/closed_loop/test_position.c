@@ -72,8 +72,9 @@ static void test_fig7_7_steps_10deg(void **state)
     memset(&p, 0, sizeof p);
     assert_true(cl_each_step(&c, 1.0, s_pos_step, &p) >= 3);
     /* fig. 7.4: measured rise 0.2 s, settling 1 s, and 'the rise times and
-     * settling times are similar' in the model (7.3); the issue's bounds
-     * are rise (0-90 %) <= 0.45 s and settled within 0.2 deg by 2 s. */
+     * settling times are similar' in the model (7.3); the bounds
+     * allow the model twice the bed's figures: rise (0-90 %) <= 0.45 s and
+     * settled within 0.2 deg by 2 s. */
     assert_true(p.worst_rise <= 0.45);
     assert_true(p.worst_settle <= 2.0);
     /* 7.3: no steady-state error beyond the encoder's one count. */

@@ -86,7 +86,7 @@ static void test_fig5_7_sines(void **state)
     assert_true(s_sine_err("fig5.7") <= 1.0e-3);
     assert_true(s_sine_err("fig5.7b") <= 1.0e-3);
     /* 2 Hz, c + 0.1 sin: the model predicts ~0.0012 N (fig. 5.7(d), (f));
-     * the issue's bound is 1.5 mN. */
+     * the bound is that reading of the figure plus a quarter, 1.5 mN. */
     assert_true(s_sine_err("fig5.7c") <= 1.5e-3);
     assert_true(s_sine_err("fig5.7d") <= 1.5e-3);
 }

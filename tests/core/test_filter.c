@@ -482,9 +482,9 @@ static void test_step_equals_reference_any_state(void **state)
 }
 
 /* The error-feedback term with the y rounding bias, g = fb - 2^29, as the
- * core forms it since round 7 (the high word of S + 0xE000000080000000
- * modulo 2^64) against round 6's form (S + 3 * 2^61, high word minus 2^31,
- * plus bit 31 of the low word) and against the definition fb =
+ * core forms it (the high word of S + 0xE000000080000000 modulo 2^64)
+ * against a second form (S + 3 * 2^61, high word minus 2^31, plus bit 31
+ * of the low word) and against the definition fb =
  * floor((S + 2^31) / 2^32) (s_ref_biquad): S = a1 e1 + a2 e2 over the
  * whole admitted range, a1 in [-2^31, 2^31), a2 in [-2^30, 2^30] (ctl_filter.h)
  * and any int32 residual, the extremes of each included, so S reaches

@@ -169,8 +169,8 @@ static void test_resistance_accuracy(void **state)
 }
 
 /* ctl_rapid_resistance's 32-bit long division (V >= 0, 0 < I < 2^24) is
- * q_div_round(V 2^24, I) exactly, the generic path it replaced (ISR cost
- * round 2): random V over the whole int32 range and I over [1, 2^24),
+ * q_div_round(V 2^24, I) exactly, the generic path (docs/firmware.md
+ * "ISR cost"): random V over the whole int32 range and I over [1, 2^24),
  * exhaustive near-tie and saturation cases (R just below / at / above
  * 2^31 - 1, first quotient 127 / 128), and the cases that still take
  * q_div_round (V < 0, I >= 2^24). i_trust 1 so every I >= 1 is trusted. */
