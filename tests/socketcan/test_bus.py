@@ -416,6 +416,17 @@ class RawStream(unittest.TestCase):
             self.assertGreater(load, computed * (1 - 2 * RATE_TOL) - 0.01)
 
 
+def scenario_settle_s(name):
+    """The scenario's settle time (s): the ticks the board runs before the
+    log's first row, which its heartbeat's uptime (from boot) includes."""
+    with open(os.path.join(REPO, "host_sim", "scenarios", name + ".scn")) as f:
+        for line in f:
+            part = line.split("#")[0].split("=")
+            if len(part) == 2 and part[0].strip() == "settle":
+                return float(part[1])
+    raise AssertionError("%s.scn has no settle line" % name)
+
+
 def board_time(frames):
     """The board's time (s) around each frame of a classic-bus log, from the
     tlm_force stream (its sample j is tick 5 j, i.e. j ms; the heartbeat's
@@ -526,7 +537,10 @@ class Keepalive(unittest.TestCase):
         cls.K = cls.ev["keepalive_s"]
         cls.frames = read_log(os.path.join(OUT, "keepalive.log"))
         cls.lo, cls.hi = board_time(cls.frames)
-        cls.hb = decoded(cls.frames, "heartbeat")
+        # board time from the telemetry counts from the log's first tick;
+        # the heartbeat's uptime from boot, the settle time earlier
+        cls.hb = [(i, dict(v, uptime=v["uptime"] - scenario_settle_s(capture.SCENARIO)))
+                  for i, v in decoded(cls.frames, "heartbeat")]
         node_id = PROTO.by_name["command"].can_id(NODE)
         cls.ka = [i for i, (_, c, d, _) in enumerate(cls.frames)
                   if c in (node_id, PROTO.broadcast_id) and d == b"\x00"]
@@ -635,13 +649,7 @@ class CaptureReadback(unittest.TestCase):
         self.assertEqual([b - a for a, b in zip(ticks, ticks[1:])], [1] * (len(ticks) - 1))
         # The sim CSV has no tick column: row k is control tick k + n_settle,
         # the scenario's settle ticks (run before row 0; fig6.22: 3 s).
-        settle_s = None
-        with open(os.path.join(REPO, "host_sim", "scenarios", "fig6.22.scn")) as f:
-            for line in f:
-                part = line.split("#")[0].split("=")
-                if len(part) == 2 and part[0].strip() == "settle":
-                    settle_s = float(part[1])
-        self.assertIsNotNone(settle_s, "fig6.22.scn has no settle line")
+        settle_s = scenario_settle_s("fig6.22")
         offset = int(round(settle_s * 5000))
         # (the last row may be cut short: the board is stopped by SIGTERM)
         simv = [[float(row[c]) for c in cols] for row in sim if all(row.get(c) for c in cols)]
