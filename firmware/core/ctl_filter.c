@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "ctl_compiler.h"
 #include "q.h"
 
 static int32_t s_round_q30(double v)
@@ -143,7 +144,7 @@ static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x
     /* Saturation is rare (a full-scale step): keep the in-range case the
      * straight path. The saturated value is computed, not a constant, so
      * GCC keeps the next section's product a 32 x 32 SMLAL. */
-    if (__builtin_expect(((w_hi + 0x20000000U) >= 0x40000000U) ? 1 : 0, 0) != 0) {
+    if (CTL_UNLIKELY((w_hi + 0x20000000U) >= 0x40000000U)) {
         y_bits = ((w_hi >> 31) - 1U) ^ 0x80000000U; /* INT32_MAX, or INT32_MIN if negative */
         e_bits = 0U;
     }

@@ -12,6 +12,7 @@
 
 #include <stdint.h>
 
+#include "ctl_compiler.h"
 #include "q.h"
 
 typedef struct {
@@ -131,7 +132,7 @@ static inline int32_t ctl_rapid_resistance(const ctl_rapid_coef_t *c, int32_t v_
     const uint32_t vu = (uint32_t)v_q16;
     const uint32_t iu = (uint32_t)i_q24;
     int32_t r_q16;
-    if (__builtin_expect(((iu < 0x01000000U) && (vu < (iu << 7))) ? 1 : 0, 1) != 0) {
+    if (CTL_LIKELY((iu < 0x01000000U) && (vu < (iu << 7)))) {
         /* Here 0 < I < 2^24 (I = 0 would need vu < 0) and 0 <= V < 128 I
          * (a negative V is >= 2^31 as uint32, and 128 I < 2^31). */
         const uint32_t sh = (uint32_t)__builtin_clz(iu) - 8U;

@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+#include "ctl_compiler.h"
+
 void ctl_core_init(ctl_core_t *b, uint8_t boot_flags)
 {
     memset(b, 0, sizeof *b);
@@ -28,7 +30,7 @@ void isr_ctl_tick(ctl_core_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
      * it has a stack slot of its own. The allowed case is laid out in line
      * (the expectation), the copy's branch is the taken one. */
     ctl_cmd_t c;
-    if (__builtin_expect((b->allowed != 0U) ? 1 : 0, 1) != 0) {
+    if (CTL_LIKELY(b->allowed != 0U)) {
         ctl_step(&b->ctl, cfg, cmd, raw, out, tlm);
     } else {
         c = *cmd;
@@ -54,7 +56,7 @@ void isr_ctl_tick(ctl_core_t *b, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     }
     /* Uncalibrated is a bench state (the board refuses to arm): out of
      * line, so the common tick falls through (no taken branch). */
-    if (__builtin_expect(((cmd->link & SUP_LINK_UNCAL) != 0U) ? 1 : 0, 0) != 0) {
+    if (CTL_UNLIKELY((cmd->link & SUP_LINK_UNCAL) != 0U)) {
         tlm->limits |= (uint8_t)CTL_LIM_UNCAL;
     }
     /* The snapshot's mode is the one the supervisor admits from here on,

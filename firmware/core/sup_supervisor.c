@@ -26,7 +26,7 @@
  * for that case, check by check: what is clear on a healthy board is
  * merged into one word and one test (the load-cell rails, s_rail; the
  * HAL's flags, the inputs and the link with the stale count; a cause, BOOT
- * or a new request in s_tail) whose rare side is out of line (S_COLD); the
+ * or a new request in s_tail) whose rare side is out of line (CTL_COLD); the
  * rotated checks' conditions are arithmetic, without a branch per wire,
  * and a group that neither wire trips zeroes its counts without reading
  * them. The rotation itself is for cost: the worst tick pays for one group
@@ -51,6 +51,7 @@
 #include <stdbool.h>
 #include <string.h>
 
+#include "ctl_compiler.h"
 #include "q.h"
 
 /* The keepalive's age (now - the stamp of the last new sequence number) is
@@ -64,13 +65,8 @@
 #define S_STUCK_MOVED 0x80000000U
 
 /* The sides of a test that a healthy tick does not take (a load cell on a
- * rail, a flag or input set, a cause, BOOT or a request): out of line, so
- * that the healthy path keeps its values in registers instead of saving
- * them for code it skips. */
-#define S_COLD __attribute__((cold, noinline))
-/* A test that is false on a healthy tick: its false side is laid out as
- * the fall-through (a taken branch costs a pipeline refill). */
-#define S_RARELY(x) (__builtin_expect((x) ? 1L : 0L, 0L) != 0L)
+ * rail, a flag or input set, a cause, BOOT or a request) are CTL_COLD and
+ * CTL_UNLIKELY (ctl_compiler.h). */
 
 /* Fault f's bit in the latched mask. */
 static uint32_t s_bit(sup_fault_t f)
@@ -180,7 +176,7 @@ static bool s_rail(uint32_t lc)
  * force rises at most ~0.01 N per tick, 50 N/s, thesis 6.3.2); otherwise
  * the top rail is an overforce (thesis B.2: 9 N). The bottom rail is a
  * short (a wire cannot push 9 N). */
-S_COLD static uint32_t s_rails(const sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+CTL_COLD static uint32_t s_rails(const sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     uint32_t cause = 0U;
     for (unsigned ch = 0U; ch < 2U; ++ch) {
@@ -213,7 +209,7 @@ static bool s_over(const sup_cfg_t *c, int32_t f_q22)
 /* ADC stale, bound sup.stale_ticks consecutive flags from the HAL,
  * counted every tick: stale samples blind the overforce check, so this one
  * is not rotated. The inputs, the link and an overrun, bound 1 tick. */
-S_COLD static uint32_t s_flags(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
+CTL_COLD static uint32_t s_flags(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
 {
     const ctl_raw_t *raw = in->raw;
     uint32_t cause = s_seen(&s->stale_n, (raw->status & SUP_ST_ADC_STALE) != 0U,
@@ -243,7 +239,7 @@ static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     const ctl_raw_t *raw = in->raw;
     const tlm_snapshot_t *tlm = in->tlm;
     uint32_t cause = 0U;
-    if (S_RARELY(s_rail(s_lc(raw)))) {
+    if (CTL_UNLIKELY(s_rail(s_lc(raw)))) {
         cause = s_rails(s, c, in);
     }
     /* Overforce, bound 1 tick, either load cell. */
@@ -257,7 +253,7 @@ static uint32_t s_inputs(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
                            ((uint32_t)raw->din & (SUP_DIN_ESTOP | SUP_DIN_LIMIT_LO |
                                                   SUP_DIN_LIMIT_HI)) |
                            ((uint32_t)in->cmd->link & SUP_LINK_BUS_OFF) | s->stale_n;
-    if (S_RARELY(flags != 0U)) {
+    if (CTL_UNLIKELY(flags != 0U)) {
         cause |= s_flags(s, c, in);
     }
     /* Encoder, bound 1 tick: a step beyond sup.enc_max_step counts (not on
@@ -566,7 +562,7 @@ static void s_boot(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t ca
 /* What changes the latched set or acts on a request: latch this tick's
  * causes, then a BOOT tick or a new request. Out of line: a healthy tick
  * has none of it. */
-S_COLD static void s_events(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
+CTL_COLD static void s_events(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t cause)
 {
     if (cause != 0U) {
         s_latch(s, cause);
@@ -586,12 +582,12 @@ static uint8_t s_tail(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint32_t
 {
     /* One test for the three (a cause, BOOT, a new request), so that the
      * tick without any takes one branch. */
-    if (S_RARELY((cause | ((s->state == (uint8_t)SUP_BOOT) ? 1U : 0U) |
+    if (CTL_UNLIKELY((cause | ((s->state == (uint8_t)SUP_BOOT) ? 1U : 0U) |
                   ((uint32_t)in->cmd->req_seq ^ (uint32_t)s->req_seq_seen)) != 0U)) {
         s_events(s, c, in, cause);
     }
     uint8_t st = s->state;
-    if (S_RARELY(s->latched != 0U)) {
+    if (CTL_UNLIKELY(s->latched != 0U)) {
         if (st != (uint8_t)SUP_BOOT) {
             st = ((s->latched & s_bit(SUP_F_ESTOP)) != 0U) ? (uint8_t)SUP_ESTOP
                                                            : (uint8_t)SUP_FAULT;

@@ -36,6 +36,7 @@
 #include <stdint.h>
 
 #include "ctl_cfgbuf.h"
+#include "ctl_compiler.h"
 #include "ctl_step.h"
 #include "ctl_sweep.h"
 #include "ctl_wave.h"
@@ -44,16 +45,6 @@
 
 #define SVC_CMD_REQ_QUEUE 4U
 
-/* The board's dispatch test whose outcome is nearly always false (the
- * sweep playing): GCC then lays the common side out in line, without the
- * taken branch (4 cycles on the Cortex-M4) that its own guess, "not equal"
- * as the likely outcome, puts there. The value is the test's, as a
- * Boolean; other compilers get the plain test. */
-#if defined(__GNUC__)
-#define SVC_CMD_RARELY(c) (__builtin_expect((c), 0L) != 0L)
-#else
-#define SVC_CMD_RARELY(c) (c)
-#endif
 
 /* Work the application finishes (bits of svc_cmd_t.pending). */
 #define SVC_CMD_PEND_SAVE 0x01U
@@ -129,7 +120,7 @@ static inline uint8_t isr_svc_cmd_ref_q22(svc_cmd_t *b, int32_t *ref_q22)
 {
     uint8_t r;
     const unsigned sweep_pub = ctl_sync_load_acquire(&b->sweep.published);
-    if (SVC_CMD_RARELY(sweep_pub != b->sweep.seen)) {
+    if (CTL_UNLIKELY(sweep_pub != b->sweep.seen)) {
         const uint8_t wave = isr_ctl_wave_step(&b->wave, ref_q22);
         const uint8_t sweep = isr_ctl_sweep_run(&b->sweep, sweep_pub, ref_q22, NULL);
         r = ((wave != 0U) || (sweep != (uint8_t)CTL_SWEEP_IDLE)) ? 1U : 0U;
