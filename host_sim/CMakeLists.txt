@@ -45,7 +45,7 @@ add_library(sma_config STATIC
   ${CMAKE_SOURCE_DIR}/firmware/config/cal_proc.c)
 target_include_directories(sma_config PUBLIC
   ${CMAKE_SOURCE_DIR}/firmware/config ${CMAKE_SOURCE_DIR}/hal/include)
-target_link_libraries(sma_config PUBLIC sma_core m)
+target_link_libraries(sma_config PUBLIC sma_core m sma_hal_sim) # the flash port host_sim links
 target_compile_options(sma_config PRIVATE ${SMA_WARNINGS})
 target_link_libraries(sma_service PUBLIC sma_config sma_hal_sim) # TARE's cal_tare; the port
 add_library(sma_store STATIC board_store.c)

@@ -42,7 +42,7 @@ if [ "$update" -eq 0 ]; then
   echo "== cppcheck ${#srcs[@]} files"
   cppcheck --enable=warning,style,performance,portability --std=c11 --error-exitcode=1 \
     --inline-suppr --quiet -j"$jobs" --cppcheck-build-dir="$tmp" \
-    -I firmware/core -I firmware/config -I hal/include "${srcs[@]}" || status=1
+    -I firmware/core -I firmware/config -I hal/include -I hal/stm32g4 "${srcs[@]}" || status=1
   echo "== clang-tidy ${#srcs[@]} files"
   if [ ! -f "$build/compile_commands.json" ]; then
     echo "lint: $build/compile_commands.json missing (configure a build first)" >&2
