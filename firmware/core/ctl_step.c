@@ -308,5 +308,4 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     tlm->p_q22[0] = p.p_l;
     tlm->p_q22[1] = p.p_r;
     tlm->mode = mode;
-    tlm->fault = s->fault;
 }

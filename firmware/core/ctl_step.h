@@ -99,8 +99,8 @@ static inline int32_t ctl_dw_ref(int32_t w_q16, int32_t ref_q22)
 /* The control law for one tick. Its own 9 N trip (fault latched in s) is a
  * last line of defence under the supervisor (ctl_tick.h), which the
  * firmware ISR and host_sim call instead of this directly. It writes every
- * field of the snapshot but sup_state and faults, which isr_ctl_tick
- * writes. */
+ * field of the snapshot but the supervisor's (sup_state, faults, fault),
+ * which isr_ctl_tick writes; the law's own trip is s->fault. */
 void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
               const ctl_raw_t *raw, ctl_out_t *out, tlm_snapshot_t *tlm);
 

@@ -114,12 +114,12 @@ static void s_overforce_case(unsigned ch, double f_over)
     }
     assert_int_equal(r.out.amp_enable, 1);
     assert_true(r.out.dac_code[0] > 0);
-    assert_int_equal(r.tlm.fault, CTL_FAULT_NONE);
+    assert_int_equal(r.s.fault, CTL_FAULT_NONE);
 
     /* Just under the trip level: nothing happens. */
     r.raw.lc_code[ch] = s_lc_code(&r.p, ch, f_over > 0 ? 8.99 : -8.99);
     s_tick(&r);
-    assert_int_equal(r.tlm.fault, CTL_FAULT_NONE);
+    assert_int_equal(r.s.fault, CTL_FAULT_NONE);
     assert_int_equal(r.out.amp_enable, 1);
     r.raw.lc_code[ch] = s_lc_code(&r.p, ch, 0.5);
     s_tick(&r);
@@ -128,7 +128,7 @@ static void s_overforce_case(unsigned ch, double f_over)
      * (the supervisor uses the unfiltered force). */
     r.raw.lc_code[ch] = s_lc_code(&r.p, ch, f_over);
     s_tick(&r);
-    assert_int_equal(r.tlm.fault, CTL_FAULT_OVERFORCE);
+    assert_int_equal(r.s.fault, CTL_FAULT_OVERFORCE);
     assert_int_equal(r.tlm.mode, CTL_MODE_OFF);
     assert_int_equal(r.out.amp_enable, 0);
     assert_int_equal(r.out.dac_code[0], 0);
@@ -138,14 +138,14 @@ static void s_overforce_case(unsigned ch, double f_over)
     s_forces(&r, 0.5, 0.5);
     for (int n = 0; n < 2000; ++n) {
         s_tick(&r);
-        assert_int_equal(r.tlm.fault, CTL_FAULT_OVERFORCE);
+        assert_int_equal(r.s.fault, CTL_FAULT_OVERFORCE);
         assert_int_equal(r.out.amp_enable, 0);
         assert_int_equal(r.out.dac_code[0], 0);
         assert_int_equal(r.out.dac_code[1], 0);
     }
     ctl_clear_fault(&r.s);
     s_tick(&r);
-    assert_int_equal(r.tlm.fault, CTL_FAULT_NONE);
+    assert_int_equal(r.s.fault, CTL_FAULT_NONE);
     assert_int_equal(r.tlm.mode, CTL_MODE_SINGLE);
     assert_int_equal(r.out.amp_enable, 1);
     assert_true(r.out.dac_code[0] > 0);
@@ -182,11 +182,11 @@ static void test_overforce_default_cal_full_scale(void **state)
         s_tick(&r);
         r.raw.lc_code[0] = codes[k];
         s_tick(&r);
-        if (r.tlm.fault != CTL_FAULT_OVERFORCE) {
+        if (r.s.fault != CTL_FAULT_OVERFORCE) {
             print_error("lc code %u reads %.6f N, trip at %.6f N: no fault\n",
                         codes[k], fq(r.tlm.fraw_q22[0], 22U), fq(r.cfg.fover_q22, 22U));
         }
-        assert_int_equal(r.tlm.fault, CTL_FAULT_OVERFORCE);
+        assert_int_equal(r.s.fault, CTL_FAULT_OVERFORCE);
         assert_int_equal(r.out.amp_enable, 0);
     }
 }

@@ -330,7 +330,7 @@ struct ref_ctl {
 
     void step(std::size_t n, const ctl_raw_t &raw, int32_t f_ref_q22,
               const uint16_t prev_code[2], const tlm_snapshot_t &tlm,
-              const ctl_out_t &out, const ctl_cfg_t &cfg)
+              const ctl_out_t &out, const ctl_cfg_t &cfg, uint8_t law_fault)
     {
         // ---- 1. calibration: f = (code - off) gain; the core rounds the
         // Q38 gain (<= 2^-39 N/code) and the Q22 result (0.5 LSB).
@@ -352,9 +352,9 @@ struct ref_ctl {
             const bool over = std::fabs(fraw[ch]) >= e.fover || raw.lc_code[ch] == 0U ||
                               raw.lc_code[ch] == 0xFFFFU;
             const bool amb = std::fabs(std::fabs(fraw[ch]) - e.fover) <= b;
-            trip = trip || (amb ? tlm.fault != 0U : over);
+            trip = trip || (amb ? law_fault != 0U : over);
         }
-        if (trip != (tlm.fault != 0U)) {
+        if (trip != (law_fault != 0U)) {
             ++trip_mismatch;
         }
         // ---- 2. filter (path A: own, exact design; path B: the core's).
@@ -671,13 +671,13 @@ std::size_t run(const ctl_params_t &prm, const char *label)
         ctl_out_t out;
         tlm_snapshot_t tlm;
         ctl_step(&s, &cfg, &cmd, &raw, &out, &tlm);
-        ra.step(n, raw, cmd.ref_q22, code, tlm, out, cfg);
-        rb.step(n, raw, cmd.ref_q22, code, tlm, out, cfg);
+        ra.step(n, raw, cmd.ref_q22, code, tlm, out, cfg, s.fault);
+        rb.step(n, raw, cmd.ref_q22, code, tlm, out, cfg, s.fault);
         // Coverage of the interesting regimes.
         n_as += (tlm.limits & CTL_LIM_ANTISLACK) ? 1U : 0U;
         n_ao += (tlm.limits & CTL_LIM_ANTIOVERLOAD) ? 1U : 0U;
         n_sat += (tlm.limits & CTL_LIM_PID_SAT) ? 1U : 0U;
-        if (tlm.fault == 0U) {
+        if (s.fault == 0U) {
             n_rapid += (tlm.pmax_q22[0] > cfg.rapid.plo_q22 &&
                         tlm.pmax_q22[0] < cfg.rapid.phi_q22)
                            ? 1U
