@@ -175,8 +175,6 @@ prm_err_t ctl_config_compile(const ctl_params_t *p, ctl_cfg_t *cfg,
     }
     const double fs = P(CAL_DAC_FS);
     c.cal.a_per_code_q32 = s_q(fs / 4095.0, 32U);
-    c.cal.code_per_a_q12 = s_q(4095.0 / fs, 12U);
-    c.cal.inv_rnom_q32 = s_q(1.0 / P(DRIVE_RNOM), 32U);
     c.cal.code2_per_w_q16 =
         llround(4095.0 * 4095.0 / (fs * fs * P(DRIVE_RNOM)) * 65536.0);
     const double p_fs = fs * fs * P(DRIVE_RNOM);

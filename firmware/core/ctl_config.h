@@ -27,8 +27,6 @@ typedef struct {
      * start (ctl_cal_angle_bias, at ctl_config_compile) */
     uint64_t angle_bias;
     int32_t a_per_code_q32;     /* A per DAC code, Q32 */
-    int32_t code_per_a_q12;     /* DAC codes per A, Q12 (40950 at 0.1 A FS fits) */
-    int32_t inv_rnom_q32;       /* 1 / Rnom, 1/ohm, Q32 */
     int64_t code2_per_w_q16;    /* (4095 / I_fs)^2 / Rnom, codes^2 per W, Q16 */
     int32_t p_fs_q22;           /* power at DAC full scale, I_fs^2 Rnom, W */
 } ctl_cal_coef_t;

@@ -32,7 +32,6 @@ int ctl_biquad_design_lowpass(ctl_biquad_coef_t *c, double wc_rad_s,
     const int64_t sum = Q_ONE(CTL_BIQUAD_Q) + (int64_t)c->a1 + (int64_t)c->a2;
     const int64_t b0 = (sum + 2) / 4;
     c->b0 = (int32_t)b0;
-    c->b2 = (int32_t)b0;
     c->b1 = (int32_t)(sum - 2 * b0);
     return 0;
 }
@@ -100,10 +99,9 @@ static inline int32_t s_bits_i32(uint32_t u)
  *    every value.
  *  - b in uint64 (modulo 2^64: with b0 + b1 + b2 up to 4 in Q30 near
  *    Nyquist b may exceed int64), w = b - m = acc + 2^29 modulo 2^64.
- *    b2 is not read: every design has b2 == b0 (ctl_biquad_design_lowpass,
- *    the bilinear transform of a low-pass: numerator (1 + z^-1)^2), so b0
- *    stays in its register for both products (b0 (x0 + x2) itself would
- *    need 33 bits).
+ *    b2 = b0 in every section (ctl_filter.h: the bilinear transform of a
+ *    low-pass has numerator (1 + z^-1)^2), so b0 stays in its register for
+ *    both products (b0 (x0 + x2) itself would need 33 bits).
  *  - y fits int32 iff acc + 2^29 is in [-2^61, 2^61), i.e. iff the high
  *    word of w plus 2^29 is below 2^30 (modulo 2^32); then y is bits 30..61
  *    of w and the residual times 4 is (low word << 2) - 2^31. Otherwise y
@@ -124,7 +122,7 @@ static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x
                                int32_t e2, int32_t *e_out)
 {
     /* The products as int64 (each fits), summed modulo 2^64 where a sum
-     * may not fit (s_biased, b). b0 for b2 (equal in every design, above).
+     * may not fit (s_biased, b). b0 is b2 (ctl_filter.h).
      * The sums are exact in any order; b's (the two b0 products first) and
      * m's (g last) are kept for the code they give on the Cortex-M4
      * (docs/firmware.md, "ISR cost"). */

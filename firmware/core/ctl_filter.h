@@ -23,11 +23,11 @@
 
 /* The step's arithmetic relies on |a1| <= 2 and |a2| <= 1 (Q30: at most
  * 2^31 and 2^30), true of every stable section and so of every design
- * below, and on b2 == b0 (a low-pass's numerator (1 + z^-1)^2; the
- * design sets both from one value): the step reads b0 for b2
- * (ctl_filter.c, s_biquad). */
+ * below. A low-pass's numerator is symmetric, (1 + z^-1)^2 scaled: its
+ * last coefficient b2 is b0, so a section holds b0 and b1 only
+ * (y = b0 x0 + b1 x1 + b0 x2 - a1 y1 - a2 y2; ctl_filter.c, s_biquad). */
 typedef struct {
-    int32_t b0, b1, b2; /* Q30 */
+    int32_t b0, b1;     /* Q30; b2 = b0 */
     int32_t a1, a2;     /* Q30, sign as in y = b.x - a1 y1 - a2 y2 */
 } ctl_biquad_coef_t;
 

@@ -61,7 +61,7 @@ static s_env_t s_envelope(const ctl_filter_coef_t *c)
         double x1 = 0, x2 = 0, y1 = 0, y2 = 0, sup = 0, l1 = 0;
         for (int n = 0; n < 3000; ++n) {
             const double x = (n == 0) ? 1.0 : 0.0;
-            const double y = s_q30(b->b0) * x + s_q30(b->b1) * x1 + s_q30(b->b2) * x2 -
+            const double y = s_q30(b->b0) * x + s_q30(b->b1) * x1 + s_q30(b->b0) * x2 -
                              a1 * y1 - a2 * y2;
             x2 = x1;
             x1 = x;
@@ -104,9 +104,8 @@ static void test_coefficients_unity_dc(void **state)
     const ctl_filter_coef_t c = s_design();
     for (unsigned i = 0U; i < 2U; ++i) {
         const ctl_biquad_coef_t *b = &c.sec[i];
-        assert_true((int64_t)b->b0 + b->b1 + b->b2 ==
+        assert_true((int64_t)b->b0 + b->b1 + b->b0 ==
                     ((int64_t)1 << 30) + b->a1 + b->a2);
-        assert_true(b->b0 == b->b2);
     }
     const s_env_t e = s_envelope(&c);
     /* Header: |z| ~ 0.89 .. 0.95 at 5 kHz. */
@@ -225,8 +224,8 @@ static void s_section_mag(const ctl_biquad_coef_t *b, double w, double *am, doub
     const double c1 = cos(w), s1 = sin(w), c2 = cos(2.0 * w), s2 = sin(2.0 * w);
     const double ar = 1.0 + s_q30(b->a1) * c1 + s_q30(b->a2) * c2;
     const double ai = -s_q30(b->a1) * s1 - s_q30(b->a2) * s2;
-    const double br = s_q30(b->b0) + s_q30(b->b1) * c1 + s_q30(b->b2) * c2;
-    const double bi = -s_q30(b->b1) * s1 - s_q30(b->b2) * s2;
+    const double br = s_q30(b->b0) + s_q30(b->b1) * c1 + s_q30(b->b0) * c2;
+    const double bi = -s_q30(b->b1) * s1 - s_q30(b->b0) * s2;
     *am = sqrt(ar * ar + ai * ai);
     *bm = sqrt(br * br + bi * bi);
 }
@@ -330,7 +329,7 @@ static int32_t s_ref_biquad(const ctl_biquad_coef_t *c, int32_t x0, const int32_
                        0x8000000080000000ULL;
     const int64_t fb = (int64_t)(u >> 32) - 0x80000000LL;
     const int64_t acc = (int64_t)c->b0 * x0 + (int64_t)c->b1 * xh[0] +
-                        (int64_t)c->b2 * xh[1] - (int64_t)c->a1 * yh[0] -
+                        (int64_t)c->b0 * xh[1] - (int64_t)c->a1 * yh[0] -
                         (int64_t)c->a2 * yh[1] - fb;
     const int64_t y = q_rshift64_half_up_fast(acc, 30U);
     const int32_t y32 = q_sat32(y);
@@ -427,8 +426,6 @@ static void test_step_equals_reference_any_state(void **state)
         assert_int_equal(ctl_filter_design(&c, designs[d][0], designs[d][1]), 0);
         for (unsigned i = 0U; i < 2U; ++i) {
             assert_true(c.sec[i].a1 < 0 && c.sec[i].b0 > 0 && c.sec[i].b1 > 0);
-            /* the core reads b0 for b2 (ctl_filter.h); the reference reads b2 */
-            assert_int_equal(c.sec[i].b2, c.sec[i].b0);
         }
         const ctl_biquad_coef_t *k = &c.sec[0];
         for (int n = 0; n < 40000; ++n) {
@@ -450,7 +447,7 @@ static void test_step_equals_reference_any_state(void **state)
                 const uint64_t u = (uint64_t)((int64_t)k->a1 * s.e[0][0] +
                                               (int64_t)k->a2 * s.e[0][1]) +
                                    0x8000000080000000ULL;
-                const int64_t rest = (int64_t)k->b1 * s.x[0] + (int64_t)k->b2 * s.x[1] -
+                const int64_t rest = (int64_t)k->b1 * s.x[0] + (int64_t)k->b0 * s.x[1] -
                                      (int64_t)k->a2 * s.y[0][1] -
                                      ((int64_t)(u >> 32) - 0x80000000LL);
                 const int64_t target =

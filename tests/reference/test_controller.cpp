@@ -156,9 +156,14 @@ quant_errors read_quant(const ctl_cfg_t &c, const exact_params &e)
         q.v_gain[ch] = std::fabs(std::ldexp(c.cal.v_gain_q32[ch], -32) - e.v_gain[ch]);
     }
     q.a_per_code = std::fabs(std::ldexp(c.cal.a_per_code_q32, -32) - e.fs / 4095.0);
-    q.cpa_q = std::ldexp(c.cal.code_per_a_q12, -12);
+    // The DAC code's bound (dac_ref) is that of a two-step path, I =
+    // sqrt(P / Rnom) with 1/Rnom in Q32, code = I 4095 / I_fs in Q12; the
+    // core's one-step code = sqrt(P code2_per_w) stays within it (the
+    // check on every tick below).
+    q.cpa_q = std::ldexp(static_cast<double>(std::lround(std::ldexp(4095.0 / e.fs, 12))), -12);
     q.code_per_a = std::fabs(q.cpa_q - 4095.0 / e.fs);
-    q.inv_rnom = std::fabs(std::ldexp(c.cal.inv_rnom_q32, -32) - 1.0 / e.rnom);
+    q.inv_rnom = std::fabs(std::ldexp(static_cast<double>(std::lround(std::ldexp(1.0 / e.rnom, 32))), -32) -
+                           1.0 / e.rnom);
     q.plo = std::fabs(c.rapid.plo_q22 * kL22 - e.plo);
     q.phi = std::fabs(c.rapid.phi_q22 * kL22 - e.phi);
     q.rt = std::fabs(c.rapid.rt_q16 * kL16 - e.rt);
@@ -279,10 +284,10 @@ struct ref_ctl {
         const auto exact = ref::butter4_design(e.wc, e.rate);
         const std::array<ref::biquad, 2> quant = {
             ref::biquad{cfg.filter.sec[0].b0 / 1073741824.0, cfg.filter.sec[0].b1 / 1073741824.0,
-                        cfg.filter.sec[0].b2 / 1073741824.0, cfg.filter.sec[0].a1 / 1073741824.0,
+                        cfg.filter.sec[0].b0 / 1073741824.0, cfg.filter.sec[0].a1 / 1073741824.0,
                         cfg.filter.sec[0].a2 / 1073741824.0},
             ref::biquad{cfg.filter.sec[1].b0 / 1073741824.0, cfg.filter.sec[1].b1 / 1073741824.0,
-                        cfg.filter.sec[1].b2 / 1073741824.0, cfg.filter.sec[1].a1 / 1073741824.0,
+                        cfg.filter.sec[1].b0 / 1073741824.0, cfg.filter.sec[1].a1 / 1073741824.0,
                         cfg.filter.sec[1].a2 / 1073741824.0}};
         for (int ch = 0; ch < 2; ++ch) {
             ss[ch] = ref::cascade_ss(exact);

@@ -66,7 +66,7 @@ struct design {
 
 ref::biquad from_core(const ctl_biquad_coef_t &c)
 {
-    return ref::biquad{c.b0 / kQ30, c.b1 / kQ30, c.b2 / kQ30, c.a1 / kQ30,
+    return ref::biquad{c.b0 / kQ30, c.b1 / kQ30, c.b0 / kQ30, c.a1 / kQ30,
                        c.a2 / kQ30};
 }
 
@@ -120,7 +120,7 @@ void check_coefficients(const design &d)
         const double ea2 = std::fabs(c.a2 - e.a2 * kQ30);
         const double eb0 = std::fabs(c.b0 - e.b0 * kQ30);
         const double eb1 = std::fabs(c.b1 - e.b1 * kQ30);
-        const double eb2 = std::fabs(c.b2 - e.b2 * kQ30);
+        const double eb2 = std::fabs(c.b0 - e.b2 * kQ30); // b2 = b0 (ctl_filter.h)
         std::printf("  sec%u coef err (Q30 LSB): a1 %.3f a2 %.3f b0 %.3f b1 "
                     "%.3f b2 %.3f\n", k, ea1, ea2, eb0, eb1, eb2);
         REF_CHECK(ea1 <= 0.5 + 1e-6, "wc=%g sec%u a1 core %" PRId32 " exact %.4f",
@@ -130,7 +130,7 @@ void check_coefficients(const design &d)
         REF_CHECK(eb0 <= 0.75 + 1e-6, "wc=%g sec%u b0 core %" PRId32 " exact %.4f",
                   d.wc, k, c.b0, e.b0 * kQ30);
         REF_CHECK(eb2 <= 0.75 + 1e-6, "wc=%g sec%u b2 core %" PRId32 " exact %.4f",
-                  d.wc, k, c.b2, e.b2 * kQ30);
+                  d.wc, k, c.b0, e.b2 * kQ30);
         REF_CHECK(eb1 <= 1.5 + 1e-6, "wc=%g sec%u b1 core %" PRId32 " exact %.4f",
                   d.wc, k, c.b1, e.b1 * kQ30);
         // The brief asks for 1 LSB on every coefficient; b1 is allowed 1.5
@@ -138,7 +138,7 @@ void check_coefficients(const design &d)
         REF_CHECK(ea1 <= 1.0 && ea2 <= 1.0 && eb0 <= 1.0 && eb2 <= 1.0,
                   "wc=%g sec%u a/b0/b2 within 1 LSB", d.wc, k);
         // DC gain exactly 1 in integers.
-        const int64_t sb = (int64_t)c.b0 + c.b1 + c.b2;
+        const int64_t sb = (int64_t)c.b0 + c.b1 + c.b0;
         const int64_t sa = ((int64_t)1 << 30) + c.a1 + c.a2;
         REF_CHECK(sb == sa, "wc=%g sec%u sum b %" PRId64 " 1+a1+a2 %" PRId64,
                   d.wc, k, sb, sa);
