@@ -39,9 +39,9 @@ typedef struct {
     const plant_out_t *po;
     double rate;
     size_t settle;
-} s_bed_t;
+} bed_t;
 
-static int s_bed_init(s_bed_t *b, const sim_cal_opts_t *o, double rate)
+static int s_bed_init(bed_t *b, const sim_cal_opts_t *o, double rate)
 {
     memset(b, 0, sizeof *b);
     b->rate = rate;
@@ -65,7 +65,7 @@ static int s_bed_init(s_bed_t *b, const sim_cal_opts_t *o, double rate)
     return 0;
 }
 
-static void s_bed_free(s_bed_t *b)
+static void s_bed_free(bed_t *b)
 {
     free(b->pl);
     free(b->pt);
@@ -73,7 +73,7 @@ static void s_bed_free(s_bed_t *b)
 
 /* One tick of the bed with both amplifiers at DAC code dac: sample first
  * (V = I R with the current of the last tick, as hal_sim), then drive. */
-static void s_bed_tick(s_bed_t *b, uint16_t dac, double i_a[2], ctl_raw_t *raw)
+static void s_bed_tick(bed_t *b, uint16_t dac, double i_a[2], ctl_raw_t *raw)
 {
     bed_io_sample(&b->sens, b->po, i_a, raw);
     const ctl_out_t out = {{dac, dac}, (uint8_t)(dac != 0U)};
@@ -87,7 +87,7 @@ static void s_bed_tick(s_bed_t *b, uint16_t dac, double i_a[2], ctl_raw_t *raw)
 }
 
 /* A known force on load cell ch (0 = wires slack, m g = a hung mass). */
-static void s_loadcell(s_bed_t *b, unsigned ch, double f_n, uint16_t *codes, size_t n)
+static void s_loadcell(bed_t *b, unsigned ch, double f_n, uint16_t *codes, size_t n)
 {
     for (size_t i = 0U; i < b->settle; ++i) {
         (void)sensors_loadcell(&b->sens, ch, f_n);
@@ -105,7 +105,7 @@ static int s_refuse(const char *step, cal_err_t e, const char *detail, char *err
     return 1;
 }
 
-static int s_steps(const sim_cal_opts_t *o, s_bed_t *b, ctl_params_t *p, size_t n,
+static int s_steps(const sim_cal_opts_t *o, bed_t *b, ctl_params_t *p, size_t n,
                    uint16_t *x, uint16_t *y, int32_t *cnt, FILE *out, char *err,
                    size_t errlen)
 {
@@ -221,7 +221,7 @@ int sim_calibrate(const sim_cal_opts_t *o, FILE *out, char *err, size_t errlen)
     uint16_t *x = malloc(n * sizeof *x);
     uint16_t *y = malloc(n * sizeof *y);
     int32_t *cnt = malloc(n * sizeof *cnt);
-    s_bed_t bed;
+    bed_t bed;
     int rc = 0;
     if (x == NULL || y == NULL || cnt == NULL ||
         s_bed_init(&bed, o, (double)p.v[CTL_P_RATE]) != 0) {

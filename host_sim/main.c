@@ -40,9 +40,9 @@ typedef struct {
     const char *name;
     const char *usage;
     const char *flags[2]; /* NULL-terminated */
-} s_cmd_usage_t;
+} cmd_usage_t;
 
-static const s_cmd_usage_t s_cmds[] = {
+static const cmd_usage_t s_cmds[] = {
     {"run",
      "sma_sim run --scenario NAME [--plant thesis|thermal] [--set key=value]... [--duration S]\n"
      "               [--seed N] [--csv FILE] [--every N] [--fault NAME@S[:ARG]]... [--quiet]\n"
@@ -81,7 +81,7 @@ static void s_usage(FILE *f)
     }
 }
 
-static const s_cmd_usage_t *s_find_cmd(const char *name)
+static const cmd_usage_t *s_find_cmd(const char *name)
 {
     for (int k = 0; k < S_NCMDS; ++k) {
         if (strcmp(s_cmds[k].name, name) == 0) {
@@ -96,7 +96,7 @@ static const s_cmd_usage_t *s_find_cmd(const char *name)
  * the parser skips it, so help never swallows a value. Every subcommand's
  * parser takes "--name value" pairs, the flags on their own, and config's
  * show|export as a word of its own. */
-static int s_wants_help(const s_cmd_usage_t *c, int argc, char **argv)
+static int s_wants_help(const cmd_usage_t *c, int argc, char **argv)
 {
     for (int i = 2; i < argc; ++i) {
         const char *a = argv[i];
@@ -157,9 +157,9 @@ typedef struct {
     sim_plant_kind_t plant_kind;
     const char *sets[S_MAX_SETS]; /* key=value, applied in order */
     int nsets;
-} s_model_opts_t;
+} model_opts_t;
 
-static void s_model_opts_init(s_model_opts_t *m)
+static void s_model_opts_init(model_opts_t *m)
 {
     memset(m, 0, sizeof *m);
     m->plant_name = "thesis";
@@ -169,7 +169,7 @@ static void s_model_opts_init(s_model_opts_t *m)
 /* Option a with value v: 1 consumed, 0 not --plant or --set, -1 bad (one
  * line on stderr). The values' keys are checked when applied
  * (s_model_apply_sets), against the parameter set they act on. */
-static int s_model_opt(s_model_opts_t *m, const char *a, const char *v)
+static int s_model_opt(model_opts_t *m, const char *a, const char *v)
 {
     if (strcmp(a, "--plant") == 0) {
         if (strcmp(v, "thesis") == 0) {
@@ -206,7 +206,7 @@ static int s_model_opt(s_model_opts_t *m, const char *a, const char *v)
 /* The --set list onto su, in order. bed_only (calibrate) refuses the
  * controller's keys: the board's parameters come from its flash. 0, or
  * -1 with one line on stderr naming the key and its valid range. */
-static int s_model_apply_sets(const s_model_opts_t *m, sim_setup_t *su, int bed_only)
+static int s_model_apply_sets(const model_opts_t *m, sim_setup_t *su, int bed_only)
 {
     for (int i = 0; i < m->nsets; ++i) {
         char kv[S_SET_MAX_CHARS + 1];
@@ -234,7 +234,7 @@ static int s_model_apply_sets(const s_model_opts_t *m, sim_setup_t *su, int bed_
 typedef struct {
     const char *scenario;
     const char *csv;
-    s_model_opts_t model; /* --plant, --set */
+    model_opts_t model; /* --plant, --set */
     const char *faults[FLT_MAX_EVENTS];
     int nfaults;
     double duration;
@@ -243,12 +243,12 @@ typedef struct {
     int quiet;
     const char *flash; /* --flash FILE: the board's configuration flash */
     can_cli_t can; /* --candump, --can, --node, --can-mode */
-} s_opts_t;
+} opts_t;
 
 /* The board's store for the run (main loop side; one board per process). */
 static board_store_t s_store;
 
-static int s_parse_opts(int argc, char **argv, s_opts_t *o)
+static int s_parse_opts(int argc, char **argv, opts_t *o)
 {
     memset(o, 0, sizeof *o);
     o->duration = -1.0;
@@ -315,7 +315,7 @@ static int s_parse_opts(int argc, char **argv, s_opts_t *o)
     return 0;
 }
 
-static int s_setup(const s_opts_t *o, sim_setup_t *su)
+static int s_setup(const opts_t *o, sim_setup_t *su)
 {
     char err[512];
     if (o->scenario == NULL) {
@@ -377,11 +377,11 @@ typedef struct {
     csv_writer_t *csv;
     summary_t *sum;
     can_cli_t *can;
-} s_fanout_t;
+} fanout_t;
 
 static void s_fanout(void *ctx, const sim_tick_t *tk)
 {
-    s_fanout_t *f = ctx;
+    fanout_t *f = ctx;
     if (f->csv != NULL) {
         csv_sink(f->csv, tk);
     }
@@ -395,7 +395,7 @@ static void s_fanout(void *ctx, const sim_tick_t *tk)
 
 static int s_cmd_run(int argc, char **argv)
 {
-    s_opts_t o;
+    opts_t o;
     if (s_parse_opts(argc, argv, &o) != 0) {
         return EXIT_BAD_INPUT;
     }
@@ -404,7 +404,7 @@ static int s_cmd_run(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     csv_writer_t csv;
-    s_fanout_t fan = {NULL, NULL, NULL};
+    fanout_t fan = {NULL, NULL, NULL};
     if (can_cli_open(&o.can, &su) != 0) {
         return EXIT_BAD_INPUT;
     }
@@ -477,7 +477,7 @@ static void s_null_sink(void *ctx, const sim_tick_t *tk)
 
 static int s_cmd_bench(int argc, char **argv)
 {
-    s_opts_t o;
+    opts_t o;
     if (s_parse_opts(argc, argv, &o) != 0) {
         return EXIT_BAD_INPUT;
     }
@@ -537,7 +537,7 @@ static int s_cmd_calibrate(int argc, char **argv)
     memset(&su, 0, sizeof su);
     plant_params_defaults(&su.plant);
     ctl_params_defaults(&su.ctl);
-    s_model_opts_t model;
+    model_opts_t model;
     s_model_opts_init(&model);
     char err[1024];
     for (int i = 2; i < argc; ++i) {
@@ -682,7 +682,7 @@ int main(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     const char *cmd = argv[1];
-    const s_cmd_usage_t *usage = s_find_cmd(cmd);
+    const cmd_usage_t *usage = s_find_cmd(cmd);
     if (usage != NULL && s_wants_help(usage, argc, argv)) {
         /* Asked for, not an error: stdout and exit 0, before any parser
          * reads --help as an option that needs a value. */

@@ -72,9 +72,9 @@ double met_min(const double *y, size_t i0, size_t i1)
 
 typedef struct {
     double b0, b1, b2, a1, a2;
-} s_sos_t;
+} sos_t;
 
-static void s_sos_pass(const s_sos_t *c, double *y, size_t n, int reverse)
+static void s_sos_pass(const sos_t *c, double *y, size_t n, int reverse)
 {
     /* Start in the steady state of the first sample (no edge transient). */
     const size_t first = reverse ? n - 1 : 0;
@@ -100,7 +100,7 @@ int met_zero_phase(double *y, size_t n, double wc_rad_s, double rate_hz)
     }
     const double k = tan(wc_rad_s / (2.0 * rate_hz));
     const double q[2] = {1.0 / (2.0 * cos(pi / 8.0)), 1.0 / (2.0 * cos(3.0 * pi / 8.0))};
-    s_sos_t sos[2];
+    sos_t sos[2];
     for (int s = 0; s < 2; ++s) {
         const double norm = 1.0 / (1.0 + k / q[s] + k * k);
         sos[s].b0 = k * k * norm;

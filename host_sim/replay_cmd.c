@@ -17,7 +17,7 @@ typedef struct {
     long every, count;
     int error;
     const rrx_t *r; /* for the rate of the parameter set in force */
-} s_out_t;
+} out_t;
 
 /* The columns sma_sim run's CSV has (csv.c), in its formats, so that the
  * two compare as text; plus the board's own tick, angle and supervisor
@@ -29,7 +29,7 @@ static const char s_header[] =
 
 static void s_row(void *ctx, const tlm_snapshot_t *m, const ctl_out_t *o)
 {
-    s_out_t *w = ctx;
+    out_t *w = ctx;
     if (w->f == NULL || (w->count++ % w->every) != 0) {
         return;
     }
@@ -107,7 +107,7 @@ int replay_cmd_main(int argc, char **argv)
         fprintf(stderr, "error: replay: cannot read %s: %s\n", in_path, strerror(errno));
         return S_BAD_INPUT;
     }
-    s_out_t out = {NULL, every, 0, 0, NULL};
+    out_t out = {NULL, every, 0, 0, NULL};
     if (csv_path != NULL) {
         out.f = fopen(csv_path, "w");
         if (out.f == NULL || fputs(s_header, out.f) < 0) {

@@ -42,7 +42,7 @@ typedef struct {
     int err;              /* a frame was refused: ACK error */
     uint16_t detail;
     int bad_point;
-} s_ctx_t;
+} ctx_t;
 
 /* The frames through pack, unpack and the board's handler into sw.
  * Returns 0, or the protocol error with *bad the point refused. */
@@ -72,7 +72,7 @@ static int s_feed(ctl_sweep_t *sw, const sma_sweep_msg_t *msg, int nmsg, uint32_
  * longer drives it). */
 static void s_sink(void *vctx, const sim_tick_t *tk)
 {
-    s_ctx_t *c = vctx;
+    ctx_t *c = vctx;
     if (c->started == 0) {
         c->started = 1;
         c->err = s_feed(&c->sweep, c->msg, c->nmsg, c->rate_hz, c->off_q22, &c->bad_point,
@@ -236,7 +236,7 @@ int sysid_cmd_main(int argc, char **argv)
         fprintf(stderr, "error: sysid: %s: %s\n", su.scn.path, err);
         return EXIT_BAD_INPUT;
     }
-    static s_ctx_t ctx;
+    static ctx_t ctx;
     memset(&ctx, 0, sizeof ctx);
     ctl_sweep_init(&ctx.sweep);
     ctx.off_q22 = (int32_t)lround(off * 4194304.0);

@@ -128,10 +128,10 @@ typedef struct {
     uint16_t count;
     uint32_t hashes[CFG_MAX_PAIRS];
     uint32_t vbits[CFG_MAX_PAIRS];
-} s_record_t;
+} record_t;
 
 /* Read and check one slot; on failure the reason says why. */
-static int s_read_slot(const cfg_store_t *st, int slot, s_record_t *r, char *why,
+static int s_read_slot(const cfg_store_t *st, int slot, record_t *r, char *why,
                        size_t whylen)
 {
     const uint32_t page = st->page[slot];
@@ -183,7 +183,7 @@ static int s_read_slot(const cfg_store_t *st, int slot, s_record_t *r, char *why
 }
 
 /* Decode a record onto the defaults and validate the result. */
-static int s_decode(const s_record_t *r, ctl_params_t *p, cfg_info_t *info,
+static int s_decode(const record_t *r, ctl_params_t *p, cfg_info_t *info,
                     char *why, size_t whylen)
 {
     ctl_params_t q;
@@ -223,7 +223,7 @@ static int s_decode(const s_record_t *r, ctl_params_t *p, cfg_info_t *info,
 
 cfg_status_t cfg_load(const cfg_store_t *st, ctl_params_t *p, cfg_info_t *info)
 {
-    static s_record_t s_rec[2]; /* main loop only; 4 KB kept off the stack */
+    static record_t s_rec[2]; /* main loop only; 4 KB kept off the stack */
     memset(info, 0, sizeof *info);
     info->live_slot = -1;
     int ok[2];

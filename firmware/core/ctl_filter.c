@@ -122,7 +122,7 @@ static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x
                                int32_t e2, int32_t *e_out)
 {
     /* The products as int64 (each fits), summed modulo 2^64 where a sum
-     * may not fit (s_biased, b). b0 is b2 (ctl_filter.h).
+     * may not fit (sum_biased, b). b0 is b2 (ctl_filter.h).
      * The sums are exact in any order; b's (the two b0 products first) and
      * m's (g last) are kept for the code they give on the Cortex-M4
      * (docs/firmware.md, "ISR cost"). */
@@ -131,8 +131,8 @@ static inline int32_t s_biquad(const ctl_biquad_coef_t *c, int32_t x0, int32_t x
     const int64_t p_x0 = (int64_t)c->b0 * x0;
     const int64_t p_x1 = (int64_t)c->b1 * x1;
     const int64_t p_x2 = (int64_t)c->b0 * x2;
-    const uint64_t s_biased = 0xE000000080000000ULL + (uint64_t)p_e1 + (uint64_t)p_e2;
-    const int32_t g = s_bits_i32((uint32_t)(s_biased >> 32));
+    const uint64_t sum_biased = 0xE000000080000000ULL + (uint64_t)p_e1 + (uint64_t)p_e2;
+    const int32_t g = s_bits_i32((uint32_t)(sum_biased >> 32));
     const int64_t m = ((int64_t)c->a1 * y1) + ((int64_t)c->a2 * y2) + (int64_t)g;
     const uint64_t b = (uint64_t)p_x2 + (uint64_t)p_x0 + (uint64_t)p_x1;
     const uint64_t w = b - (uint64_t)m;

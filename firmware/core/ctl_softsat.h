@@ -53,11 +53,11 @@ static inline int32_t ctl_softsat(const ctl_softsat_coef_t *c, int32_t p_q22)
  * rounding of S(p) just below p (near p = 4a) from giving a negative
  * power. */
 static inline int32_t ctl_softsat_pair(const ctl_softsat_coef_t *c, int32_t p_q22,
-                                       int32_t *s_neg_q22)
+                                       int32_t *sat_neg_q22)
 {
-    const int32_t s_pos = ctl_softsat(c, p_q22);
-    *s_neg_q22 = q_max(q_sub(s_pos, p_q22), 0);
-    return s_pos;
+    const int32_t sat_pos = ctl_softsat(c, p_q22);
+    *sat_neg_q22 = q_max(q_sub(sat_pos, p_q22), 0);
+    return sat_pos;
 }
 
 #endif

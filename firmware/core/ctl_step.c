@@ -32,7 +32,7 @@ void ctl_cut_output(ctl_state_t *s, ctl_out_t *out, tlm_snapshot_t *tlm)
 
 typedef struct {
     int32_t p_l, p_r;
-} s_power_pair_t;
+} power_pair_t;
 
 /* Differential force controller with its common-mode terms (thesis fig.
  * 6.1, 6.3, C.4, C.5). Ceilings are the rapid-heating limits net of the
@@ -40,7 +40,7 @@ typedef struct {
  * (inside the dynamic-saturation loop, as the thesis proposes in 8.2.2) so
  * the PID's anti-windup sees it; in mode 1 it is added after saturation as
  * in the thesis's implementation (fig. C.4). */
-static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
+static power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
                                    int32_t f_ref, int32_t dw_q16,
                                    tlm_snapshot_t *tlm)
 {
@@ -73,10 +73,10 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
     ctl_pid_step_2dof(&s->force_pid, &cfg->force_pid, q_sub(f_ref, f_diff), ed,
                       lo, hi, &po);
 
-    int32_t s_r;
-    const int32_t s_l = ctl_softsat_pair(&cfg->softsat, po.u_q22, &s_r);
-    int32_t p_l = q_add(s_l, p_as);
-    int32_t p_r = q_add(s_r, p_as);
+    int32_t sat_r;
+    const int32_t sat_l = ctl_softsat_pair(&cfg->softsat, po.u_q22, &sat_r);
+    int32_t p_l = q_add(sat_l, p_as);
+    int32_t p_r = q_add(sat_r, p_as);
     if (cfg->ao_mode == 1U) {
         p_l = q_add(p_l, p_ao);
         p_r = q_add(p_r, p_ao);
@@ -92,7 +92,7 @@ static s_power_pair_t s_diff_force(ctl_state_t *s, const ctl_cfg_t *cfg,
         ceil_l = q_min(pmax_l, q_max(q_add(pmax_l, p_ao), p_as));
         ceil_r = q_min(pmax_r, q_max(q_add(pmax_r, p_ao), p_as));
     }
-    s_power_pair_t out = {q_clamp(p_l, 0, ceil_l), q_clamp(p_r, 0, ceil_r)};
+    power_pair_t out = {q_clamp(p_l, 0, ceil_l), q_clamp(p_r, 0, ceil_r)};
 
     tlm->p_diff_q22 = po.u_q22;
     tlm->p_as_q22 = p_as;
@@ -223,7 +223,7 @@ void ctl_step(ctl_state_t *s, const ctl_cfg_t *cfg, const ctl_cmd_t *cmd,
     if (mode != s->mode) {
         s_mode_change(s, cfg, mode, tlm);
     }
-    s_power_pair_t p = {0, 0};
+    power_pair_t p = {0, 0};
     /* Both differential modes end in the one call of s_diff_force below
      * (one call site, so it is inlined). */
     uint8_t diff = 0U;

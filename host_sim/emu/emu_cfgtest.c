@@ -31,12 +31,12 @@
 typedef struct {
     sma_frame_t f[64];
     uint32_t n;
-} s_rx_t;
+} rx_t;
 
 static void s_tx(void *ctx, uint64_t cycle, uint32_t id, uint8_t len, uint8_t fd, uint8_t brs, const uint8_t *data)
 {
     (void)cycle, (void)brs;
-    s_rx_t *r = ctx;
+    rx_t *r = ctx;
     uint8_t node = 0U;
     const int m = sma_msg_lookup(id, &node);
     if ((m != (int)SMA_MSG_PARAM_RSP && m != (int)SMA_MSG_CONFIG_RSP) || r->n >= 64U) {
@@ -61,7 +61,7 @@ static void s_send(emu_t *e, uint8_t func, const uint8_t *data, uint8_t len)
 }
 
 /* Runs until a frame of message m arrives (or ms pass); 0 and the frame. */
-static int s_await(emu_t *e, s_rx_t *rx, int m, double ms, sma_frame_t *out)
+static int s_await(emu_t *e, rx_t *rx, int m, double ms, sma_frame_t *out)
 {
     const uint64_t end = e->cycles + (uint64_t)(ms * 1e-3 * (double)EMU_SYSCLK_HZ);
     while (e->stop != EMU_STOP_FAIL && e->cycles < end) {
@@ -79,7 +79,7 @@ static int s_await(emu_t *e, s_rx_t *rx, int m, double ms, sma_frame_t *out)
     return -1;
 }
 
-static int s_param(emu_t *e, s_rx_t *rx, uint8_t op, float value, float *now)
+static int s_param(emu_t *e, rx_t *rx, uint8_t op, float value, float *now)
 {
     const int k = prm_find(ctl_param_defs, CTL_P_COUNT, S_KEY);
     sma_param_req_msg_t q = {(uint8_t)k, op, sma_key_hash16(S_KEY), value};
@@ -99,7 +99,7 @@ static int s_param(emu_t *e, s_rx_t *rx, uint8_t op, float value, float *now)
     return 0;
 }
 
-static int s_info(emu_t *e, s_rx_t *rx, sma_config_rsp_msg_t *ci)
+static int s_info(emu_t *e, rx_t *rx, sma_config_rsp_msg_t *ci)
 {
     sma_config_req_msg_t q = {SMA_CFG_OP_INFO};
     uint8_t b[8];
@@ -113,7 +113,7 @@ static int s_info(emu_t *e, s_rx_t *rx, sma_config_rsp_msg_t *ci)
 }
 
 /* A board powered up on the stored set img, to its main loop and 20 ms on. */
-static emu_t *s_board(const char *elf, const char *bin, const uint8_t *img, s_rx_t *rx, char *err, unsigned errlen)
+static emu_t *s_board(const char *elf, const char *bin, const uint8_t *img, rx_t *rx, char *err, unsigned errlen)
 {
     emu_t *e = calloc(1, sizeof *e);
     if (e == NULL) {
@@ -134,7 +134,7 @@ static emu_t *s_board(const char *elf, const char *bin, const uint8_t *img, s_rx
     return e;
 }
 
-static int s_boot_after(emu_t *e, s_rx_t *rx)
+static int s_boot_after(emu_t *e, rx_t *rx)
 {
     rx->n = 0U;
     emu_power_cycle(e);
@@ -145,7 +145,7 @@ static int s_boot_after(emu_t *e, s_rx_t *rx)
 int emu_cfgtest(const char *elf, const char *bin, const uint8_t *img, int quiet)
 {
     char err[1024] = "";
-    s_rx_t *rx = calloc(1, sizeof *rx);
+    rx_t *rx = calloc(1, sizeof *rx);
     int fails = 0;
     /* 1. SET, SAVE, power cycle, GET. */
     emu_t *e = s_board(elf, bin, img, rx, err, sizeof err);

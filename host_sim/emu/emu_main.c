@@ -28,13 +28,13 @@ static int s_usage(const char *msg)
 typedef struct {
     uint32_t frames;
     uint64_t first_at;
-} s_bus_t;
+} bus_t;
 
 static void s_can_tx(void *ctx, uint64_t cycle, uint32_t id, uint8_t len, uint8_t fd, uint8_t brs,
                      const uint8_t *data)
 {
     (void)id, (void)len, (void)fd, (void)brs, (void)data;
-    s_bus_t *b = ctx;
+    bus_t *b = ctx;
     if (b->frames++ == 0U) {
         b->first_at = cycle;
     }
@@ -93,7 +93,7 @@ static int s_boot(int argc, char **argv)
     }
     e->per.knob = knob;
     e->idle_shortcut = idle;
-    s_bus_t bus = {0U, 0U};
+    bus_t bus = {0U, 0U};
     e->per.io.ctx = &bus;
     e->per.io.can_tx = s_can_tx;
     /* Knobs that stop the bring-up end in a watchdog reset: allowed. */

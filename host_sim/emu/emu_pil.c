@@ -118,11 +118,11 @@ typedef struct {
     const pil_frame_t *f;
     uint32_t n, next;
     uint32_t tick;
-} s_host_t;
+} host_t;
 
 static void s_host_sink(void *ctx, const sim_tick_t *tk)
 {
-    s_host_t *h = ctx;
+    host_t *h = ctx;
     can_cli_sink(&h->cli, tk);
     /* The frames due by this tick into the simulated controller: the
      * board service's pass after the tick takes and answers them. */
@@ -160,7 +160,7 @@ typedef struct {
     int st_refused, st_dropped;
     can_sock_t sock;
     int sock_open;
-} s_emu_t;
+} emu_run_t;
 
 /* One classic 2-byte frame on a 1 Mbit/s bus (emu_fdcan.c's frame time:
  * 47 + 16 bits and stuffing): 75 bits, back to back. */
@@ -169,7 +169,7 @@ typedef struct {
 #define S_AMP_PIN 10U
 static void s_convert(void *ctx, uint64_t cycle, uint16_t lc[2], uint16_t v[2], uint16_t *enc)
 {
-    s_emu_t *x = ctx;
+    emu_run_t *x = ctx;
     emu_t *e = x->e;
     if (x->tick == 0U) {
         x->first_at = cycle;
@@ -269,7 +269,7 @@ static void s_can_tx(void *ctx, uint64_t cycle, uint32_t id, uint8_t len, uint8_
                      const uint8_t *data)
 {
     (void)brs;
-    s_emu_t *x = ctx;
+    emu_run_t *x = ctx;
     sma_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = id;
@@ -401,7 +401,7 @@ int pil_run(sim_setup_t *su, const pil_opts_t *o, pil_result_t *r, char *err, un
     clock_gettime(CLOCK_MONOTONIC, &w0);
 
     /* The emulated board. */
-    s_emu_t *x = calloc(1, sizeof *x);
+    emu_run_t *x = calloc(1, sizeof *x);
     emu_t *e = calloc(1, sizeof *e);
     uint8_t img[2U * HAL_FLASH_PAGE_SIZE];
     if (x == NULL || e == NULL) {
@@ -500,8 +500,8 @@ int pil_run(sim_setup_t *su, const pil_opts_t *o, pil_result_t *r, char *err, un
         r->iwdg_resets = e->per.iwdg_resets;
         r->safe_after_ms = -1.0;
         if (x->fault_at != 0U && e->per.heating == 0U) {
-            const uint64_t s_at = e->per.safe_from > x->fault_at ? e->per.safe_from : x->fault_at;
-            r->safe_after_ms = 1e3 * (double)(s_at - x->fault_at) / (double)EMU_SYSCLK_HZ;
+            const uint64_t safe_at = e->per.safe_from > x->fault_at ? e->per.safe_from : x->fault_at;
+            r->safe_after_ms = 1e3 * (double)(safe_at - x->fault_at) / (double)EMU_SYSCLK_HZ;
         }
         r->sim_s = (double)e->cycles / (double)EMU_SYSCLK_HZ;
     }
@@ -543,7 +543,7 @@ int pil_run(sim_setup_t *su, const pil_opts_t *o, pil_result_t *r, char *err, un
                 return -1;
             }
         }
-        s_host_t *h = calloc(1, sizeof *h);
+        host_t *h = calloc(1, sizeof *h);
         if (h == NULL) {
             rc = -1;
         } else {

@@ -98,9 +98,9 @@ void th_coef_init(th_coef_t *c, const plant_params_t *p, double rate_hz)
 typedef struct {
     double k[2];
     bool ok[2];
-} s_slopes_t;
+} slopes_t;
 
-static double s_slope(s_slopes_t *sl, int i, double num, double den)
+static double s_slope(slopes_t *sl, int i, double num, double den)
 {
     if (!sl->ok[i]) {
         sl->k[i] = num / den;
@@ -111,7 +111,7 @@ static double s_slope(s_slopes_t *sl, int i, double num, double den)
 
 /* Heating branch from (ur, xr): xi and dxi/du at u. */
 static double s_heat(const th_coef_t *c, double ur, double xr, double u,
-                     double *dxi, s_slopes_t *sl, int i)
+                     double *dxi, slopes_t *sl, int i)
 {
     const double a = ur > c->as ? ur : c->as;
     *dxi = 0.0;
@@ -128,7 +128,7 @@ static double s_heat(const th_coef_t *c, double ur, double xr, double u,
 
 /* Cooling branch from (ur, xr). */
 static double s_cool(const th_coef_t *c, double ur, double xr, double u,
-                     double *dxi, s_slopes_t *sl, int i)
+                     double *dxi, slopes_t *sl, int i)
 {
     const double b = ur < c->ms ? ur : c->ms;
     *dxi = 0.0;
@@ -146,7 +146,7 @@ static double s_cool(const th_coef_t *c, double ur, double xr, double u,
 /* The wide-hysteresis part at u given its branch state: continue the
  * present branch, or (past the extreme) the branch a reversal starts. */
 static double s_kin_wide(const th_coef_t *c, const th_wire_t *w, double u,
-                         double *dxi, s_slopes_t *sl)
+                         double *dxi, slopes_t *sl)
 {
     if (w->dir > 0) {
         return u >= w->u_ext ? s_heat(c, w->u_r, w->xi_r, u, dxi, sl, 0)
@@ -161,7 +161,7 @@ static double s_kin_wide(const th_coef_t *c, const th_wire_t *w, double u,
  * small signals respond anywhere in the transformation range) plus the
  * wide-hysteresis rest. */
 static double s_kin(const th_coef_t *c, const th_wire_t *w, double u,
-                    double *dxi, s_slopes_t *sl)
+                    double *dxi, slopes_t *sl)
 {
     double dw;
     const double xw = s_kin_wide(c, w, u, &dw, sl);
@@ -182,7 +182,7 @@ static double s_kin(const th_coef_t *c, const th_wire_t *w, double u,
 
 /* Commit the branch state after the tick's u and xi are known. */
 static void s_commit(const th_coef_t *c, th_wire_t *w, double u, double xi,
-                     s_slopes_t *sl)
+                     slopes_t *sl)
 {
     double d;
     const double xw = s_kin_wide(c, w, u, &d, sl);
@@ -220,7 +220,7 @@ static double s_sigma(const th_coef_t *c, double xi, double eps, double *dsig)
  * xi, with the stress and the total derivative dxi/dT. Starts from the
  * wire's present xi, so it usually converges in one or two steps. */
 static double s_solve(const th_coef_t *c, const th_wire_t *w, double t,
-                      double eps, double *sig_out, double *dxidt, s_slopes_t *sl)
+                      double eps, double *sig_out, double *dxidt, slopes_t *sl)
 {
     double lo = 0.0, hi = 1.0, xi = w->xi;
     double sig = 0.0, dsig = 0.0, fp = 0.0;
@@ -309,7 +309,7 @@ void th_wire_step_strain(const th_coef_t *c, th_wire_t *w, double i_a,
     const double xi0 = w->xi;
     const double tp = s_predict(c, w, i_a);
     double sig, d;
-    s_slopes_t sl = {{0.0, 0.0}, {false, false}};
+    slopes_t sl = {{0.0, 0.0}, {false, false}};
     const double xi1 = s_solve(c, w, tp, eps, &sig, &d, &sl);
     /* Latent heat, implicit: dT = L (xi(T) - xi0), linearised at tp; xi
      * and sigma follow along the same linearisation (the next tick's
@@ -337,7 +337,7 @@ void th_wire_step_stress(const th_coef_t *c, th_wire_t *w, double i_a,
     const double tp = s_predict(c, w, i_a);
     const double shift = sigma * c->inv_cs;
     double d;
-    s_slopes_t sl = {{0.0, 0.0}, {false, false}};
+    slopes_t sl = {{0.0, 0.0}, {false, false}};
     const double xi1 = s_kin(c, w, tp - shift, &d, &sl);
     const double t = tp + c->latent_k * (xi1 - xi0) / (1.0 - c->latent_k * d);
     const double xi = s_kin(c, w, t - shift, &d, &sl);

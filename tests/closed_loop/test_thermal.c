@@ -28,12 +28,12 @@ typedef struct {
     int n, bad;
     double worst_err, worst_pp, worst_rise, best_rise;
     const double *y;
-} s_steps_t;
+} steps_t;
 
 static void s_step(const cl_trace_t *c, size_t i0, size_t i1, double from,
                    double to, void *user)
 {
-    s_steps_t *s = user;
+    steps_t *s = user;
     const double hold = (double)(i1 - i0) / c->rate;
     const met_step_t m = met_step(s->y, i0, i1, from, to, 0.98, hold * 0.25, c->rate);
     s->worst_err = fmax(s->worst_err, m.steady_err);
@@ -54,7 +54,7 @@ static void test_fig5_4(void **state)
     (void)state;
     cl_trace_t c;
     assert_int_equal(cl_run(&c, "fig5.4", s_thermal), 0);
-    s_steps_t s = {0};
+    steps_t s = {0};
     s.y = c.fm_l;
     cl_each_step(&c, 0.5, s_step, &s);
     printf("fig5.4 thermal: %d holds, rise %.3f..%.3f s (exp. 0.12/0.2/0.29 s), worst steady err %.3f mN, pp %.3f mN\n",
@@ -75,7 +75,7 @@ static void test_fig6_16(void **state)
     (void)state;
     cl_trace_t c;
     assert_int_equal(cl_run(&c, "fig6.16", s_thermal), 0);
-    s_steps_t s = {0};
+    steps_t s = {0};
     s.y = c.fm_diff;
     cl_each_step(&c, 1.0, s_step, &s);
     const size_t i0 = cl_idx(&c, 0.5);
@@ -180,7 +180,7 @@ static void test_fig7_4(void **state)
     (void)state;
     cl_trace_t c;
     assert_int_equal(cl_run(&c, "fig7.4", s_thermal), 0);
-    s_steps_t s = {0};
+    steps_t s = {0};
     s.y = c.theta;
     cl_each_step(&c, 1.0, s_step, &s);
     printf("fig7.4 thermal: rise %.3f..%.3f s (exp. 0.2 s), steady err %.4f deg, pp %.4f deg\n",

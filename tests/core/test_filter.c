@@ -35,7 +35,7 @@ typedef struct {
     double r[2];   /* pole radius per section */
     double C[2];   /* envelope constant per section */
     double G[2];   /* sum |h_i| (l1 norm) per section */
-} s_env_t;
+} env_t;
 
 static ctl_filter_coef_t s_design(void)
 {
@@ -50,9 +50,9 @@ static double s_q30(int32_t v)
 }
 
 /* Envelope constants of the quantised sections (double recursion). */
-static s_env_t s_envelope(const ctl_filter_coef_t *c)
+static env_t s_envelope(const ctl_filter_coef_t *c)
 {
-    s_env_t e;
+    env_t e;
     for (unsigned i = 0U; i < 2U; ++i) {
         const ctl_biquad_coef_t *b = &c->sec[i];
         const double a1 = s_q30(b->a1), a2 = s_q30(b->a2);
@@ -78,7 +78,7 @@ static s_env_t s_envelope(const ctl_filter_coef_t *c)
 }
 
 /* Smallest N with B(n) < 0.5 - MARGIN (formula in the file comment). */
-static int s_settle(const s_env_t *e, double e1, double e2)
+static int s_settle(const env_t *e, double e1, double e2)
 {
     const double r1 = e->r[0], r2 = e->r[1], C2 = e->C[1];
     int n1 = 0;
@@ -107,7 +107,7 @@ static void test_coefficients_unity_dc(void **state)
         assert_true((int64_t)b->b0 + b->b1 + b->b0 ==
                     ((int64_t)1 << 30) + b->a1 + b->a2);
     }
-    const s_env_t e = s_envelope(&c);
+    const env_t e = s_envelope(&c);
     /* Header: |z| ~ 0.89 .. 0.95 at 5 kHz. */
     ASSERT_NEAR(e.r[0], 0.895, 0.01);
     ASSERT_NEAR(e.r[1], 0.955, 0.01);
@@ -120,7 +120,7 @@ static void test_dc_gain_exact(void **state)
 {
     (void)state;
     const ctl_filter_coef_t c = s_design();
-    const s_env_t e = s_envelope(&c);
+    const env_t e = s_envelope(&c);
     const int32_t xs[] = {tq(1.0, 22), tq(-1.0, 22), tq(0.2, 22), tq(9.0, 22),
                           tq(-9.0, 22), tq(100.0, 22), tq(-300.0, 22), 1, -1, 12345};
     for (size_t k = 0; k < sizeof xs / sizeof xs[0]; ++k) {
@@ -160,7 +160,7 @@ static void test_impulse_decays_to_exact_zero(void **state)
 {
     (void)state;
     const ctl_filter_coef_t c = s_design();
-    const s_env_t e = s_envelope(&c);
+    const env_t e = s_envelope(&c);
     const int32_t as[] = {tq(1.0, 22), tq(-1.0, 22), tq(9.0, 22), tq(-100.0, 22), 3, -7777};
     for (size_t k = 0; k < sizeof as / sizeof as[0]; ++k) {
         const int n_zero = s_settle(&e, fabs((double)as[k]) * e.C[0], 0.0);
@@ -189,7 +189,7 @@ static void test_noise_burst_decays_to_exact_zero(void **state)
 {
     (void)state;
     const ctl_filter_coef_t c = s_design();
-    const s_env_t e = s_envelope(&c);
+    const env_t e = s_envelope(&c);
     const double m = tq(9.0, 22);
     const int n_zero = s_settle(&e, m * e.C[0] * e.r[0] / (1.0 - e.r[0]),
                                 (m * e.G[0] + 0.5) * e.C[1] * e.r[1] / (1.0 - e.r[1]));
@@ -243,7 +243,7 @@ static void s_section_mag(const ctl_biquad_coef_t *b, double w, double *am, doub
 static void s_check_gain(double w)
 {
     const ctl_filter_coef_t c = s_design();
-    const s_env_t e = s_envelope(&c);
+    const env_t e = s_envelope(&c);
     const double amp = 4.0 / LSB_Q22;
     ctl_filter_state_t s;
     ctl_filter_reset(&s, 0);

@@ -199,12 +199,12 @@ typedef struct {
     const char *key[2];
     float v[2];
     ctl_param_id_t bad;
-} s_incons_t;
+} incons_t;
 
 static void test_inconsistent_sets(void **state)
 {
     (void)state;
-    const s_incons_t cases[] = {
+    const incons_t cases[] = {
         /* rapid.rt >= rapid.rramp */
         {{"rapid.rt", "rapid.rramp"}, {90.0f, 90.0f}, CTL_P_RAPID_RT},
         {{"rapid.rt", "rapid.rramp"}, {95.0f, 90.0f}, CTL_P_RAPID_RT},

@@ -38,9 +38,9 @@ typedef struct {
     ctl_raw_t raw;
     ctl_out_t out;
     tlm_snapshot_t tlm;
-} s_rig_t;
+} rig_t;
 
-static void s_rig_init(s_rig_t *r, const char *key, float v)
+static void s_rig_init(rig_t *r, const char *key, float v)
 {
     int bad = -1;
     memset(r, 0, sizeof *r);
@@ -55,12 +55,12 @@ static void s_rig_init(s_rig_t *r, const char *key, float v)
     r->raw.lc_code[1] = s_lc_code(&r->p, 1U, 1.0);
 }
 
-static void s_tick(s_rig_t *r)
+static void s_tick(rig_t *r)
 {
     ctl_step(&r->s, &r->cfg, &r->cmd, &r->raw, &r->out, &r->tlm);
 }
 
-static void s_forces(s_rig_t *r, double fl, double fr)
+static void s_forces(rig_t *r, double fl, double fr)
 {
     r->raw.lc_code[0] = s_lc_code(&r->p, 0U, fl);
     r->raw.lc_code[1] = s_lc_code(&r->p, 1U, fr);
@@ -69,7 +69,7 @@ static void s_forces(s_rig_t *r, double fl, double fr)
 static void test_mode_off_is_safe(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig_init(&r, NULL, 0.0f);
     uint64_t seed = 3U;
     for (int n = 0; n < 500; ++n) {
@@ -104,7 +104,7 @@ static void test_mode_off_is_safe(void **state)
  * test below for the default calibration). */
 static void s_overforce_case(unsigned ch, double f_over)
 {
-    s_rig_t r;
+    rig_t r;
     s_rig_init(&r, ch == 0U ? "cal.lc_l_gain" : "cal.lc_r_gain", 4e-4f);
     r.cmd.mode = CTL_MODE_SINGLE;
     r.cmd.ref_q22 = tq(1.0, 22);
@@ -175,7 +175,7 @@ static void test_overforce_default_cal_full_scale(void **state)
     (void)state;
     const uint16_t codes[] = {65535U, 0U};
     for (size_t k = 0; k < 2; ++k) {
-        s_rig_t r;
+        rig_t r;
         s_rig_init(&r, NULL, 0.0f);
         r.cmd.mode = CTL_MODE_SINGLE;
         r.cmd.ref_q22 = tq(1.0, 22);
@@ -200,7 +200,7 @@ static void test_overforce_default_cal_full_scale(void **state)
 static void test_diff_equal_forces_at_fmin(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig_init(&r, NULL, 0.0f);
     r.cmd.mode = CTL_MODE_DIFF;
     r.cmd.ref_q22 = 0;
@@ -238,7 +238,7 @@ static void test_diff_equal_forces_at_fmin(void **state)
 static void test_diff_taut_wires(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig_init(&r, NULL, 0.0f);
     r.cmd.mode = CTL_MODE_DIFF;
     s_forces(&r, 1.0, 1.0);
@@ -257,7 +257,7 @@ static void test_diff_taut_wires(void **state)
 static void test_diff_sign_and_ceiling(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig_init(&r, NULL, 0.0f);
     r.cmd.mode = CTL_MODE_DIFF;
     r.cmd.ref_q22 = tq(0.5, 22);
@@ -292,7 +292,7 @@ static void test_diff_sign_and_ceiling(void **state)
  * both load cells 5 N -> P_L = P_R = 0.3 W (expected 0). */
 static void s_both_overloaded(float ao_mode)
 {
-    s_rig_t r;
+    rig_t r;
     s_rig_init(&r, "antioverload.mode", ao_mode);
     r.cmd.mode = CTL_MODE_DIFF;
     s_forces(&r, 5.0, 5.0);
@@ -332,7 +332,7 @@ static void test_diff_antioverload_inside_mode(void **state)
 static void test_openloop_rapid_heating_path(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig_init(&r, NULL, 0.0f);
     r.cmd.mode = CTL_MODE_OPENLOOP;
     r.cmd.ref_q22 = tq(10.0, 22);

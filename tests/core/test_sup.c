@@ -53,20 +53,20 @@ typedef struct {
     uint8_t link;
     uint32_t keepalive_seq;
     uint8_t mode_active;
-} s_in_t;
+} in_t;
 
 typedef struct {
     ctl_cfg_t cfg;
     sup_t s;
-    s_in_t in;
+    in_t in;
     uint8_t seq;
     ctl_raw_t raw;
     ctl_cmd_t cmd;
     tlm_snapshot_t tlm;
-} s_rig_t;
+} rig_t;
 
 /* A healthy running pair: 1 N on each wire, 0.5 W, R = 90 ohm, live codes. */
-static void s_rig(s_rig_t *r)
+static void s_rig(rig_t *r)
 {
     ctl_params_t p;
     ctl_params_defaults(&p);
@@ -88,7 +88,7 @@ static void s_rig(s_rig_t *r)
 }
 
 /* One supervisor tick on the rig's inputs as they are. */
-static uint8_t s_step(s_rig_t *r)
+static uint8_t s_step(rig_t *r)
 {
     memset(&r->raw, 0, sizeof r->raw);
     memset(&r->cmd, 0, sizeof r->cmd);
@@ -113,7 +113,7 @@ static uint8_t s_step(s_rig_t *r)
     return isr_sup_step(&r->s, &r->cfg.sup, &in);
 }
 
-static uint8_t s_tick(s_rig_t *r)
+static uint8_t s_tick(rig_t *r)
 {
     /* Live ADC: the low bit of every code toggles, as a 16-bit converter's
      * noise does, so the stuck check sees fresh data. */
@@ -126,14 +126,14 @@ static uint8_t s_tick(s_rig_t *r)
     return s_step(r);
 }
 
-static void s_request(s_rig_t *r, uint8_t req)
+static void s_request(rig_t *r, uint8_t req)
 {
     r->in.req = req;
     r->in.req_seq = ++r->seq;
 }
 
 /* Boot, arm, run. */
-static void s_run(s_rig_t *r)
+static void s_run(rig_t *r)
 {
     for (unsigned i = 0; i < r->cfg.sup.boot_ticks; ++i) {
         assert_int_equal(s_tick(r), 0);
@@ -147,7 +147,7 @@ static void s_run(s_rig_t *r)
 static void test_states(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig(&r);
     /* An arm request during boot waits for the end of boot (the first tick
      * only adopts the request sequence). */
@@ -174,38 +174,38 @@ static void test_states(void **state)
 typedef struct {
     sup_fault_t code;
     unsigned bound;     /* detection bound in ticks after the cause starts */
-    void (*cause)(s_rig_t *);
-    void (*heal)(s_rig_t *);
-} s_case_t;
+    void (*cause)(rig_t *);
+    void (*heal)(rig_t *);
+} case_t;
 
-static void c_overforce(s_rig_t *r) { r->in.f_raw_q22[1] = Q22(9.0); }
-static void h_overforce(s_rig_t *r) { r->in.f_raw_q22[1] = Q22(1.0); }
-static void c_lc_open(s_rig_t *r) { r->in.lc_code[0] = 0xFFFFU; }
-static void h_lc_open(s_rig_t *r) { r->in.lc_code[0] = 32768U + 3641U; }
-static void c_lc_short(s_rig_t *r) { r->in.lc_code[1] = 0U; }
-static void h_lc_short(s_rig_t *r) { r->in.lc_code[1] = 32768U + 3641U; }
-static void c_stale(s_rig_t *r) { r->in.status |= SUP_ST_ADC_STALE; }
-static void h_stale(s_rig_t *r) { r->in.status &= (uint8_t)~SUP_ST_ADC_STALE; }
-static void c_enc(s_rig_t *r) { r->in.enc_count += 1000; }
-static void h_none(s_rig_t *r) { (void)r; }
-static void c_wire_open(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(2000.0); }
-static void h_wire(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(90.0); r->in.r_fresh_q16[1] = Q16(90.0); }
-static void c_wire_short(s_rig_t *r) { r->in.r_fresh_q16[1] = Q16(5.0); }
-static void c_overtemp(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(82.0); r->in.p_prev_q22[0] = Q22(3.5); }
-static void h_overtemp(s_rig_t *r) { r->in.r_fresh_q16[0] = Q16(90.0); r->in.p_prev_q22[0] = Q22(0.5); }
-static void c_noresp(s_rig_t *r) { r->in.p_prev_q22[1] = Q22(3.5); r->in.f_filt_q22[1] = Q22(0.0); }
-static void h_noresp(s_rig_t *r) { r->in.p_prev_q22[1] = Q22(0.5); r->in.f_filt_q22[1] = Q22(1.0); }
-static void c_limit(s_rig_t *r) { r->in.din |= SUP_DIN_LIMIT_HI; }
-static void h_limit(s_rig_t *r) { r->in.din = 0U; }
-static void c_estop(s_rig_t *r) { r->in.din |= SUP_DIN_ESTOP; }
-static void c_busoff(s_rig_t *r) { r->in.link |= SUP_LINK_BUS_OFF; }
-static void h_busoff(s_rig_t *r) { r->in.link = 0U; }
-static void c_overrun(s_rig_t *r) { r->in.status |= SUP_ST_ISR_OVERRUN; }
-static void h_overrun(s_rig_t *r) { r->in.status &= (uint8_t)~SUP_ST_ISR_OVERRUN; }
+static void c_overforce(rig_t *r) { r->in.f_raw_q22[1] = Q22(9.0); }
+static void h_overforce(rig_t *r) { r->in.f_raw_q22[1] = Q22(1.0); }
+static void c_lc_open(rig_t *r) { r->in.lc_code[0] = 0xFFFFU; }
+static void h_lc_open(rig_t *r) { r->in.lc_code[0] = 32768U + 3641U; }
+static void c_lc_short(rig_t *r) { r->in.lc_code[1] = 0U; }
+static void h_lc_short(rig_t *r) { r->in.lc_code[1] = 32768U + 3641U; }
+static void c_stale(rig_t *r) { r->in.status |= SUP_ST_ADC_STALE; }
+static void h_stale(rig_t *r) { r->in.status &= (uint8_t)~SUP_ST_ADC_STALE; }
+static void c_enc(rig_t *r) { r->in.enc_count += 1000; }
+static void h_none(rig_t *r) { (void)r; }
+static void c_wire_open(rig_t *r) { r->in.r_fresh_q16[0] = Q16(2000.0); }
+static void h_wire(rig_t *r) { r->in.r_fresh_q16[0] = Q16(90.0); r->in.r_fresh_q16[1] = Q16(90.0); }
+static void c_wire_short(rig_t *r) { r->in.r_fresh_q16[1] = Q16(5.0); }
+static void c_overtemp(rig_t *r) { r->in.r_fresh_q16[0] = Q16(82.0); r->in.p_prev_q22[0] = Q22(3.5); }
+static void h_overtemp(rig_t *r) { r->in.r_fresh_q16[0] = Q16(90.0); r->in.p_prev_q22[0] = Q22(0.5); }
+static void c_noresp(rig_t *r) { r->in.p_prev_q22[1] = Q22(3.5); r->in.f_filt_q22[1] = Q22(0.0); }
+static void h_noresp(rig_t *r) { r->in.p_prev_q22[1] = Q22(0.5); r->in.f_filt_q22[1] = Q22(1.0); }
+static void c_limit(rig_t *r) { r->in.din |= SUP_DIN_LIMIT_HI; }
+static void h_limit(rig_t *r) { r->in.din = 0U; }
+static void c_estop(rig_t *r) { r->in.din |= SUP_DIN_ESTOP; }
+static void c_busoff(rig_t *r) { r->in.link |= SUP_LINK_BUS_OFF; }
+static void h_busoff(rig_t *r) { r->in.link = 0U; }
+static void c_overrun(rig_t *r) { r->in.status |= SUP_ST_ISR_OVERRUN; }
+static void h_overrun(rig_t *r) { r->in.status &= (uint8_t)~SUP_ST_ISR_OVERRUN; }
 
-static void s_check_case(const s_case_t *k)
+static void s_check_case(const case_t *k)
 {
-    s_rig_t r;
+    rig_t r;
     s_rig(&r);
     s_run(&r);
     k->cause(&r);
@@ -239,10 +239,10 @@ static void s_check_case(const s_case_t *k)
 static void test_every_fault(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig(&r);
     const sup_cfg_t *c = &r.cfg.sup;
-    const s_case_t cases[] = {
+    const case_t cases[] = {
         {SUP_F_OVERFORCE, 1, c_overforce, h_overforce},
         {SUP_F_LC_OPEN, 1, c_lc_open, h_lc_open},
         {SUP_F_LC_SHORT, 1, c_lc_short, h_lc_short},
@@ -266,7 +266,7 @@ static void test_every_fault(void **state)
 static void test_clear_refused_while_cause_present(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig(&r);
     s_run(&r);
     c_limit(&r);
@@ -284,7 +284,7 @@ static void test_clear_refused_while_cause_present(void **state)
 static void test_stuck_adc(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig(&r);
     s_run(&r);
     /* Frozen codes while the DAC moves: detected after sup.stuck_ticks. */
@@ -312,7 +312,7 @@ static void test_keepalive_and_boot_reasons(void **state)
     ctl_params_t p;
     ctl_params_defaults(&p);
     assert_int_equal(ctl_params_set(&p, "sup.keepalive_s", 0.1f), PRM_OK);
-    s_rig_t r;
+    rig_t r;
     s_rig(&r);
     int bad = -1;
     assert_int_equal(ctl_config_compile(&p, &r.cfg, &bad), PRM_OK);
@@ -375,7 +375,7 @@ static void test_keepalive_and_boot_reasons(void **state)
 static void test_uncalibrated_refuses_arm(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig(&r);
     r.in.link = SUP_LINK_UNCAL;
     for (unsigned i = 0; i < r.cfg.sup.boot_ticks; ++i) {
@@ -406,7 +406,7 @@ static void test_keepalive_only_when_armed(void **state)
     ctl_params_t p;
     ctl_params_defaults(&p);
     assert_int_equal(ctl_params_set(&p, "sup.keepalive_s", 0.1f), PRM_OK);
-    s_rig_t r;
+    rig_t r;
     s_rig(&r);
     int bad = -1;
     assert_int_equal(ctl_config_compile(&p, &r.cfg, &bad), PRM_OK);
@@ -469,7 +469,7 @@ static void test_rotation_phases(void **state)
     (void)state;
     unsigned worst = 0U;
     for (unsigned ph = 0U; ph < SUP_ROT_TICKS; ++ph) {
-        s_rig_t r;
+        rig_t r;
         s_rig(&r);
         s_run(&r);
         for (unsigned i = 0U; i < ph; ++i) {

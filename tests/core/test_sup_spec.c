@@ -373,7 +373,7 @@ typedef struct {
     unsigned left;     /* its ticks to go */
     bool frozen;       /* the ADC codes hold still (the stuck check counts) */
     bool laptop;       /* keepalives flow */
-} s_env_t;
+} env_t;
 
 typedef struct {
     uint64_t rng;
@@ -381,12 +381,12 @@ typedef struct {
     unsigned entered[SUP_ESTOP + 1];  /* ticks that entered each state */
     unsigned clears;                  /* successful clears */
     unsigned ticks;
-} s_gen_t;
+} gen_t;
 
-static uint32_t s_u32(s_gen_t *g) { return (uint32_t)(tu_rand(&g->rng) >> 32); }
+static uint32_t s_u32(gen_t *g) { return (uint32_t)(tu_rand(&g->rng) >> 32); }
 /* 1 in n */
-static bool s_one_in(s_gen_t *g, uint32_t n) { return (s_u32(g) % n) == 0U; }
-static int32_t s_small(s_gen_t *g, int32_t span)
+static bool s_one_in(gen_t *g, uint32_t n) { return (s_u32(g) % n) == 0U; }
+static int32_t s_small(gen_t *g, int32_t span)
 {
     return (int32_t)(s_u32(g) % (2U * (uint32_t)span + 1U)) - span;
 }
@@ -394,7 +394,7 @@ static int32_t s_small(s_gen_t *g, int32_t span)
 /* A value around a threshold of the compare that reads it: the threshold
  * itself and its neighbours, the int32 ends, -1 (R not measurable), 0, or
  * anything. */
-static int32_t s_near(s_gen_t *g, int32_t t)
+static int32_t s_near(gen_t *g, int32_t t)
 {
     switch (s_u32(g) % 8U) {
     case 0U: return t;
@@ -408,7 +408,7 @@ static int32_t s_near(s_gen_t *g, int32_t t)
     }
 }
 
-static uint16_t s_code(s_gen_t *g)
+static uint16_t s_code(gen_t *g)
 {
     static const uint16_t edge[] = {0U, 1U, 2U, 0x7FFFU, 0x8000U, 0xFFFDU, 0xFFFEU, 0xFFFFU};
     return (s_u32(g) & 1U) ? edge[s_u32(g) % 8U] : (uint16_t)s_u32(g);
@@ -420,7 +420,7 @@ static uint16_t s_code(s_gen_t *g)
  * between two of them as a new parameter set would; the second keeps the
  * first's debounce lengths (s_same_counts), because docs/safety.md defines
  * a debounce of a fixed length, not one whose length changes under way. */
-static void s_cfg(s_gen_t *g, sup_cfg_t *c)
+static void s_cfg(gen_t *g, sup_cfg_t *c)
 {
     ctl_cfg_t cfg;
     tu_default_cfg(&cfg);
@@ -475,7 +475,7 @@ static int32_t s_vsup(const sup_cfg_t *c, uint16_t code)
 /* A healthy board for configuration c: forces well inside the overforce
  * window, codes off the rails, R between the short and open thresholds and
  * not hot, no power that asks for a response, the supply in its window. */
-static void s_env_heal(s_env_t *e, const sup_cfg_t *c)
+static void s_env_heal(env_t *e, const sup_cfg_t *c)
 {
     for (unsigned ch = 0U; ch < 2U; ++ch) {
         e->raw.lc_code[ch] = (uint16_t)(30000U + 1000U * ch);
@@ -506,7 +506,7 @@ static void s_env_heal(s_env_t *e, const sup_cfg_t *c)
 }
 
 /* A duration: one tick, around a debounce's end, or anything up to 60. */
-static unsigned s_len(s_gen_t *g, unsigned k)
+static unsigned s_len(gen_t *g, unsigned k)
 {
     switch (s_u32(g) % 4U) {
     case 0U: return 1U;
@@ -517,7 +517,7 @@ static unsigned s_len(s_gen_t *g, unsigned k)
 }
 
 /* Start disturbance kind on a random wire (or both). */
-static void s_disturb(s_gen_t *g, s_env_t *e, const sup_cfg_t *c)
+static void s_disturb(gen_t *g, env_t *e, const sup_cfg_t *c)
 {
     const unsigned ch = s_u32(g) % 3U; /* 2: both */
     const unsigned lo = (ch == 1U) ? 1U : 0U, hi = (ch == 0U) ? 0U : 1U;
@@ -577,7 +577,7 @@ static void s_disturb(s_gen_t *g, s_env_t *e, const sup_cfg_t *c)
  * one tick, around its debounce or longer), with live ADC noise, a moving
  * DAC and encoder, and requests that mostly make sense in the state the
  * board is in (so that it runs), sometimes not. */
-static void s_env_step(s_gen_t *g, s_env_t *e, const sup_cfg_t *c, uint8_t state)
+static void s_env_step(gen_t *g, env_t *e, const sup_cfg_t *c, uint8_t state)
 {
     if (e->kind != 0U) {
         if (--e->left == 0U) {
@@ -633,7 +633,7 @@ static void s_env_step(s_gen_t *g, s_env_t *e, const sup_cfg_t *c, uint8_t state
     e->cmd.ref_q22 = (int32_t)s_u32(g); /* not read */
 }
 
-static void s_in(s_env_t *e, sup_in_t *in)
+static void s_in(env_t *e, sup_in_t *in)
 {
     in->raw = &e->raw;
     in->cmd = &e->cmd;
@@ -786,10 +786,10 @@ static void b_keepalive(b_t *b, uint32_t tick, bool fresh, bool armed)
 /* ---- the comparison ---- */
 
 typedef struct {
-    s_gen_t g;
+    gen_t g;
     unsigned req_in[8][SUP_ESTOP + 1]; /* requests acted on, by kind and state */
     uint32_t worst[SUP_F_COUNT];       /* the longest detection of each fault */
-} s_cov_t;
+} cov_t;
 
 static void s_agree(const sup_t *s, const m_t *m, uint8_t out, uint8_t mout, unsigned run,
                     unsigned t)
@@ -816,15 +816,15 @@ static void s_agree(const sup_t *s, const m_t *m, uint8_t out, uint8_t mout, uns
     }
 }
 
-static void s_run(s_cov_t *v, unsigned run, unsigned ticks)
+static void s_run(cov_t *v, unsigned run, unsigned ticks)
 {
-    s_gen_t *g = &v->g;
+    gen_t *g = &v->g;
     sup_cfg_t cfgs[2];
     s_cfg(g, &cfgs[0]);
     s_cfg(g, &cfgs[1]);
     s_same_counts(&cfgs[1], &cfgs[0]);
     unsigned ci = 0U;
-    s_env_t e;
+    env_t e;
     memset(&e, 0, sizeof e);
     e.cmd.mode = 1U;
     for (unsigned ch = 0U; ch < 2U; ++ch) {
@@ -915,7 +915,7 @@ static unsigned s_env(const char *name, unsigned dflt)
 static void test_against_spec(void **state)
 {
     (void)state;
-    static s_cov_t v;
+    static cov_t v;
     memset(&v, 0, sizeof v);
     v.g.rng = 0x9E3779B97F4A7C15ULL ^ (uint64_t)s_env("SMA_SUP_SPEC_SEED", 0U);
     const unsigned runs = s_env("SMA_SUP_SPEC_RUNS", SUP_SPEC_RUNS);

@@ -21,11 +21,11 @@ typedef struct {
     ctl_raw_t raw;
     ctl_out_t out;
     tlm_snapshot_t tlm;
-} s_rig_t;
+} rig_t;
 
 /* Both wires at about 1 N (the default offset plus 1 N of codes), the
  * voltage sense live. */
-static void s_rig_init(s_rig_t *r)
+static void s_rig_init(rig_t *r)
 {
     int bad = -1;
     memset(r, 0, sizeof *r);
@@ -41,7 +41,7 @@ static void s_rig_init(s_rig_t *r)
     r->cmd.mode = CTL_MODE_DIFF;
 }
 
-static void s_tick(s_rig_t *r)
+static void s_tick(rig_t *r)
 {
     /* The low bit of a live 16-bit converter toggles: the stuck-ADC check
      * sees fresh data. */
@@ -52,14 +52,14 @@ static void s_tick(s_rig_t *r)
     isr_ctl_tick(&r->b, &r->cfg, &r->cmd, &r->raw, &r->out, &r->tlm);
 }
 
-static void s_request(s_rig_t *r, uint8_t req)
+static void s_request(rig_t *r, uint8_t req)
 {
     r->cmd.req = req;
     r->cmd.req_seq++;
 }
 
 /* The output of a tick is off: no power, no current, amplifiers disabled. */
-static void s_assert_off(const s_rig_t *r)
+static void s_assert_off(const rig_t *r)
 {
     assert_int_equal(r->out.amp_enable, 0);
     for (unsigned ch = 0U; ch < 2U; ++ch) {
@@ -69,7 +69,7 @@ static void s_assert_off(const s_rig_t *r)
     }
 }
 
-static void s_boot(s_rig_t *r)
+static void s_boot(rig_t *r)
 {
     for (unsigned i = 0U; i < r->cfg.sup.boot_ticks; ++i) {
         s_tick(r);
@@ -82,7 +82,7 @@ static void s_boot(s_rig_t *r)
 static void test_arming_tick_reports_the_mode_it_runs(void **state)
 {
     (void)state;
-    s_rig_t r;
+    rig_t r;
     s_rig_init(&r);
     s_boot(&r);
     /* DIFF commanded while disarmed: nothing runs, the snapshot says OFF. */
@@ -111,7 +111,7 @@ static void test_cut_ticks_report_off(void **state)
         uint8_t state;
     } cases[] = {{SUP_REQ_DISARM, SUP_DISARMED}, {SUP_REQ_ESTOP, SUP_ESTOP}};
     for (size_t k = 0U; k < sizeof cases / sizeof cases[0]; ++k) {
-        s_rig_t r;
+        rig_t r;
         s_rig_init(&r);
         s_boot(&r);
         s_request(&r, SUP_REQ_ARM);

@@ -64,7 +64,7 @@ typedef struct {
     unsigned expect;       /* sup_fault_t */
     unsigned bound;        /* ticks from injection to the cut, inclusive */
     const char *extra;     /* an extra parameter, or NULL */
-} s_case_t;
+} case_t;
 
 /* Bounds (ticks at 5 kHz) from sup_supervisor.c / docs/safety.md. Two are
  * computed in s_run_case: no-response (the 2 s plus the force filter's
@@ -85,7 +85,7 @@ typedef struct {
 #define S_ROT(w) (SUP_ROT_TICKS * (((w) - 2U) / SUP_ROT_TICKS + 2U))
 #define S_KEEPALIVE(k) (SUP_ROT_TICKS * (((k) + SUP_ROT_TICKS - 1U) / SUP_ROT_TICKS) + SUP_ROT_TICKS - 1U)
 
-static const s_case_t s_single[] = {
+static const case_t s_single[] = {
     {"wire_open_left@1", SUP_F_WIRE_OPEN, S_ROT(5U), NULL},
     {"wire_short_left@1", SUP_F_WIRE_SHORT, S_ROT(5U), NULL},
     {"loadcell_open_left@1", SUP_F_LC_OPEN, 1, NULL},
@@ -103,7 +103,7 @@ static const s_case_t s_single[] = {
      * detection is the right one (S_EITHER_HOT_OR_DEAD). */
     {"wire_slip_left@1", S_EITHER_HOT_OR_DEAD, 0 /* computed */, NULL},
 };
-static const s_case_t s_diff[] = {
+static const case_t s_diff[] = {
     {"wire_open_right@1", SUP_F_WIRE_OPEN, S_ROT(5U), NULL},
     {"wire_short_left@1", SUP_F_WIRE_SHORT, S_ROT(5U), NULL},
     {"loadcell_open_right@1", SUP_F_LC_OPEN, 1, NULL},
@@ -116,7 +116,7 @@ static const s_case_t s_diff[] = {
     {"isr_overrun@1", SUP_F_ISR_OVERRUN, 1, NULL},
     {"wire_slip_left@1", SUP_F_NO_RESPONSE, 0 /* computed */, NULL},
 };
-static const s_case_t s_pos[] = {
+static const case_t s_pos[] = {
     {"encoder_glitch@1", SUP_F_ENC_GLITCH, 1, NULL},
     {"wire_open_left@1", SUP_F_WIRE_OPEN, S_ROT(5U), NULL},
     {"loadcell_open_left@1", SUP_F_LC_OPEN, 1, NULL},
@@ -127,15 +127,15 @@ static const s_case_t s_pos[] = {
 /* Over-temperature can occur only where no resistance rule caps the power
  * (eq. 6.3 holds a wire that reads hot at exactly Plo = sup.p_hot in the
  * diff, pos and openloop modes): single mode's constant 5 W ceiling. */
-static const s_case_t s_open[] = {
+static const case_t s_open[] = {
     {"wire_open_left@1", SUP_F_WIRE_OPEN, S_ROT(5U), NULL},
     {"supply_low@1", SUP_F_SUPPLY, S_ROT(5U), "sup.vsup_max=30"},
 };
-static const s_case_t s_hot[] = {
+static const case_t s_hot[] = {
     {"overtemp_left@1", SUP_F_OVERTEMP, S_ROT(2500U), NULL},
 };
 
-static void s_run_case(int mode, const s_case_t *k)
+static void s_run_case(int mode, const case_t *k)
 {
     char fault[64];
     snprintf(fault, sizeof fault, "fault=%s", k->spec);
@@ -208,7 +208,7 @@ static void s_run_case(int mode, const s_case_t *k)
     cl_free(&c);
 }
 
-static void s_mode(int mode, const s_case_t *cases, size_t n)
+static void s_mode(int mode, const case_t *cases, size_t n)
 {
     for (size_t i = 0; i < n; ++i) {
         s_run_case(mode, &cases[i]);

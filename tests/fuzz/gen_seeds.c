@@ -49,9 +49,9 @@ static void s_mkdir(const char *dir)
 typedef struct {
     uint8_t b[1024];
     size_t n;
-} s_buf_t;
+} buf_t;
 
-static void s_frame(s_buf_t *o, uint32_t id, uint8_t len, const uint8_t *data)
+static void s_frame(buf_t *o, uint32_t id, uint8_t len, const uint8_t *data)
 {
     o->b[o->n++] = (uint8_t)id;
     o->b[o->n++] = (uint8_t)((id >> 8) & 7U);
@@ -65,11 +65,11 @@ static void s_can_seeds(void)
     s_mkdir("can_rx");
     uint8_t d[64];
     for (uint8_t bus = 0U; bus < 2U; ++bus) {
-        s_buf_t all = {{SEED_NODE, bus}, 2U};
+        buf_t all = {{SEED_NODE, bus}, 2U};
         char name[64];
         for (uint8_t c = 0U; c < SMA_COMMAND__COUNT; ++c) {
             const sma_command_msg_t m = {c};
-            s_buf_t o = {{SEED_NODE, bus}, 2U};
+            buf_t o = {{SEED_NODE, bus}, 2U};
             s_frame(&o, SMA_CAN_ID(SMA_FUNC_COMMAND, SEED_NODE), sma_pack_command(&m, d), d);
             snprintf(name, sizeof name, "command_%u_bus%u", c, bus);
             s_write("can_rx", name, o.b, o.n);
@@ -108,7 +108,7 @@ static void s_can_seeds(void)
     /* Reported bug (docs/fuzzing.md, Findings): the request queue full of
      * ARMs, then a broadcast DISARM: dropped, yet counted as obeyed. Passes
      * by default, fails at once with SMA_FUZZ_STRICT=1. */
-    s_buf_t q = {{SEED_NODE, 0U}, 2U};
+    buf_t q = {{SEED_NODE, 0U}, 2U};
     const sma_command_msg_t arm = {SMA_COMMAND_ARM};
     for (unsigned k = 0U; k < SVC_CMD_REQ_QUEUE; ++k) {
         s_frame(&q, SMA_CAN_ID(SMA_FUNC_COMMAND, SEED_NODE), sma_pack_command(&arm, d), d);

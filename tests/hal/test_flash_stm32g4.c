@@ -47,8 +47,8 @@ typedef struct {
     long polls, erases, programs, refused;
     uint32_t erase_pnb, erase_bker;
     int pending;          /* polls left of the running operation */
-} s_fake_t;
-static s_fake_t s_f;
+} fake_t;
+static fake_t s_f;
 static uint32_t s_sr;       /* the controller's flags */
 static uint32_t s_sr_shown; /* what the fake last put in FLASH->SR */
 

@@ -27,18 +27,18 @@
 typedef struct {
     tlm_snapshot_t tlm;
     ctl_out_t out;
-} s_snap_t;
+} snap_t;
 
 typedef struct {
     can_cli_t *can;
-    s_snap_t *snap;     /* what the run produced, by tlm.tick - tick0 */
+    snap_t *snap;     /* what the run produced, by tlm.tick - tick0 */
     uint32_t tick0;
     long n;
-} s_run_t;
+} run_t;
 
 static void s_both(void *ctx, const sim_tick_t *tk)
 {
-    s_run_t *r = ctx;
+    run_t *r = ctx;
     if (r->n == 0) {
         r->tick0 = tk->tlm->tick;
     }
@@ -50,17 +50,17 @@ static void s_both(void *ctx, const sim_tick_t *tk)
 }
 
 typedef struct {
-    const s_run_t *run;
+    const run_t *run;
     long checked, differ;
     uint32_t first, last;
-} s_cmp_t;
+} cmp_t;
 
 static void s_check(void *ctx, const tlm_snapshot_t *tlm, const ctl_out_t *out)
 {
-    s_cmp_t *c = ctx;
+    cmp_t *c = ctx;
     const long i = (long)tlm->tick - (long)c->run->tick0;
     assert_true(i >= 0 && i < c->run->n);
-    const s_snap_t *s = &c->run->snap[i];
+    const snap_t *s = &c->run->snap[i];
     if (c->checked == 0) {
         c->first = tlm->tick;
     }
@@ -73,7 +73,7 @@ static void s_check(void *ctx, const tlm_snapshot_t *tlm, const ctl_out_t *out)
 }
 
 /* Run the scenario with the replay stream into a candump log. */
-static void s_run(const char *scn, double dur, const char *fault, const char *log, s_run_t *r)
+static void s_run(const char *scn, double dur, const char *fault, const char *log, run_t *r)
 {
     static sim_setup_t su;
     char err[256];
@@ -113,7 +113,7 @@ static long s_cmd_frames; /* replay_cmd frames in the last log replayed */
 static int s_delay_raw;
 
 /* Replay the log, dropping tlm_raw frame number drop_raw (-1: none). */
-static rrx_stats_t s_replay(const char *log, long drop_raw, s_cmp_t *cmp)
+static rrx_stats_t s_replay(const char *log, long drop_raw, cmp_t *cmp)
 {
     static sma_frame_t held[64];
     int nheld = 0;
@@ -154,7 +154,7 @@ static rrx_stats_t s_replay(const char *log, long drop_raw, s_cmp_t *cmp)
     return st;
 }
 
-static void s_print(const char *what, const rrx_stats_t *s, const s_cmp_t *c)
+static void s_print(const char *what, const rrx_stats_t *s, const cmp_t *c)
 {
     printf("%s: %llu ticks replayed (%u..%u), %llu not, %llu frames lost, keyframes %llu/%llu "
            "checked, %llu differed, %llu parameter sets; %ld snapshots compared, %ld differ\n",
@@ -173,9 +173,9 @@ static void s_tmp(char *path)
     close(fd);
 }
 
-static s_snap_t *s_snaps(void)
+static snap_t *s_snaps(void)
 {
-    s_snap_t *s = calloc(S_MAX_TICKS, sizeof *s);
+    snap_t *s = calloc(S_MAX_TICKS, sizeof *s);
     assert_non_null(s);
     return s;
 }
@@ -183,14 +183,14 @@ static s_snap_t *s_snaps(void)
 /* 4 s of fig6.22 (with its parameter change) into a log, replayed with
  * drop_raw dropped and tlm_raw held back by delay frames; the log is
  * removed, run->snap stays for the caller to free. */
-static rrx_stats_t s_fig622(s_run_t *run, s_cmp_t *cmp, long drop_raw, int delay,
+static rrx_stats_t s_fig622(run_t *run, cmp_t *cmp, long drop_raw, int delay,
                             const char *what)
 {
     char log[] = "/tmp/sma_replay_XXXXXX";
     s_tmp(log);
-    *run = (s_run_t){NULL, s_snaps(), 0, 0};
+    *run = (run_t){NULL, s_snaps(), 0, 0};
     s_run("fig6.22", 4.0, NULL, log, run);
-    *cmp = (s_cmp_t){run, 0, 0, 0, 0};
+    *cmp = (cmp_t){run, 0, 0, 0, 0};
     s_delay_raw = delay;
     const rrx_stats_t s = s_replay(log, drop_raw, cmp);
     s_delay_raw = 0;
@@ -202,8 +202,8 @@ static rrx_stats_t s_fig622(s_run_t *run, s_cmp_t *cmp, long drop_raw, int delay
 static void test_lossless_exact(void **state)
 {
     (void)state;
-    s_run_t run;
-    s_cmp_t cmp;
+    run_t run;
+    cmp_t cmp;
     const rrx_stats_t s = s_fig622(&run, &cmp, -1, 0, "fig6.22 (change at 1.5 s)");
     /* Every tick from the first keyframe on: it is taken once the first
      * parameter set (4 parts, one every 2 ticks) is out. */
@@ -233,8 +233,8 @@ static void test_lossless_exact(void **state)
 static void test_keyframe_ahead_of_samples(void **state)
 {
     (void)state;
-    s_run_t run;
-    s_cmp_t cmp;
+    run_t run;
+    cmp_t cmp;
     const rrx_stats_t s = s_fig622(&run, &cmp, -1, 20, "fig6.22, tlm_raw 20 frames late");
     assert_int_equal(cmp.differ, 0);
     assert_int_equal(s.keys_mismatch, 0);
@@ -246,8 +246,8 @@ static void test_keyframe_ahead_of_samples(void **state)
 static void test_lost_frame_resyncs(void **state)
 {
     (void)state;
-    s_run_t run;
-    s_cmp_t cmp;
+    run_t run;
+    cmp_t cmp;
     /* frame 2000: tick ~6000 after the start, 0.2 s past the 1 s keyframe */
     const rrx_stats_t s = s_fig622(&run, &cmp, 2000, 0, "fig6.22, tlm_raw frame 2000 dropped");
     assert_int_equal(s.seq_gaps, 1);
@@ -276,9 +276,9 @@ static void test_fault_and_generator(void **state)
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
         char log[] = "/tmp/sma_replay_XXXXXX";
         s_tmp(log);
-        s_run_t run = {NULL, s_snaps(), 0, 0};
+        run_t run = {NULL, s_snaps(), 0, 0};
         s_run(cases[k].scn, 3.0, cases[k].fault, log, &run);
-        s_cmp_t cmp = {&run, 0, 0, 0, 0};
+        cmp_t cmp = {&run, 0, 0, 0, 0};
         const rrx_stats_t s = s_replay(log, -1, &cmp);
         s_print(cases[k].scn, &s, &cmp);
         assert_int_equal(cmp.differ, 0);
@@ -314,16 +314,16 @@ static void test_fault_and_generator(void **state)
  * ticks and the few until that keyframe is in, and nothing it replays is
  * wrong. */
 typedef struct {
-    s_run_t *run;
+    run_t *run;
     long skip_from, skip_n, k;
-} s_gap_t;
+} gap_t;
 
 static void s_gappy(void *ctx, const sim_tick_t *tk)
 {
-    s_gap_t *g = ctx;
+    gap_t *g = ctx;
     const long k = g->k++;
     if (k >= g->skip_from && k < g->skip_from + g->skip_n) {
-        s_run_t *r = g->run; /* the run's own record still has every tick */
+        run_t *r = g->run; /* the run's own record still has every tick */
         if (r->n == 0) {
             r->tick0 = tk->tlm->tick;
         }
@@ -351,11 +351,11 @@ static void test_lost_records_resync_at_once(void **state)
     assert_int_equal(can_cli_opt(&can, "--candump", log), 1);
     assert_int_equal(can_cli_opt(&can, "--stream", "tlm_fd=0,tlm_raw=1"), 1);
     assert_int_equal(can_cli_open(&can, &su), 0);
-    s_run_t run = {&can, s_snaps(), 0, 0};
-    s_gap_t g = {&run, 5001, 7, 0};
+    run_t run = {&can, s_snaps(), 0, 0};
+    gap_t g = {&run, 5001, 7, 0};
     assert_true(sim_run(&su, s_gappy, &g, err, sizeof err) > 0);
     assert_int_equal(can_cli_close(&can), 0);
-    s_cmp_t cmp = {&run, 0, 0, 0, 0};
+    cmp_t cmp = {&run, 0, 0, 0, 0};
     const rrx_stats_t s = s_replay(log, -1, &cmp);
     s_print("fig6.22, 7 records lost at tick 5001", &s, &cmp);
     assert_int_equal(cmp.differ, 0);

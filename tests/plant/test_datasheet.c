@@ -38,13 +38,13 @@
 typedef struct {
     double stroke, t_hot_c, t_on_s, t_off_s, t90_c;
     int energy_ok;
-} s_cycle_t;
+} cycle_t;
 
 /* One datasheet cycle at force f_n (load-cell reading of the doubled
  * wire) on the wire model with coefficients c. */
-static s_cycle_t s_cycle(const th_coef_t *c, double f_n)
+static cycle_t s_cycle(const th_coef_t *c, double f_n)
 {
-    s_cycle_t r = {0.0, 0.0, -1.0, -1.0, 0.0, 1};
+    cycle_t r = {0.0, 0.0, -1.0, -1.0, 0.0, 1};
     th_wire_t w;
     th_wire_init(c, &w);
     const double rate = 1.0 / c->dt;
@@ -99,7 +99,7 @@ static void test_contract_relax(void **state)
     for (int load = 0; load < 2; ++load) {
         const double f_n = load == 0 ? 1.0 : 172e6 * 2.0 * c.area;
         const double sigma = f_n / (2.0 * c.area);
-        const s_cycle_t r = s_cycle(&c, f_n);
+        const cycle_t r = s_cycle(&c, f_n);
         /* Adiabatic time to the state the model reaches at 90 %: the heat
          * the wire stores on the way, at the cold wire's 180 mA power
          * (the most it ever takes: R only falls on heating). */
@@ -177,7 +177,7 @@ static void test_scan(void **state)
                     }
                     th_coef_t c;
                     th_coef_init(&c, &p, 2000.0);
-                    const s_cycle_t r = s_cycle(&c, load[q]);
+                    const cycle_t r = s_cycle(&c, load[q]);
                     const int both = r.t_on_s >= 0.5 && r.t_on_s <= 1.5 &&
                                      r.t_off_s >= 0.4 && r.t_off_s <= 1.2;
                     both_any += both;

@@ -49,11 +49,11 @@ static void s_run(const char *scn, const char *const *sets, double *tpeak,
 /* The plant's true resistance, lowest over a run (what eq. 6.3 acts on). */
 typedef struct {
     double rmin;
-} s_rctx_t;
+} rctx_t;
 
 static void s_rsink(void *ctx, const sim_tick_t *tk)
 {
-    s_rctx_t *r = ctx;
+    rctx_t *r = ctx;
     r->rmin = fmin(r->rmin, fmin(tk->plant->r_ohm[0], tk->plant->r_ohm[1]));
 }
 
@@ -67,7 +67,7 @@ static double s_rmin(const char *scn, const char *extra1, const char *extra2)
         assert_int_equal(sim_setup_set(&su, "rapid.plo", extra1, err, sizeof err), 0);
         assert_int_equal(sim_setup_set(&su, "rapid.phi", extra2, err, sizeof err), 0);
     }
-    s_rctx_t r = {1e9};
+    rctx_t r = {1e9};
     assert_true(sim_run(&su, s_rsink, &r, err, sizeof err) > 0);
     return r.rmin;
 }

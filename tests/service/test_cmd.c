@@ -62,11 +62,11 @@ static sma_frame_t s_wave(uint8_t shape, uint8_t seg, double amp, double off, do
 typedef struct {
     ctl_cfgbuf_t cb;
     svc_cmd_t b;
-} s_rig_t;
+} rig_t;
 
-static s_rig_t *s_rig(void)
+static rig_t *s_rig(void)
 {
-    s_rig_t *r = calloc(1, sizeof *r);
+    rig_t *r = calloc(1, sizeof *r);
     assert_non_null(r);
     ctl_params_t p;
     ctl_params_defaults(&p);
@@ -88,7 +88,7 @@ static sma_ack_msg_t s_ack(const sma_frame_t *out)
 static void test_mode_setpoint_requests(void **state)
 {
     (void)state;
-    s_rig_t *r = s_rig();
+    rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
     sma_frame_t out;
     sma_frame_t f = s_mode(SMA_MODE_DIFF);
@@ -149,7 +149,7 @@ static void test_mode_setpoint_requests(void **state)
 static void test_refused_change_nothing(void **state)
 {
     (void)state;
-    s_rig_t *r = s_rig();
+    rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
     sma_frame_t bad[6];
     bad[0] = s_mode(SMA_MODE_DIFF);
@@ -184,7 +184,7 @@ static void test_refused_change_nothing(void **state)
 static void test_waveform_program(void **state)
 {
     (void)state;
-    s_rig_t *r = s_rig();
+    rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
     sma_frame_t out;
     /* 0.5 N step for 1 ms (5 ticks at 5 kHz), a ramp of +1 N over 2 ms,
@@ -222,7 +222,7 @@ static void test_waveform_program(void **state)
 static void test_waveform_longest_program(void **state)
 {
     (void)state;
-    s_rig_t *r = s_rig();
+    rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
     sma_frame_t out;
     for (uint8_t g = 0; g < 15U; ++g) {
@@ -254,7 +254,7 @@ typedef struct {
     int fault_code;
     double p_after_fault;
     long tick;
-} s_laptop_t;
+} laptop_t;
 
 /* A frame from the laptop into the simulated controller: the board
  * service's pass after this tick takes it (hal_can_sim.h). */
@@ -267,7 +267,7 @@ static void s_deliver(const sma_frame_t *f)
 
 static void s_laptop(void *ctx, const sim_tick_t *tk)
 {
-    s_laptop_t *l = ctx;
+    laptop_t *l = ctx;
     const long ms10 = lround(tk->t_s * 1e4); /* 0.1 ms units */
     const int ms = (int)(ms10 / 10);
     const int on_ms = (ms10 % 10) == 0;
@@ -302,7 +302,7 @@ static void s_laptop(void *ctx, const sim_tick_t *tk)
     l->tick++;
 }
 
-static s_laptop_t s_run_bus(const char *scn, double keepalive_s, int keepalive_until_ms,
+static laptop_t s_run_bus(const char *scn, double keepalive_s, int keepalive_until_ms,
                             int arm_ms, int mode_off_ms, double duration)
 {
     static sim_setup_t su;
@@ -315,7 +315,7 @@ static s_laptop_t s_run_bus(const char *scn, double keepalive_s, int keepalive_u
     su.node = NODE;
     su.canfd = 1U;
     su.duration = duration;
-    s_laptop_t l = {keepalive_until_ms, arm_ms, mode_off_ms, -1, -1, -1, -1, -1, 0, 0.0, 0};
+    laptop_t l = {keepalive_until_ms, arm_ms, mode_off_ms, -1, -1, -1, -1, -1, 0, 0.0, 0};
     assert_true(sim_run(&su, s_laptop, &l, err, sizeof err) > 0);
     return l;
 }
@@ -323,11 +323,11 @@ static s_laptop_t s_run_bus(const char *scn, double keepalive_s, int keepalive_u
 /* A laptop that sets a setpoint, plays a board waveform and stops it. */
 typedef struct {
     double ref_playing, ref_after_stop;
-} s_wave_laptop_t;
+} wave_laptop_t;
 
 static void s_wave_laptop(void *ctx, const sim_tick_t *tk)
 {
-    s_wave_laptop_t *l = ctx;
+    wave_laptop_t *l = ctx;
     const long t01 = lround(tk->t_s * 1e4); /* 0.1 ms units */
     if (t01 == 500) {
         sma_frame_t f = s_cmd(SMA_COMMAND_ARM); /* f_ref is reported while running */
@@ -365,7 +365,7 @@ static void test_host_sim_wave_stop_restores_setpoint(void **state)
     su.node = NODE;
     su.canfd = 1U;
     su.duration = 0.6;
-    s_wave_laptop_t l = {0.0, 0.0};
+    wave_laptop_t l = {0.0, 0.0};
     assert_true(sim_run(&su, s_wave_laptop, &l, err, sizeof err) > 0);
     /* The commanded values (offset 1 + step 0.5 N; the setpoint 1.25 N),
      * to within the Q22 reference's 2.4e-7 N step. */
@@ -378,7 +378,7 @@ static void test_host_sim_on_a_bus(void **state)
     (void)state;
     /* fig5.4 (single wire); its scenario settles before t = 0, so the
      * sink's clock starts at the first logged tick. */
-    s_laptop_t l = s_run_bus("fig5.4", 0.5, 100000, 200, 600, 1.0);
+    laptop_t l = s_run_bus("fig5.4", 0.5, 100000, 200, 600, 1.0);
     /* No virtual operator on a bus: still disarmed 200 ms in. */
     assert_int_equal(l.state_at_arm, SUP_DISARMED);
     /* ARM received between ticks k and k+1 takes effect at tick k+1. */
@@ -413,7 +413,7 @@ static void test_host_sim_on_a_bus(void **state)
 static void test_tare_deferred(void **state)
 {
     (void)state;
-    s_rig_t *r = s_rig();
+    rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
     sma_tare_buf_t *buf = calloc(1, sizeof *buf);
     assert_non_null(buf);
@@ -458,7 +458,7 @@ static void test_tare_deferred(void **state)
 static void test_bcast_disarm_queue_full(void **state)
 {
     (void)state;
-    s_rig_t *r = s_rig();
+    rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
     sma_frame_t out;
     for (unsigned k = 0; k < SVC_CMD_REQ_QUEUE; ++k) {
