@@ -19,7 +19,8 @@ target_include_directories(sma_hal_sim PUBLIC ${CMAKE_SOURCE_DIR}/hal/sim ${CMAK
 target_compile_definitions(sma_hal_sim PRIVATE _POSIX_C_SOURCE=200809L)
 target_compile_options(sma_hal_sim PRIVATE ${SMA_HOST_WARNINGS})
 
-add_library(sma_simlib STATIC scenario.c sim.c bed.c bed_io.c csv.c metrics.c summary.c fault.c)
+add_library(sma_simlib STATIC scenario.c sim.c bed.c bed_io.c csv.c metrics.c summary.c fault.c
+  model_opts.c)
 target_include_directories(sma_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(sma_simlib PRIVATE
   SMA_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"

@@ -25,6 +25,7 @@
 #include "cal_proc.h"
 #include "calibrate.h"
 #include "can_cli.h"
+#include "model_opts.h"
 #include "csv.h"
 #include "sim.h"
 #include "summary.h"
@@ -147,90 +148,6 @@ static void s_print_table(const prm_def_t *defs, int n)
     }
 }
 
-/* --plant and --set, the options that choose the bed's model and change
- * parameters, parsed the same way for run, bench and calibrate. */
-#define S_MAX_SETS 128
-#define S_SET_MAX_CHARS 255 /* key=value, as sim_setup_set takes it */
-
-typedef struct {
-    const char *plant_name; /* as given, for messages */
-    sim_plant_kind_t plant_kind;
-    const char *sets[S_MAX_SETS]; /* key=value, applied in order */
-    int nsets;
-} model_opts_t;
-
-static void s_model_opts_init(model_opts_t *m)
-{
-    memset(m, 0, sizeof *m);
-    m->plant_name = "thesis";
-    m->plant_kind = SIM_PLANT_THESIS;
-}
-
-/* Option a with value v: 1 consumed, 0 not --plant or --set, -1 bad (one
- * line on stderr). The values' keys are checked when applied
- * (s_model_apply_sets), against the parameter set they act on. */
-static int s_model_opt(model_opts_t *m, const char *a, const char *v)
-{
-    if (strcmp(a, "--plant") == 0) {
-        if (strcmp(v, "thesis") == 0) {
-            m->plant_kind = SIM_PLANT_THESIS;
-        } else if (strcmp(v, "thermal") == 0) {
-            m->plant_kind = SIM_PLANT_THERMAL;
-        } else {
-            fprintf(stderr, "error: --plant '%s': expected thesis or thermal\n", v);
-            return -1;
-        }
-        m->plant_name = v;
-        return 1;
-    }
-    if (strcmp(a, "--set") != 0) {
-        return 0;
-    }
-    if (strchr(v, '=') == NULL) {
-        fprintf(stderr, "error: --set '%s': expected key=value\n", v);
-        return -1;
-    }
-    if (strlen(v) > S_SET_MAX_CHARS) {
-        fprintf(stderr, "error: --set '%.40s...': longer than %d characters\n", v,
-                S_SET_MAX_CHARS);
-        return -1;
-    }
-    if (m->nsets >= S_MAX_SETS) {
-        fprintf(stderr, "error: more than %d --set options\n", S_MAX_SETS);
-        return -1;
-    }
-    m->sets[m->nsets++] = v;
-    return 1;
-}
-
-/* The --set list onto su, in order. bed_only (calibrate) refuses the
- * controller's keys: the board's parameters come from its flash. 0, or
- * -1 with one line on stderr naming the key and its valid range. */
-static int s_model_apply_sets(const model_opts_t *m, sim_setup_t *su, int bed_only)
-{
-    for (int i = 0; i < m->nsets; ++i) {
-        char kv[S_SET_MAX_CHARS + 1];
-        char err[512];
-        snprintf(kv, sizeof kv, "%s", m->sets[i]); /* fits: s_model_opt checked */
-        char *eq = strchr(kv, '=');
-        if (eq == NULL) { /* cannot happen: s_model_opt checked */
-            fprintf(stderr, "error: --set '%s': expected key=value\n", m->sets[i]);
-            return -1;
-        }
-        *eq = '\0';
-        if (bed_only && prm_find(ctl_param_defs, CTL_P_COUNT, kv) >= 0) {
-            fprintf(stderr, "error: --set %s: calibrate takes the bed's keys (plant.*, "
-                    "sensor.*, thermal.*); the board's come from its flash\n", kv);
-            return -1;
-        }
-        if (sim_setup_set(su, kv, eq + 1, err, sizeof err) != 0) {
-            fprintf(stderr, "error: %s\n", err);
-            return -1;
-        }
-    }
-    return 0;
-}
-
 typedef struct {
     const char *scenario;
     const char *csv;
@@ -253,7 +170,7 @@ static int s_parse_opts(int argc, char **argv, opts_t *o)
     memset(o, 0, sizeof *o);
     o->duration = -1.0;
     o->every = 1;
-    s_model_opts_init(&o->model);
+    model_opts_init(&o->model);
     for (int i = 2; i < argc; ++i) {
         const char *a = argv[i];
         const char *v = (i + 1 < argc) ? argv[i + 1] : NULL;
@@ -273,7 +190,7 @@ static int s_parse_opts(int argc, char **argv, opts_t *o)
             }
             continue;
         }
-        const int model_rc = s_model_opt(&o->model, a, v);
+        const int model_rc = model_opts_parse(&o->model, a, v);
         if (model_rc != 0) {
             if (model_rc < 0) {
                 return -1;
@@ -352,7 +269,7 @@ static int s_setup(const opts_t *o, sim_setup_t *su)
             printf("board: %s\n", line);
         }
     }
-    if (s_model_apply_sets(&o->model, su, 0) != 0) {
+    if (model_opts_apply(&o->model, su, 0) != 0) {
         return -1;
     }
     if (o->duration >= 0.0) {
@@ -538,7 +455,7 @@ static int s_cmd_calibrate(int argc, char **argv)
     plant_params_defaults(&su.plant);
     ctl_params_defaults(&su.ctl);
     model_opts_t model;
-    s_model_opts_init(&model);
+    model_opts_init(&model);
     char err[1024];
     for (int i = 2; i < argc; ++i) {
         const char *a = argv[i];
@@ -552,7 +469,7 @@ static int s_cmd_calibrate(int argc, char **argv)
             return EXIT_BAD_INPUT;
         }
         ++i;
-        const int model_rc = s_model_opt(&model, a, v);
+        const int model_rc = model_opts_parse(&model, a, v);
         if (model_rc != 0) {
             if (model_rc < 0) {
                 return EXIT_BAD_INPUT;
@@ -610,7 +527,7 @@ static int s_cmd_calibrate(int argc, char **argv)
         return EXIT_BAD_INPUT;
     }
     o.plant_kind = model.plant_kind;
-    if (s_model_apply_sets(&model, &su, 1) != 0) {
+    if (model_opts_apply(&model, &su, 1) != 0) {
         return EXIT_BAD_INPUT;
     }
     int bad = -1;

@@ -24,12 +24,12 @@
 
 #include "csv.h"
 #include "ctl_sweep.h"
+#include "model_opts.h"
 #include "sim.h"
 #include "sma_proto.h"
 #include "sma_sweep_rx.h"
 
 #define EXIT_BAD_INPUT 2
-#define S_MAX_SETS 32
 
 typedef struct {
     ctl_sweep_t sweep;
@@ -147,9 +147,10 @@ static int s_bad(const char *msg, const char *arg)
 
 int sysid_cmd_main(int argc, char **argv)
 {
-    const char *scenario = NULL, *plant = "thesis", *csv_path = NULL;
-    const char *sets[S_MAX_SETS];
-    int nsets = 0, quiet = 0;
+    const char *scenario = NULL, *csv_path = NULL;
+    model_opts_t model;
+    model_opts_init(&model);
+    int quiet = 0;
     long every = 1, seed = 1;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
@@ -162,17 +163,17 @@ int sysid_cmd_main(int argc, char **argv)
         }
         const char *v = argv[++i];
         char *end = NULL;
+        const int model_rc = model_opts_parse(&model, a, v);
+        if (model_rc < 0) {
+            return EXIT_BAD_INPUT;
+        }
+        if (model_rc > 0) {
+            continue;
+        }
         if (strcmp(a, "--scenario") == 0) {
             scenario = v;
-        } else if (strcmp(a, "--plant") == 0) {
-            plant = v;
         } else if (strcmp(a, "--csv") == 0) {
             csv_path = v;
-        } else if (strcmp(a, "--set") == 0) {
-            if (nsets >= S_MAX_SETS) {
-                return s_bad("too many --set options", NULL);
-            }
-            sets[nsets++] = v;
         } else if (strcmp(a, "--every") == 0 || strcmp(a, "--seed") == 0) {
             errno = 0;
             const long n = strtol(v, &end, 10);
@@ -196,26 +197,9 @@ int sysid_cmd_main(int argc, char **argv)
         fprintf(stderr, "error: %s\n", err);
         return EXIT_BAD_INPUT;
     }
-    if (strcmp(plant, "thesis") == 0) {
-        su.plant_kind = SIM_PLANT_THESIS;
-    } else if (strcmp(plant, "thermal") == 0) {
-        su.plant_kind = SIM_PLANT_THERMAL;
-    } else {
-        fprintf(stderr, "error: sysid: --plant '%s': expected thesis or thermal\n", plant);
+    su.plant_kind = model.plant_kind;
+    if (model_opts_apply(&model, &su, 0) != 0) {
         return EXIT_BAD_INPUT;
-    }
-    for (int i = 0; i < nsets; ++i) {
-        char kv[256];
-        snprintf(kv, sizeof kv, "%s", sets[i]);
-        char *eq = strchr(kv, '=');
-        if (eq == NULL) {
-            return s_bad("--set expects key=value: ", sets[i]);
-        }
-        *eq = '\0';
-        if (sim_setup_set(&su, kv, eq + 1, err, sizeof err) != 0) {
-            fprintf(stderr, "error: %s\n", err);
-            return EXIT_BAD_INPUT;
-        }
     }
     su.seed = (uint64_t)seed;
     if (sim_setup_validate(&su, err, sizeof err) != 0) {
@@ -269,7 +253,7 @@ int sysid_cmd_main(int argc, char **argv)
     ctx.csv = &csv;
     if (!quiet) {
         printf("sysid: %s on the %s plant: %d points %g-%g Hz around %g W, %g s\n", su.scn.name,
-               plant, n, msg[0].freq / 100.0, msg[n - 1].freq / 100.0, off, su.duration);
+               model.plant_name, n, msg[0].freq / 100.0, msg[n - 1].freq / 100.0, off, su.duration);
     }
     const long logged = sim_run(&su, s_sink, &ctx, err, sizeof err);
     int rc = 0;

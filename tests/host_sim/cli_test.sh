@@ -69,7 +69,7 @@ if [ -e "$tmp/cal.img" ]; then
 check_bad sysid-bad-plant "--plant 'moon': expected thesis or thermal" sysid --scenario fig4.12 --csv "$tmp/sysid.csv" --plant moon
 check_bad sysid-unknown-key "force.kq: unknown parameter key" sysid --scenario fig4.12 --csv "$tmp/sysid.csv" --set force.kq=1
 check_bad sysid-bad-value "force.kp = 'abc': not a number" sysid --scenario fig4.12 --csv "$tmp/sysid.csv" --set force.kp=abc
-check_bad sysid-no-equals "--set expects key=value: force.kp" sysid --scenario fig4.12 --csv "$tmp/sysid.csv" --set force.kp
+check_bad sysid-no-equals "--set 'force.kp': expected key=value" sysid --scenario fig4.12 --csv "$tmp/sysid.csv" --set force.kp
 if [ -e "$tmp/sysid.csv" ]; then
   fail=$((fail + 1)); echo "FAIL sysid bad input wrote $tmp/sysid.csv"; else pass=$((pass + 1)); fi
 
