@@ -17,6 +17,16 @@ int can_cli_opt(can_cli_t *c, const char *a, const char *v)
         c->candump = v;
         return 1;
     }
+    if (strcmp(a, "--candump-start") == 0) {
+        if (can_dump_parse_start(v, &c->candump_start_us) != 0) {
+            fprintf(stderr, "error: --candump-start '%s': expected epoch seconds with up to 6 "
+                    "decimals in [0, %lld] (e.g. 1700000000.000000)\n", v,
+                    (long long)CAN_DUMP_START_MAX_S);
+            return -1;
+        }
+        c->candump_start_set = 1;
+        return 1;
+    }
     if (strcmp(a, "--can") == 0) {
         c->iface = v;
         return 1;
@@ -106,6 +116,10 @@ int can_cli_open(can_cli_t *c, sim_setup_t *su)
         fprintf(stderr, "error: --stream sets what the board sends: give --candump FILE or --can IFACE\n");
         return -1;
     }
+    if (c->candump_start_set && c->candump == NULL) {
+        fprintf(stderr, "error: --candump-start stamps the candump log: give --candump FILE\n");
+        return -1;
+    }
     if (c->streams != NULL && s_parse_streams(c) != 0) {
         return -1;
     }
@@ -123,7 +137,8 @@ int can_cli_open(can_cli_t *c, sim_setup_t *su)
         c->sock_open = 1;
     }
     if (c->candump != NULL) {
-        if (can_dump_open(&c->dump, c->candump, c->iface != NULL ? c->iface : "can0") != 0) {
+        const int64_t start = c->candump_start_set ? c->candump_start_us : can_dump_now_us();
+        if (can_dump_open(&c->dump, c->candump, c->iface != NULL ? c->iface : "can0", start) != 0) {
             fprintf(stderr, "error: --candump %s: cannot write: %s\n", c->candump,
                     strerror(errno));
             if (c->sock_open) {

@@ -1,6 +1,11 @@
 /* sma_sim run's CAN options, kept out of main.c:
  *   --candump FILE   write every frame the virtual board would send, in
- *                    candump's log format ("-" = stdout), simulated time
+ *                    candump -l's log format ("-" = stdout), stamped with
+ *                    the start's epoch time plus the simulated time
+ *   --candump-start EPOCH   the stamp of simulated time 0, epoch seconds
+ *                    with up to 6 decimals (default: the wall clock when
+ *                    the run starts, as a live candump -l would stamp it;
+ *                    a fixed start makes the log reproducible)
  *   --can IFACE      stream on a SocketCAN interface, paced to real time,
  *                    and answer command frames
  *   --node N         node id 0..31 (default 1)
@@ -19,6 +24,8 @@
 
 typedef struct {
     const char *candump;
+    int64_t candump_start_us;
+    int candump_start_set;
     const char *iface;
     long node;
     int classic;

@@ -1,16 +1,19 @@
 /* candump log writer and reader; see can_dump.h. */
 #include "can_dump.h"
 
+#include <math.h>
 #include <string.h>
+#include <time.h>
 
-int can_dump_format(char *buf, size_t n, double t_s, const char *iface,
+int can_dump_format(char *buf, size_t n, int64_t t_us, const char *iface,
                     const sma_frame_t *f)
 {
     static const char hex[] = "0123456789ABCDEF";
-    if (f->len > 64U || (!f->fd && f->len > 8U)) {
+    if (f->len > 64U || (!f->fd && f->len > 8U) || t_us < 0) {
         return -1;
     }
-    int k = snprintf(buf, n, "(%.6f) %s %03X#%s", t_s, iface, (unsigned)(f->id & 0x7ffU),
+    int k = snprintf(buf, n, "(%010lld.%06lld) %s %03X#%s", (long long)(t_us / 1000000),
+                     (long long)(t_us % 1000000), iface, (unsigned)(f->id & 0x7ffU),
                      f->fd ? "#1" : "");
     if (k < 0 || (size_t)k + 2U * f->len + 1U > n) {
         return -1;
@@ -23,10 +26,55 @@ int can_dump_format(char *buf, size_t n, double t_s, const char *iface,
     return k;
 }
 
-int can_dump_open(can_dump_t *d, const char *path, const char *iface)
+int can_dump_parse_start(const char *s, int64_t *start_us)
+{
+    int64_t sec = 0, us = 0;
+    int nsec = 0, nfrac = 0;
+    const char *p = s;
+    for (; *p >= '0' && *p <= '9'; ++p, ++nsec) {
+        if (nsec >= 10) {
+            return -1;
+        }
+        sec = sec * 10 + (*p - '0');
+    }
+    if (nsec == 0) {
+        return -1;
+    }
+    if (*p == '.') {
+        for (++p; *p >= '0' && *p <= '9'; ++p, ++nfrac) {
+            if (nfrac >= 6) {
+                return -1;
+            }
+            us = us * 10 + (*p - '0');
+        }
+        if (nfrac == 0) {
+            return -1;
+        }
+        for (int i = nfrac; i < 6; ++i) {
+            us *= 10;
+        }
+    }
+    if (*p != '\0' || sec > CAN_DUMP_START_MAX_S) {
+        return -1;
+    }
+    *start_us = sec * 1000000 + us;
+    return 0;
+}
+
+int64_t can_dump_now_us(void)
+{
+    struct timespec ts;
+    if (clock_gettime(CLOCK_REALTIME, &ts) != 0) {
+        return 0;
+    }
+    return (int64_t)ts.tv_sec * 1000000 + (int64_t)(ts.tv_nsec / 1000);
+}
+
+int can_dump_open(can_dump_t *d, const char *path, const char *iface, int64_t start_us)
 {
     memset(d, 0, sizeof *d);
     d->iface = iface != NULL ? iface : "can0";
+    d->start_us = start_us;
     d->f = strcmp(path, "-") == 0 ? stdout : fopen(path, "w");
     return d->f != NULL ? 0 : -1;
 }
@@ -34,8 +82,11 @@ int can_dump_open(can_dump_t *d, const char *path, const char *iface)
 void can_dump_write(can_dump_t *d, double t_s, const sma_frame_t *fr, int n)
 {
     char line[256];
+    /* Whole microseconds, added as integers: a double holds epoch seconds
+     * to about 0.2 us only. */
+    const int64_t t_us = d->start_us + (int64_t)llround(t_s * 1e6);
     for (int i = 0; i < n; ++i) {
-        if (can_dump_format(line, sizeof line, t_s, d->iface, &fr[i]) < 0 ||
+        if (can_dump_format(line, sizeof line, t_us, d->iface, &fr[i]) < 0 ||
             fprintf(d->f, "%s\n", line) < 0) {
             d->error = 1;
         } else {

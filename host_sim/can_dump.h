@@ -11,24 +11,40 @@
 #include "sim.h"
 #include "sma_stream.h"
 
-/* One frame as a candump log line without the newline:
- * "(seconds) iface ID#DATA" (classic) or "(seconds) iface ID##FDATA" (FD,
- * F = flags nibble, 1 = bit-rate switch). Returns the length, or -1. */
-int can_dump_format(char *buf, size_t n, double t_s, const char *iface,
+/* One frame as a candump log line without the newline, as candump -l
+ * writes it: "(SSSSSSSSSS.UUUUUU) iface ID#DATA" (classic) or
+ * "(...) iface ID##FDATA" (FD, F = flags nibble, 1 = bit-rate switch);
+ * t_us is the time stamp in microseconds (epoch time in a log). Returns
+ * the length, or -1. */
+int can_dump_format(char *buf, size_t n, int64_t t_us, const char *iface,
                     const sma_frame_t *f);
+
+/* Time stamps are epoch seconds, as candump -l's: tools that read candump
+ * logs (log2asc, python-can, smactl) take the first stamp for the date of
+ * the recording, and log2asc misreads a log that starts near 0. */
+#define CAN_DUMP_START_MAX_S 9999999999LL /* candump -l's 10-digit seconds */
 
 typedef struct {
     FILE *f;
     const char *iface;     /* interface name written in the log */
+    int64_t start_us;      /* the stamp of simulated time 0 (epoch microseconds) */
     long frames;           /* frames written */
     int error;
 } can_dump_t;
 
-/* Open path for writing ("-" = stdout). Returns 0, or -1 (errno set)
- * with nothing to close but d->f if non-NULL. */
-int can_dump_open(can_dump_t *d, const char *path, const char *iface);
+/* "SECONDS[.UUUUUU]" (epoch seconds, at most 6 decimals, at most
+ * CAN_DUMP_START_MAX_S) into microseconds: 0, or -1 for anything else. */
+int can_dump_parse_start(const char *s, int64_t *start_us);
 
-/* Append n frames sent at simulated time t_s. */
+/* The wall clock now, in epoch microseconds: a log's default start. */
+int64_t can_dump_now_us(void);
+
+/* Open path for writing ("-" = stdout), simulated time 0 stamped
+ * start_us. Returns 0, or -1 (errno set) with nothing to close but d->f
+ * if non-NULL. */
+int can_dump_open(can_dump_t *d, const char *path, const char *iface, int64_t start_us);
+
+/* Append n frames sent at simulated time t_s (stamped start_us + t_s). */
 void can_dump_write(can_dump_t *d, double t_s, const sma_frame_t *fr, int n);
 
 /* Flush and close; 0, or -1 if any write failed. */

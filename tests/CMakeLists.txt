@@ -84,6 +84,12 @@ add_test(NAME host_sim/cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/cli_test
          $<TARGET_FILE:sma_sim>)
 set_tests_properties(host_sim/cli PROPERTIES LABELS unit
   ENVIRONMENT "SMA_SCENARIO_DIR=${CMAKE_SOURCE_DIR}/host_sim/scenarios")
+# sma_sim's candump log through can-utils' log2asc: one header, times
+# from the first frame (skipped, 77, without can-utils).
+add_test(NAME host_sim/candump_log2asc
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/test_candump_log2asc.py)
+set_tests_properties(host_sim/candump_log2asc PROPERTIES LABELS unit SKIP_RETURN_CODE 77
+  ENVIRONMENT "SMA_SIM=$<TARGET_FILE:sma_sim>")
 add_test(NAME tools/python
          COMMAND /usr/bin/python3 -m unittest discover -s tests/tools -p test_*.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

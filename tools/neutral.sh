@@ -8,6 +8,9 @@
 # A refactor is behaviour-neutral when the fingerprints of the tree before
 # and after are byte-identical (diff prints nothing).
 set -euo pipefail
+# The logs' stamps are epoch time from the run's start (host_sim/can_dump.h),
+# by default the wall clock: a fixed start keeps them comparable.
+START=1700000000.000000
 # The candump log with the heartbeat's uptime (bytes 4-6 of function 1,
 # docs/protocol.md) blanked: the same run on a board booted earlier.
 mask_uptime() {
@@ -26,7 +29,8 @@ for s in $scns; do
     printf '\r%s %d/%d' "$s" "$i" "$n" >&2
     for plant in thesis thermal; do
         for streams in default tlm_fd=0,tlm_raw=1; do
-            args=(run --scenario "$s" --plant "$plant" --quiet --csv "$tmp/c" --candump "$tmp/l")
+            args=(run --scenario "$s" --plant "$plant" --quiet --csv "$tmp/c" --candump "$tmp/l"
+                  --candump-start "$START")
             [ "$streams" = default ] || args+=(--stream "$streams")
             "$sim" "${args[@]}" > /dev/null
             printf '%s %s %s %s %s %s\n' "$s" "$plant" "$streams" \

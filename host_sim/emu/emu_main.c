@@ -16,6 +16,7 @@
 #include "emu.h"
 #include "emu_cfgtest.h"
 #include "emu_pil.h"
+#include "can_dump.h"
 #include "ctl_config.h"
 #include "emu_svd.h"
 
@@ -218,6 +219,11 @@ static int s_pil(int argc, char **argv)
             o.candump = v;
         } else if (strcmp(a, "--host-candump") == 0) {
             o.host_candump = v;
+        } else if (strcmp(a, "--candump-start") == 0) {
+            if (can_dump_parse_start(v, &o.candump_start_us) != 0) {
+                return s_usage("--candump-start takes epoch seconds with up to 6 decimals");
+            }
+            o.candump_start_set = 1;
         } else if (strcmp(a, "--duration") == 0) {
             char *end = NULL;
             duration = strtod(v, &end);

@@ -397,6 +397,8 @@ int pil_run(sim_setup_t *su, const pil_opts_t *o, pil_result_t *r, char *err, un
         hlog = host_log;
     }
     int rc = 0;
+    /* One start for both logs, so that their stamps line up. */
+    const int64_t start_us = o->candump_start_set ? o->candump_start_us : can_dump_now_us();
     struct timespec w0, w1;
     clock_gettime(CLOCK_MONOTONIC, &w0);
 
@@ -409,7 +411,7 @@ int pil_run(sim_setup_t *su, const pil_opts_t *o, pil_result_t *r, char *err, un
         rc = -1;
     } else if (pil_store_image(&su->ctl, 1U, img, err, errlen) != 0) {
         rc = -1;
-    } else if (can_dump_open(&x->dump, elog, "can0") != 0) {
+    } else if (can_dump_open(&x->dump, elog, "can0", start_us) != 0) {
         snprintf(err, errlen, "cannot write %s", elog);
         rc = -1;
     } else if (sim_bed_init(&x->bed, su->plant_kind == SIM_PLANT_THERMAL, &su->plant, rate, su->seed) != 0) {
@@ -548,6 +550,8 @@ int pil_run(sim_setup_t *su, const pil_opts_t *o, pil_result_t *r, char *err, un
             rc = -1;
         } else {
             h->cli.candump = hlog;
+            h->cli.candump_start_us = start_us;
+            h->cli.candump_start_set = 1;
             h->f = all.f;
             h->n = all.n;
             if (can_cli_open(&h->cli, &hs) != 0) {

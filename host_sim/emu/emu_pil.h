@@ -23,6 +23,10 @@ typedef struct {
     const char *elf, *bin;
     const char *candump;      /* the emulated board's frames (NULL: a temporary file) */
     const char *host_candump; /* host_sim's, likewise */
+    /* Both logs' stamp of time 0, epoch microseconds (set: given;
+     * otherwise the wall clock at the start, as sma_sim run's). */
+    int64_t candump_start_us;
+    int candump_start_set;
     int idle_shortcut;
     int compare;              /* also run host_sim and compare */
     int quiet;
@@ -70,8 +74,8 @@ pil_tlm_t *pil_read_tlm(const char *path, uint32_t nticks, uint64_t *frames, uin
 const char *pil_first_field(const pil_tlm_t *a, const pil_tlm_t *b, long *va, long *vb);
 
 /* The frames of a candump log (candump -l, -L or sma_sim's) as frames
- * after the tick of their time: t from the log's first frame, or from 0
- * when the log starts at 0 (sma_sim's). 0, or -1 with err (a missing file,
+ * after the tick of their time, counted from the log's first frame (the
+ * stamps are epoch time in all three). 0, or -1 with err (a missing file,
  * a line that is not a frame: its number). *out is malloc'd. */
 int pil_read_candump(const char *path, double rate_hz, pil_frame_t **out, uint32_t *n, char *err,
                      unsigned errlen);

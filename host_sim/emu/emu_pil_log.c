@@ -38,7 +38,7 @@ int pil_read_candump(const char *path, double rate_hz, pil_frame_t **out, uint32
             continue;
         }
         if (t0 < 0.0) {
-            t0 = t < 1.0 ? 0.0 : t; /* sma_sim's logs start at 0, candump -l's at the epoch */
+            t0 = t;
         }
         const double ticks = (t - t0) * rate_hz;
         if (!(ticks >= 0.0) || ticks > 4e9) {

@@ -30,6 +30,9 @@ BED = {"sensor.lc_l_scale": 0.96, "sensor.lc_r_scale": 0.94, "sensor.lc_l_zero":
        "sensor.lc_r_zero": -0.3, "sensor.imax": 0.77, "sensor.enc_offset": 123,
        "sensor.noise": 0.001, "plant.rcold": 96}
 RUN = ["run", "--scenario", "fig6.22", "--duration", "2", "--quiet"]
+# The logs compared byte for byte share a start: their stamps are epoch
+# time from it (host_sim/can_dump.h), by default the wall clock.
+LOG_START = ["--candump-start", "1700000000"]
 
 
 def bed_args(bed=None, **over):
@@ -122,7 +125,8 @@ class RoundTrip(unittest.TestCase):
         outs = []
         for k in range(2):   # two boots of the same board: two processes
             csv, log = self.path("boot%d.csv" % k), self.path("boot%d.log" % k)
-            r = sim(*RUN, *bed_args(), "--flash", self.img, "--csv", csv, "--candump", log)
+            r = sim(*RUN, *bed_args(), "--flash", self.img, "--csv", csv, "--candump", log,
+                    *LOG_START)
             self.assertEqual(r.returncode, 0, r.stderr)
             outs.append((read(csv), read(log)))
         self.assertEqual(outs[0], outs[1])
@@ -133,7 +137,7 @@ class RoundTrip(unittest.TestCase):
         sets = []
         for k, v in self.res.items():
             sets += ["--set", "%s=%.9g" % (k, v)]
-        r = sim(*RUN, *bed_args(), *sets, "--csv", csv, "--candump", log)
+        r = sim(*RUN, *bed_args(), *sets, "--csv", csv, "--candump", log, *LOG_START)
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertEqual(read(csv), outs[0][0])
         self.assertEqual(read(log), outs[0][1])

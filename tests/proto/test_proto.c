@@ -465,16 +465,52 @@ static void test_candump_format(void **state)
     f.data[1] = 0xAD;
     f.data[2] = 0x01;
     char line[256];
-    assert_true(can_dump_format(line, sizeof line, 1.5, "can0", &f) > 0);
-    assert_string_equal(line, "(1.500000) can0 021#DEAD01");
+    /* candump -l's stamp: 10-digit seconds, 6-digit microseconds */
+    assert_true(can_dump_format(line, sizeof line, 1700000000500000LL, "can0", &f) > 0);
+    assert_string_equal(line, "(1700000000.500000) can0 021#DEAD01");
     f.fd = 1;
     f.id = 0x181;
     f.len = 2;
-    assert_true(can_dump_format(line, sizeof line, 0.0002, "vcan1", &f) > 0);
-    assert_string_equal(line, "(0.000200) vcan1 181##1DEAD");
+    assert_true(can_dump_format(line, sizeof line, 200, "vcan1", &f) > 0);
+    assert_string_equal(line, "(0000000000.000200) vcan1 181##1DEAD");
+    assert_int_equal(can_dump_format(line, sizeof line, -1, "can0", &f), -1);
     f.fd = 0;
     f.len = 12;
-    assert_int_equal(can_dump_format(line, sizeof line, 0.0, "can0", &f), -1);
+    assert_int_equal(can_dump_format(line, sizeof line, 0, "can0", &f), -1);
+}
+
+static void test_candump_start(void **state)
+{
+    (void)state;
+    int64_t us = -1;
+    assert_int_equal(can_dump_parse_start("1700000000.000001", &us), 0);
+    assert_int_equal(us, 1700000000000001LL);
+    assert_int_equal(can_dump_parse_start("1700000000.25", &us), 0);
+    assert_int_equal(us, 1700000000250000LL);
+    assert_int_equal(can_dump_parse_start("0", &us), 0);
+    assert_int_equal(us, 0);
+    assert_int_equal(can_dump_parse_start("9999999999.999999", &us), 0);
+    static const char *const bad[] = {"", ".5", "1.", "1.0000001", "10000000000", "-1",
+                                      "1e9", "17x", " 1", "1.5 "};
+    for (unsigned i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        assert_int_equal(can_dump_parse_start(bad[i], &us), -1);
+    }
+    /* simulated time on top of the start, in whole microseconds */
+    const char *path = "test_proto_candump_start.log"; /* in the test's directory */
+    can_dump_t d;
+    assert_int_equal(can_dump_open(&d, path, "can0", 1700000000999900LL), 0);
+    sma_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = 0x021;
+    f.len = 1;
+    can_dump_write(&d, 0.0002, &f, 1);
+    assert_int_equal(can_dump_close(&d), 0);
+    FILE *in = fopen(path, "r");
+    char line[128] = "";
+    assert_non_null(fgets(line, sizeof line, in));
+    fclose(in);
+    remove(path);
+    assert_string_equal(line, "(1700000001.000100) can0 021#00\n");
 }
 
 static void test_socket_open_fails_cleanly(void **state)
@@ -549,6 +585,7 @@ int main(void)
         cmocka_unit_test(test_streamer_fd),
         cmocka_unit_test(test_streamer_classic),
         cmocka_unit_test(test_candump_format),
+        cmocka_unit_test(test_candump_start),
         cmocka_unit_test(test_socket_open_fails_cleanly),
         cmocka_unit_test(test_virtual_board_answers),
     };

@@ -4,7 +4,8 @@ plotting, and every user error ending in one line with exit status 2
 (tools/smactl/smactl/frames.py, log.py, plot.py; docs/smactl_api.md).
 
 The logs are sma_sim's `run --candump` of fig6.22 (node 5, CAN FD, a frame
-per two control ticks), shifted by an epoch like a SocketCAN capture's.
+per two control ticks) stamped from 0 (--candump-start 0), and the same
+shifted by an epoch like a SocketCAN capture's.
 Rows are matched by t_s, never by index.
 """
 
@@ -61,7 +62,8 @@ class Logs(unittest.TestCase):
         cls.tmp = tempfile.mkdtemp(prefix="smactl_in_")
         cls.base = os.path.join(cls.tmp, "base.log")
         subprocess.run([SIM, "run", "--scenario", "fig6.22", "--duration", "1.0",
-                        "--candump", cls.base, "--quiet", "--node", "5"], check=True)
+                        "--candump", cls.base, "--candump-start", "0", "--quiet", "--node", "5"],
+                       check=True)
         cls.epoch = os.path.join(cls.tmp, "epoch.log")
         shift_log(cls.base, cls.epoch, EPOCH_US)
         cls.base_csv = os.path.join(cls.tmp, "base.csv")
