@@ -75,7 +75,26 @@ int flt_parse(flt_plan_t *p, const char *spec, char *err, size_t errlen)
     p->ev[p->n].t0 = t0;
     p->ev[p->n].arg = arg;
     p->ev[p->n].has_arg = has_arg;
+    p->ev[p->n].spec = spec;
     p->n++;
+    return 0;
+}
+
+int flt_check_end(const flt_plan_t *p, double duration_s, double rate_hz, char *err,
+                  size_t errlen)
+{
+    const long n_run = lround(duration_s * rate_hz); /* as sim_run counts the ticks */
+    /* the same expression as the runner's tick time (sim.c), so that a
+     * time written as the last tick's (e.g. 9.9998) compares equal */
+    const double last = (double)(n_run - 1) / rate_hz;
+    for (int i = 0; i < p->n; ++i) {
+        if (n_run <= 0 || p->ev[i].t0 > last) {
+            snprintf(err, errlen, "--fault '%s': %g s is past the end of the run (%g s, the "
+                     "last tick at %.6g s): it would never strike", p->ev[i].spec,
+                     p->ev[i].t0, duration_s, n_run > 0 ? last : 0.0);
+            return -1;
+        }
+    }
     return 0;
 }
 

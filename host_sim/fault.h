@@ -29,6 +29,7 @@ typedef struct {
     double t0;   /* s */
     double arg;  /* duration in s for most faults (0 = until the end) */
     int has_arg;
+    const char *spec; /* the option as given, for messages */
 } flt_event_t;
 
 #define FLT_MAX_EVENTS 32
@@ -47,6 +48,13 @@ void flt_init(flt_plan_t *p);
 
 /* Parse one `NAME@SECONDS[:ARG]`; -1 with one line in err on bad input. */
 int flt_parse(flt_plan_t *p, const char *spec, char *err, size_t errlen);
+
+/* Every fault must strike within the run: its time at or before the last
+ * tick's ((round(duration * rate) - 1) / rate; a fault takes the first
+ * tick at or after its time). -1 with one line in err naming the first
+ * fault that would never strike, its time and the run's end. */
+int flt_check_end(const flt_plan_t *p, double duration_s, double rate_hz, char *err,
+                  size_t errlen);
 
 /* Names, one per line, with what they do (for the CLI's help). */
 const char *flt_name(flt_kind_t k);

@@ -1,4 +1,4 @@
-/* sma_sim: the host simulator's command line (SPEC 6).
+/* sma_sim: the host simulator's command line (README.md, docs/protocol.md).
  *   sma_sim run --scenario NAME [--plant thesis|thermal] [--set key=value]...
  *               [--duration S] [--seed N] [--csv FILE] [--every N] [--quiet]
  *               [--flash FILE]
@@ -8,8 +8,9 @@
  *   sma_sim list | faults | params | bench [--scenario NAME] [--duration S]
  *   sma_sim help, and -h / --help after any command: its usage, exit 0.
  * --flash FILE is the board's configuration flash (host_sim/board_store.h):
- * run boots from its newest valid record (none: compiled defaults, the
- * board UNCALIBRATED and refusing to arm); without --flash the simulated
+ * run boots from its newest valid record (none, or no such file: an erased
+ * board, compiled defaults, UNCALIBRATED and refusing to arm; config show
+ * and export refuse a missing file); without --flash the simulated
  * bed's ideal sensors make the compiled defaults its calibration.
  * Exit status: 0 success, 2 bad input (one line on stderr naming the
  * problem), 1 a run-time failure (e.g. a write error).
@@ -49,14 +50,15 @@ static const s_cmd_usage_t s_cmds[] = {
      "               [--candump FILE [--candump-start EPOCH]] [--can IFACE] [--node N]\n"
      "               [--can-mode fd|classic]\n"
      "               [--stream NAME=DIV[,NAME=DIV...]]\n"
-     "               [--flash FILE]\n",
+     "               [--flash FILE]   (a FILE that does not exist is an erased board:\n"
+     "                                 compiled defaults, UNCALIBRATED, arming refused)\n",
      {"--quiet", NULL}},
     {"calibrate",
      "sma_sim calibrate --flash FILE [--plant thesis|thermal] [--set bed.key=value]...\n"
      "               [--seed N] [--mass KG] [--r-known OHM] [--amp-dac CODE] [--r0-dac CODE]\n"
      "               [--samples N] [--tare-std CODES] [--dry-run]\n",
      {"--dry-run", NULL}},
-    {"config", "sma_sim config show|export --flash FILE\n", {NULL}},
+    {"config", "sma_sim config show|export --flash FILE   (FILE must exist)\n", {NULL}},
     {"sysid",
      "sma_sim sysid --scenario NAME --csv FILE [--plant thesis|thermal] [--set key=value]...\n"
      "               [--seed N] [--every N] [--quiet]\n",
@@ -371,6 +373,11 @@ static int s_setup(const s_opts_t *o, sim_setup_t *su)
         fprintf(stderr, "error: %s\n", err);
         return -1;
     }
+    if (flt_check_end(&su->faults, su->duration, (double)su->ctl.v[CTL_P_RATE], err,
+                      sizeof err) != 0) {
+        fprintf(stderr, "error: %s\n", err);
+        return -1;
+    }
     return 0;
 }
 
@@ -638,6 +645,14 @@ static int s_cmd_config(int argc, char **argv)
     const int show = strcmp(what, "show") == 0, export = strcmp(what, "export") == 0;
     if ((!show && !export) || argc != 5 || strcmp(argv[3], "--flash") != 0) {
         fprintf(stderr, "error: usage: sma_sim config show|export --flash FILE\n");
+        return EXIT_BAD_INPUT;
+    }
+    /* run --flash boots a missing image as an erased board; here the image
+     * is what is asked about, and a mistyped name must not read as a
+     * board that lost its calibration. */
+    if (access(argv[4], F_OK) != 0 && errno == ENOENT) {
+        fprintf(stderr, "error: config %s: --flash %s: no such file (sma_sim calibrate --flash "
+                "FILE writes one)\n", what, argv[4]);
         return EXIT_BAD_INPUT;
     }
     ctl_params_t p;

@@ -155,7 +155,7 @@ class RoundTrip(unittest.TestCase):
         self.assertLess(abs(bias(csv)), 0.005)
         self.assertGreater(abs(bias(raw)), 0.1)
 
-    def uncalibrated(self, img, name):
+    def uncalibrated(self, img, name, show=True):
         csv, log = self.path(name + ".csv"), self.path(name + ".log")
         r = sim(*RUN, *bed_args(), "--flash", img, "--csv", csv, "--candump", log)
         self.assertEqual(r.returncode, 0, r.stderr)
@@ -167,6 +167,8 @@ class RoundTrip(unittest.TestCase):
         rows = csv_rows(csv)
         self.assertTrue(all(x["dac_l"] == 0 and x["dac_r"] == 0 for x in rows))
         self.assertTrue(all(int(x["limits"]) & 0x80 for x in rows))
+        if not show:
+            return None
         s = sim("config", "show", "--flash", img)
         self.assertEqual(s.returncode, 0, s.stderr)
         self.assertIn("calibrated: NO (arming refused)", s.stdout)
@@ -180,8 +182,15 @@ class RoundTrip(unittest.TestCase):
         with open(erased, "wb") as f:
             f.write(b"\xff" * 4096)
         self.uncalibrated(erased, "erased")
-        self.uncalibrated(self.path("missing.img"), "missing")
-        self.assertFalse(os.path.exists(self.path("missing.img")))  # boot creates nothing
+        missing = self.path("missing.img")
+        self.uncalibrated(missing, "missing", show=False)
+        self.assertFalse(os.path.exists(missing))  # boot creates nothing
+        # config show reads an image: a missing one is a mistake (one line)
+        s = sim("config", "show", "--flash", missing)
+        self.assertEqual((s.returncode, s.stdout), (2, ""))
+        self.assertEqual(s.stderr.splitlines(), ["error: config show: --flash %s: no such file "
+                                                 "(sma_sim calibrate --flash FILE writes one)"
+                                                 % missing])
         junk = self.path("junk.img")
         with open(junk, "wb") as f:
             f.write(bytes((i * 37 + 11) & 0xFF for i in range(4096)))

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The sma_sim command-line contract (SPEC 6, issue "Bad input"): every bad
+# The sma_sim command-line contract (host_sim/main.c's header): every bad
 # input ends with exit status 2 and exactly one line on stderr that names
 # the problem; nothing is written and no run starts.
 set -u
@@ -47,6 +47,34 @@ check_bad no-scenario "--scenario NAME is required" run
 check_bad replay-unknown "unknown option '--bogus' (usage: sma_sim replay" replay --bogus x
 check_bad replay-no-input "--candump FILE is required (usage: sma_sim replay" replay
 check_bad replay-no-value "'--node' needs a value (usage: sma_sim replay" replay --candump x --node
+
+# A fault no tick reaches is a mistake, not a run without it: refused with
+# its time and the run's end (--duration's, else the scenario's: fig5.4 18 s).
+check_bad fault-past-duration "--fault 'estop@3': 3 s is past the end of the run (2 s, the last tick at 1.9998 s)" run --scenario fig5.4 --duration 2 --fault estop@3
+check_bad fault-past-scenario "--fault 'clear@300': 300 s is past the end of the run (18 s," run --scenario fig5.4 --fault estop@1 --fault clear@300
+check_bad fault-after-last-tick "--fault 'estop@1.9999': 1.9999 s is past the end" run --scenario fig5.4 --duration 2 --fault estop@1.9999
+# ...while the last tick itself takes one (fault 12, ESTOP, in the last row).
+if "$SIM" run --scenario fig5.4 --duration 2 --fault estop@1.9998 --csv "$tmp/last.csv" --quiet &&
+   tail -1 "$tmp/last.csv" | awk -F, '$1 == "1.9998" && $17 == 12 { ok = 1 } END { exit !ok }'; then
+  pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL fault at the last tick: $(tail -1 "$tmp/last.csv" | cut -c1-80)"; fi
+
+# config show/export read an image: a missing one is a mistyped name, not
+# a board (nothing created); run --flash boots it as an erased board.
+check_bad config-show-missing "config show: --flash $tmp/missing.img: no such file" config show --flash "$tmp/missing.img"
+check_bad config-export-missing "config export: --flash $tmp/missing.img: no such file" config export --flash "$tmp/missing.img"
+if "$SIM" run --scenario fig5.4 --duration 0.1 --flash "$tmp/missing.img" >"$tmp/out" 2>"$tmp/err" &&
+   grep -q "UNCALIBRATED" "$tmp/out" && [ ! -s "$tmp/err" ] && [ ! -e "$tmp/missing.img" ] &&
+   "$SIM" run --help | grep -q "does not exist is an erased board"; then
+  pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL run --flash MISSING: $(cat "$tmp/out" "$tmp/err" | head -3)"; fi
+
+# --candump-start: epoch seconds with up to 6 decimals, for the log only;
+# the log's first frames carry it exactly (host_sim/can_dump.h).
+check_bad candump-start-bad "--candump-start '1.5e9': expected epoch seconds with up to 6 decimals" run --scenario fig5.4 --candump "$tmp/s.log" --candump-start 1.5e9
+check_bad candump-start-7-decimals "--candump-start '1.0000001'" run --scenario fig5.4 --candump "$tmp/s.log" --candump-start 1.0000001
+check_bad candump-start-no-log "--candump-start stamps the candump log: give --candump FILE" run --scenario fig5.4 --candump-start 1700000000
+if "$SIM" run --scenario fig5.4 --duration 0.01 --candump "$tmp/s.log" --candump-start 1700000000.25 --quiet &&
+   head -1 "$tmp/s.log" | grep -q '^(1700000000\.250000) can0 ' && tail -1 "$tmp/s.log" | grep -q '^(1700000000\.2598'; then
+  pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL --candump-start stamps: $(head -1 "$tmp/s.log")"; fi
 
 check_bad no-command "no command (run, calibrate"
 check_bad set-too-long "longer than 255 characters" run --scenario fig5.4 --set "force.kp=$(printf '%0300d' 1)"
