@@ -9,6 +9,7 @@ sma_sim is found through $SMA_SIM (set by CTest), else build/host.
 
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -22,6 +23,7 @@ sys.path.insert(0, os.path.join(REPO, "tests", "support"))
 
 import protocol  # noqa: E402
 import smactl  # noqa: E402
+import smactl.log  # noqa: E402  (its Progress, scaled in test_replay_progress)
 from sma_pytest import find_sim, read_csv, run_smactl  # noqa: E402
 
 
@@ -209,9 +211,53 @@ class FromHostSim(unittest.TestCase):
         r = run("--can", "smanosuchif0")
         self.assertEqual(r.returncode, 2)
         self.assertIn("--can smanosuchif0", r.stderr)
-        r = run("--candump", "-", "--node", "31")
+        r = run("--candump", "-", "--node", "31", "--candump-start", "1700000000")
         self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertTrue(r.stdout.startswith("(0.000000) can0 03F#"))   # heartbeat, node 31
+        # heartbeat, node 31, at the start (candump -l's epoch stamp)
+        self.assertTrue(r.stdout.startswith("(1700000000.000000) can0 03F#"), r.stdout[:60])
+
+    def test_replay_progress(self):
+        """log --replay of a long log shows progress on stderr as log and plot
+        do (smactl/common.py Progress), none with --quiet or for short work."""
+        log = os.path.join(self.tmp, "raw_long.log")
+        subprocess.run([SIM, "run", "--scenario", "fig6.22", "--duration", "20", "--quiet",
+                        "--node", "5", "--candump", log, "--stream", "tlm_fd=0,tlm_raw=1"],
+                       check=True)
+        out = os.path.join(self.tmp, "raw_long.csv")
+        line = re.compile(r"^smactl: log --replay: \d+ frames, [\d.]+ s of bus time, "
+                          r"\d+ % of the file, \d+ s elapsed$", re.M)
+
+        def replay(*extra, after=None):
+            # 20 s of log take about 1.5 s here: the 2 s threshold scaled to
+            # 0.2 s keeps the test short and the input long against it
+            orig = smactl.log.Progress
+            if after is not None:
+                smactl.log.Progress = lambda *a, **k: orig(*a, after=after, every=after)
+            try:
+                return run_smactl(["log", "--candump", log, "--node", "5", "-o", out,
+                                   "--replay", "--sim", SIM] + list(extra))
+            finally:
+                smactl.log.Progress = orig
+
+        rc, _, err = replay(after=0.2)
+        self.assertEqual(rc, 0, err)
+        shown = line.findall(err)
+        self.assertTrue(shown, err)
+        last = [float(x) for x in re.findall(r"([\d.]+) s of bus time", shown[-1])]
+        self.assertTrue(0 < last[0] <= 20.0, shown)
+        rc, _, err = replay("--quiet", after=0.2)
+        self.assertEqual(rc, 0, err)
+        self.assertEqual(line.findall(err), [], err)
+        self.assertNotIn("log --replay:", err)
+        # at the real threshold, a 1 s log is done before it
+        short = os.path.join(self.tmp, "raw_short.log")
+        subprocess.run([SIM, "run", "--scenario", "fig6.22", "--duration", "1", "--quiet",
+                        "--node", "5", "--candump", short, "--stream", "tlm_fd=0,tlm_raw=1"],
+                       check=True)
+        rc, _, err = run_smactl(["log", "--candump", short, "--node", "5", "-o", out, "--replay",
+                                 "--sim", SIM])
+        self.assertEqual(rc, 0, err)
+        self.assertNotIn("log --replay:", err)
 
     def test_replay_stream(self):
         """smactl log --replay hands the replay stream to sma_sim replay: its

@@ -105,12 +105,21 @@ def log_replay(a, proto):
     p = subprocess.Popen([sim, "replay", "--candump", "-", "--node", str(a.node),
                           "--csv", a.output], stdin=subprocess.PIPE, stderr=subprocess.PIPE,
                          universal_newlines=True)
-    n = 0
+    # sma_sim replay reads from the pipe as fast as it reruns the core, so
+    # the frames read here are the work done (progress as log's and plot's)
+    prog = Progress("log --replay", getattr(a, "quiet", False), src.size())
+    n = seen = 0
+    t_first = None
     try:
         for ts, cid, data, fd in src:
+            if t_first is None:
+                t_first = ts
             if cid in ids:
                 p.stdin.write(candump_line(ts, cid, data, fd))
                 n += 1
+            seen += 1
+            if seen & 1023 == 0:
+                prog.tick(seen, ts - t_first, src.position())
     except KeyboardInterrupt:
         pass
     except BrokenPipeError:
