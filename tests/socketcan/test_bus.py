@@ -11,7 +11,10 @@ below run here, on the host, on those records:
                 bus are exactly those it recorded itself (sma_sim --candump
                 of the same run); smactl decodes them with no frame lost
                 (10 s at full rate on CAN FD, the 1 kHz streams on classic
-                CAN) to the run's CSV within half an LSB; the frame rate
+                CAN) to the run's CSV within half an LSB, each row matched
+                to the CSV's row at its time (the board's, through the
+                frames both epoch-stamped logs share), not its index; the
+                frame rate
                 measured from candump's time stamps matches the streams'
                 and the bus load it implies is within the limits
   raw           the replay stream (TLM_RAW) alone on the FD bus for 10 s:
@@ -94,6 +97,15 @@ def read_log(path):
     return list(smactl.read_candump(path))
 
 
+def rel_us(frames):
+    """Each frame's time in us from its log's first frame. The stamps are
+    epoch time (candump -L's and sma_sim --candump's, docs/protocol.md
+    "host_sim as a virtual board"); two epoch doubles differ by their
+    microseconds to within 0.25 us, so the rounding is exact."""
+    t0 = frames[0][0]
+    return [int(round((f[0] - t0) * 1e6)) for f in frames]
+
+
 
 
 def lsq_rate(ts):
@@ -173,6 +185,31 @@ class Stream:
                                          "-o", cls.dec_csv])
         _, cls.rows = read_csv(cls.dec_csv)
 
+    def board_us(self):
+        """The board's time (us, its log's) of each of smactl's rows of the
+        bus log, from the row's t_s (the bus log's time from its first
+        frame): the board's frames on the bus are its log's, one for one
+        (test_frames_identical_to_sma_sim_candump), so a frame's bus time
+        names its board time. A tlm_fd row sits on the grid smactl lays
+        from the first tlm_fd frame's bus time; a classic row at its
+        tlm_force frame's bus time (rows with one stamp in stamp order)."""
+        stamps = rel_us(self.frames)
+        bus_t = [t for t, f in zip(stamps, self.frames)
+                 if PROTO.message_of(f[1]) is not None and PROTO.message_of(f[1]).dir == "tx"
+                 and PROTO.node_of(f[1]) == NODE]
+        bus = board_frames(self.frames)
+        ref_t = rel_us(self.ref)
+        cid = PROTO.by_name[self.tlm[-1]].can_id(NODE)
+        pairs = [(bt, rt) for bt, rt, f in zip(bus_t, ref_t, bus) if f[1] == cid]
+        rows_us = [int(round(float(r["t_s"]) * 1e6)) for r in self.rows]
+        if self.name == "fd":
+            off = pairs[0][0] - pairs[0][1]
+            return [t - off for t in rows_us]
+        at = {}
+        for bt, rt in pairs:
+            at.setdefault(bt, []).append(rt)
+        return [at[t].pop(0) if at.get(t) else None for t in rows_us]
+
     def test_board_ran(self):
         self.assertEqual(self.ev["sim_rc"], 0, "sma_sim --can failed: see %s.sim.err" % self.name)
         with open(os.path.join(OUT, self.name + ".sim.err")) as f:
@@ -208,8 +245,17 @@ class Stream:
         cols = self.compare_columns()
         worst = {}
         compared = 0
-        for j, r in enumerate(self.rows):
-            s = self.csv_by_tick.get(j * self.csv_stride)   # row j is tick j * stride
+        board = self.board_us()
+        self.assertNotIn(None, board, "a row whose frame is not on the bus")
+        ticks = [t * RATE_HZ / 1e6 for t in board]
+        self.assertLessEqual(max(abs(t - round(t)) for t in ticks), 1e-3, "rows between ticks")
+        ticks = [int(round(t)) for t in ticks]
+        # on the board's ticks from the first, a frame's samples stride apart
+        self.assertEqual(ticks[0], 0, "the first row's tick")
+        self.assertEqual(set(b - a for a, b in zip(ticks, ticks[1:])), {self.csv_stride},
+                         "ticks between consecutive rows")
+        for j, (r, tick) in enumerate(zip(self.rows, ticks)):
+            s = self.csv_by_tick.get(tick)   # the CSV row at the row's board time
             if s is None:
                 continue
             compared += 1
@@ -220,8 +266,8 @@ class Stream:
                     continue
                 # half an LSB of the frame's field, plus the CSV's 6-digit print
                 tol = scale / 2 + abs(b) * 1e-5 + 1e-9
-                self.assertLessEqual(abs(a - b), tol, "%s row %d: bus %r, CSV %r"
-                                     % (col, j, a, b))
+                self.assertLessEqual(abs(a - b), tol, "%s row %d (tick %d): bus %r, CSV %r"
+                                     % (col, j, tick, a, b))
                 worst[col] = max(worst.get(col, 0.0), abs(a - b) / scale)
         # --every 10: a tenth of the ticks (FD), a half of the samples (classic)
         self.assertGreaterEqual(compared, len(self.rows) * self.csv_stride

@@ -3,7 +3,9 @@
 candump log written by `sma_sim run --candump`, decoded frame by frame with
 tools/can/smadrive.dbc through python3-canmatrix (none of our own decoding),
 matches host_sim's CSV of the same run within half an LSB of each field, on
-CAN FD (every tick) and on classic CAN (the 1 kHz streams). test_bus.py
+CAN FD (every tick) and on classic CAN (the 1 kHz streams). A frame's CSV
+row is the one at its time (the log's epoch stamp counted from its first
+frame), never the one at its index. test_bus.py
 shows that the frames on a real SocketCAN bus are byte for byte those of the
 --candump log.
 
@@ -59,18 +61,29 @@ def load_dbc():
 
 
 def candump_frames(path):
-    """(id, data) of each line of a candump log: '(t) iface ID#HEX' or
-    'ID##<flags>HEX' (FD). Parsed here from candump's documented format,
-    not with smactl's reader, so no project decoder is involved."""
+    """(t in us from the log's first frame, id, data) of each line of a
+    candump log: '(SECONDS.USEC) iface ID#HEX' or 'ID##<flags>HEX' (FD).
+    Parsed here from candump's documented format, not with smactl's
+    reader, so no project decoder is involved; the stamps are epoch time
+    (candump -l's, and sma_sim's from the wall clock at its start)."""
     out = []
+    t0 = None
     with open(path) as f:
         for line in f:
-            _, _, frame = line.split()
+            stamp, _, frame = line.split()
+            sec, usec = stamp.strip("()").split(".")
+            t = int(sec) * 1000000 + int(usec)
+            t0 = t if t0 is None else t0
             cid, _, data = frame.partition("#")
             if data.startswith("#"):
                 data = data[2:]
-            out.append((int(cid, 16), bytes.fromhex(data)))
+            out.append((t - t0, int(cid, 16), bytes.fromhex(data)))
     return out
+
+
+def rows_by_time(rows):
+    """CSV rows by t_s in us (the CSV prints 0.1 ms, the ticks are 0.2 ms)."""
+    return {int(round(float(r["t_s"]) * 1e6)): r for r in rows}
 
 
 
@@ -93,7 +106,8 @@ class DbcDecodesCandump(unittest.TestCase):
         subprocess.run([SIM, "run", "--scenario", "fig6.22", "--duration", "%g" % DURATION_S,
                         "--node", "1", "--can-mode", mode, "--candump", log, "--csv", csvp,
                         "--quiet"], check=True)
-        return candump_frames(log), read_csv(csvp)[1]
+        rows = read_csv(csvp)[1]
+        return candump_frames(log), rows, rows_by_time(rows)
 
     def decode(self, cid, data):
         f = self.db.frame_by_id(self.cm.ArbitrationId(cid))
@@ -118,13 +132,15 @@ class DbcDecodesCandump(unittest.TestCase):
         return abs(a - b) / lsb
 
     def test_fd_log(self):
-        frames, rows = self.run_sim("fd")
+        frames, rows, by_t = self.run_sim("fd")
         self.assertEqual(len(rows), int(DURATION_S * RATE_HZ))
-        tlm = [(c, d) for c, d in frames if c == 0x181]
+        tlm = [(t, c, d) for t, c, d in frames if c == 0x181]
         self.assertEqual(len(tlm), len(rows) // 2)
         worst = 0.0
         tick0 = None
-        for k, (cid, data) in enumerate(tlm):
+        tick_us = 1000000 // RATE_HZ
+        compared = 0
+        for k, (t, cid, data) in enumerate(tlm):
             f, dec = self.decode(cid, data)
             self.assertEqual(f.name, "tlm_fd")
             self.assertTrue(f.is_fd)
@@ -135,31 +151,37 @@ class DbcDecodesCandump(unittest.TestCase):
             tick0 = tick if tick0 is None else tick0
             self.assertEqual(tick, (tick0 + 2 * k) % 256)
             for j in range(2):
-                r = rows[2 * k + j]
+                # the frame goes out on the tick of its last sample
+                r = by_t.get(t - (1 - j) * tick_us)
+                self.assertIsNotNone(r, "frame %d sample %d at %d us: no CSV row then" % (k, j, t))
+                compared += 1
                 for sig, col in FD_COLUMNS.items():
                     worst = max(worst, self.check(f, "%s_%d" % (sig, j), dec, r[col],
                                                   "tick %d %s" % (2 * k + j, col)))
                 self.assertEqual(int(dec["mode"].raw_value), int(float(r["mode"])))
                 self.assertEqual(int(dec["fault"].raw_value), int(float(r["fault"])))
+        self.assertEqual(compared, len(rows))
         moving = [c for c in FD_COLUMNS.values() if len(set(r[c] for r in rows)) > 10]
         self.assertGreaterEqual(len(moving), 10, "the run hardly moves: %s" % moving)
         sys.stderr.write("\ndbc fd: %d frames, %d ticks decoded by canmatrix, worst "
                          "%.2f LSB\n" % (len(tlm), len(rows), worst))
 
     def test_classic_log(self):
-        frames, rows = self.run_sim("classic")
+        frames, rows, by_t = self.run_sim("classic")
         ids = {m: self.db.frame_by_name(m).arbitration_id.id for m in CLASSIC_COLUMNS}
         n = int(DURATION_S * RATE_HZ) // CLASSIC_DIV
         worst = 0.0
         for m, cid in ids.items():
-            got = [d for c, d in frames if c == cid]
+            got = [(t, d) for t, c, d in frames if c == cid]
             self.assertEqual(len(got), n, m)
             f = self.db.frame_by_name(m)
             self.assertFalse(f.is_fd)
-            for j, data in enumerate(got):
+            for j, (t, data) in enumerate(got):
                 dec = f.decode(data)
                 self.assertEqual(int(dec["seq"].raw_value), j % 256)
-                r = rows[CLASSIC_DIV * j]           # sample j is tick 5 j
+                # a sample goes out on its own tick (sample j: tick 5 j)
+                self.assertEqual(t, j * CLASSIC_DIV * 1000000 // RATE_HZ, "%s sample %d" % (m, j))
+                r = by_t[t]
                 for sig, col in CLASSIC_COLUMNS[m].items():
                     worst = max(worst, self.check(f, sig, dec, r[col],
                                                   "%s sample %d %s" % (m, j, col)))
@@ -167,18 +189,19 @@ class DbcDecodesCandump(unittest.TestCase):
                          % (n, worst))
 
     def test_heartbeat(self):
-        frames, rows = self.run_sim("classic")
+        frames, rows, by_t = self.run_sim("classic")
         f = self.db.frame_by_name("heartbeat")
-        hb = [self.decode(c, d)[1] for c, d in frames if c == f.arbitration_id.id]
+        hb = [(t, self.decode(c, d)[1]) for t, c, d in frames if c == f.arbitration_id.id]
         self.assertEqual(len(hb), int(DURATION_S * 10))          # 10 Hz
         # uptime counts from the board's boot, the scenario's settle time
         # before the log's first tick (1/rate after it: the first tick is
         # tick 1), in whole centiseconds
-        up0 = float(hb[0]["uptime"].phys_value)
+        up0 = float(hb[0][1]["uptime"].phys_value)
         self.assertAlmostEqual(up0, FIG622_SETTLE_S, places=6)
-        for k, v in enumerate(hb):
+        for k, (t, v) in enumerate(hb):
+            self.assertEqual(t, 100000 * k, "heartbeat %d" % k)          # every 0.1 s
             self.assertAlmostEqual(float(v["uptime"].phys_value), up0 + 0.1 * k, places=6)
-            self.assertEqual(int(v["mode"].raw_value), int(float(rows[500 * k]["mode"])))
+            self.assertEqual(int(v["mode"].raw_value), int(float(by_t[t]["mode"])))
             # the DBC's value table names it: fig6.22 runs in DIFF mode
             self.assertEqual(f.signal_by_name("mode").values[int(v["mode"].raw_value)], "DIFF")
 
