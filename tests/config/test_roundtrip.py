@@ -30,6 +30,9 @@ BED = {"sensor.lc_l_scale": 0.96, "sensor.lc_r_scale": 0.94, "sensor.lc_l_zero":
        "sensor.lc_r_zero": -0.3, "sensor.imax": 0.77, "sensor.enc_offset": 123,
        "sensor.noise": 0.001, "plant.rcold": 96}
 RUN = ["run", "--scenario", "fig6.22", "--duration", "2", "--quiet"]
+# The logs compared byte for byte share a start: their stamps are epoch
+# time from it (host_sim/can_dump.h), by default the wall clock.
+LOG_START = ["--candump-start", "1700000000"]
 
 
 def bed_args(bed=None, **over):
@@ -122,7 +125,8 @@ class RoundTrip(unittest.TestCase):
         outs = []
         for k in range(2):   # two boots of the same board: two processes
             csv, log = self.path("boot%d.csv" % k), self.path("boot%d.log" % k)
-            r = sim(*RUN, *bed_args(), "--flash", self.img, "--csv", csv, "--candump", log)
+            r = sim(*RUN, *bed_args(), "--flash", self.img, "--csv", csv, "--candump", log,
+                    *LOG_START)
             self.assertEqual(r.returncode, 0, r.stderr)
             outs.append((read(csv), read(log)))
         self.assertEqual(outs[0], outs[1])
@@ -133,7 +137,7 @@ class RoundTrip(unittest.TestCase):
         sets = []
         for k, v in self.res.items():
             sets += ["--set", "%s=%.9g" % (k, v)]
-        r = sim(*RUN, *bed_args(), *sets, "--csv", csv, "--candump", log)
+        r = sim(*RUN, *bed_args(), *sets, "--csv", csv, "--candump", log, *LOG_START)
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertEqual(read(csv), outs[0][0])
         self.assertEqual(read(log), outs[0][1])
@@ -151,7 +155,7 @@ class RoundTrip(unittest.TestCase):
         self.assertLess(abs(bias(csv)), 0.005)
         self.assertGreater(abs(bias(raw)), 0.1)
 
-    def uncalibrated(self, img, name):
+    def uncalibrated(self, img, name, show=True):
         csv, log = self.path(name + ".csv"), self.path(name + ".log")
         r = sim(*RUN, *bed_args(), "--flash", img, "--csv", csv, "--candump", log)
         self.assertEqual(r.returncode, 0, r.stderr)
@@ -163,6 +167,8 @@ class RoundTrip(unittest.TestCase):
         rows = csv_rows(csv)
         self.assertTrue(all(x["dac_l"] == 0 and x["dac_r"] == 0 for x in rows))
         self.assertTrue(all(int(x["limits"]) & 0x80 for x in rows))
+        if not show:
+            return None
         s = sim("config", "show", "--flash", img)
         self.assertEqual(s.returncode, 0, s.stderr)
         self.assertIn("calibrated: NO (arming refused)", s.stdout)
@@ -176,8 +182,15 @@ class RoundTrip(unittest.TestCase):
         with open(erased, "wb") as f:
             f.write(b"\xff" * 4096)
         self.uncalibrated(erased, "erased")
-        self.uncalibrated(self.path("missing.img"), "missing")
-        self.assertFalse(os.path.exists(self.path("missing.img")))  # boot creates nothing
+        missing = self.path("missing.img")
+        self.uncalibrated(missing, "missing", show=False)
+        self.assertFalse(os.path.exists(missing))  # boot creates nothing
+        # config show reads an image: a missing one is a mistake (one line)
+        s = sim("config", "show", "--flash", missing)
+        self.assertEqual((s.returncode, s.stdout), (2, ""))
+        self.assertEqual(s.stderr.splitlines(), ["error: config show: --flash %s: no such file "
+                                                 "(sma_sim calibrate --flash FILE writes one)"
+                                                 % missing])
         junk = self.path("junk.img")
         with open(junk, "wb") as f:
             f.write(bytes((i * 37 + 11) & 0xFF for i in range(4096)))
