@@ -24,7 +24,7 @@ static inline int32_t ctl_cal_force(const ctl_cal_coef_t *c, unsigned ch, uint16
      * ctl_config_compile): |product| <= 2^47 - 2^31 - 65535, so the rounded
      * Q22 value is below 2^31 - 2^15 and needs no saturation. The bounds
      * here and below keep every product inside q_rshift64_sym_fast's
-     * precondition (q_rshift64's values, branch-free); q_mul64_sym is that
+     * precondition (q_rshift64_sym's values, branch-free); q_mul64_sym is that
      * rounding for two int32 factors, one SMLAL. */
     return (int32_t)q_mul64_sym(d, c->lc_gain_q38[ch], 16U);
 }

@@ -41,7 +41,7 @@ int ctl_rapid_design(ctl_rapid_coef_t *c, double plo_w, double phi_w,
     return 0;
 }
 
-/* q_div_round(V 2^24, I) for every input; the saturated case of the
+/* q_div_sym(V 2^24, I) for every input; the saturated case of the
  * tick's range (0 < I < 2^24, 0 <= V, V >= 128 I: R >= 2^31) without its
  * division. */
 int32_t ctl_rapid_resistance_slow(int32_t v_q16, int32_t i_q24)
@@ -51,7 +51,7 @@ int32_t ctl_rapid_resistance_slow(int32_t v_q16, int32_t i_q24)
         && ((uint32_t)v_q16 >= ((uint32_t)i_q24 << 7))) {
         r_q16 = INT32_MAX;
     } else {
-        r_q16 = q_div_round((int64_t)v_q16 * (int64_t)0x01000000, i_q24);
+        r_q16 = q_div_sym((int64_t)v_q16 * (int64_t)0x01000000, i_q24);
     }
     return r_q16;
 }

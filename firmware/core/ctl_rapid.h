@@ -91,7 +91,7 @@ static inline uint32_t ctl_rapid_recip(uint32_t d)
     return (y1 << 10) + (uint32_t)(((uint64_t)y1 * (uint64_t)e1) >> 36);
 }
 
-/* q_div_round(V 2^24, I) for any V, I: ctl_rapid_resistance outside the
+/* q_div_sym(V 2^24, I) for any V, I: ctl_rapid_resistance outside the
  * tick's case (ctl_rapid.c, out of line: rare). V >= 128 I with V >= 0
  * and 0 < I < 2^24 (R >= 2^31) saturates without a division. */
 int32_t ctl_rapid_resistance_slow(int32_t v_q16, int32_t i_q24);
@@ -105,7 +105,7 @@ static inline int32_t ctl_rapid_resistance(const ctl_rapid_coef_t *c, int32_t v_
         return -1;
     }
     /* R_q16 = V_q16 * 2^24 / I_q24, rounded half away from zero, equal to
-     * q_div_round(V 2^24, I) for every input. The tick's case,
+     * q_div_sym(V 2^24, I) for every input. The tick's case,
      * 0 < I < 2^24 (I < 1 A) and 0 <= V < 128 I, is a multiplication by
      * the reciprocal and one exact correction, no UDIV (up to 12 cycles
      * each, Cortex-M4 TRM table 3-1; a long division takes four):

@@ -7,7 +7,7 @@ static uint64_t s_mag(int64_t x)
     return (x < 0) ? (uint64_t)(-(x + 1)) + 1U : (uint64_t)x;
 }
 
-int32_t q_div_round(int64_t a, int64_t b)
+int32_t q_div_sym(int64_t a, int64_t b)
 {
     /* Magnitudes, round half away from zero on the remainder, then sign
      * and saturate. b == 0 (ub == 0) gives the saturated sign of a. */

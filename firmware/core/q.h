@@ -15,14 +15,14 @@
  *    their range allows (gains Q16..Q38, ratios <= 1 Q30).
  *  - The int32 operations saturate instead of wrapping, so an out-of-range
  *    result clips instead of flipping sign (and no signed overflow, no
- *    UB): q_sat32, q_add, q_sub, q_neg, q_mul, q_div_round. q_add64 and
- *    q_lshift64 saturate in int64. Unsaturated: q_rshift64 (its result
+ *    UB): q_sat32, q_add, q_sub, q_neg, q_mul, q_div_sym. q_add64 and
+ *    q_lshift64 saturate in int64. Unsaturated: q_rshift64_sym (its result
  *    always fits) and, by a bound the caller proves from its formats,
  *    q_rshift64_half_up_fast, q_rshift64_sym_fast, q_mul64_sym, q_mul_pos.
  *  - Rounding is to nearest, |err| <= 0.5 LSB, with two tie rules:
  *    symmetric, ties away from zero (round(-x) = -round(x), no bias
- *    between signs): q_rshift64, q_rshift64_sym_fast, q_mul64_sym, q_mul,
- *    q_div_round; half up, ties towards +infinity (one add and a shift, no
+ *    between signs): q_rshift64_sym, q_rshift64_sym_fast, q_mul64_sym, q_mul,
+ *    q_div_sym; half up, ties towards +infinity (one add and a shift, no
  *    sign test): q_rshift64_half_up_fast (the PID's P and D terms,
  *    ctl_pid.h) and q_mul_pos (operands >= 0, so the same values as
  *    symmetric). q_isqrt32 rounds down (floor).
@@ -94,7 +94,7 @@ static inline int32_t q_neg(int32_t a)
  * to nearest, ties away from zero, exact over the whole int64 range. The
  * magnitude is taken as uint64 (|INT64_MIN| = 2^63 fits), and the half-LSB
  * is added as the bit below the cut, so nothing can overflow. */
-static inline int64_t q_rshift64(int64_t x, unsigned sh)
+static inline int64_t q_rshift64_sym(int64_t x, unsigned sh)
 {
     const uint64_t mag = (x < 0) ? (uint64_t)(-(x + 1)) + 1U : (uint64_t)x;
     const uint64_t r = (mag >> sh) + ((mag >> (sh - 1U)) & 1U);
@@ -102,7 +102,7 @@ static inline int64_t q_rshift64(int64_t x, unsigned sh)
 }
 
 /* Round-half-up right shift, floor((x + 2^(sh-1)) / 2^sh): a tie goes
- * towards +infinity (-1.5 -> -1), unlike q_rshift64's (-1.5 -> -2). For
+ * towards +infinity (-1.5 -> -1), unlike q_rshift64_sym's (-1.5 -> -2). For
  * sh in 1..62 and x <= INT64_MAX - 2^(sh-1),
  * a precondition the caller proves from its Q formats: branch-free and
  * without shifting a negative number, by biasing x into the unsigned range
@@ -114,7 +114,7 @@ static inline int64_t q_rshift64_half_up_fast(int64_t x, unsigned sh)
     return (int64_t)(u >> sh) - (int64_t)(bias >> sh);
 }
 
-/* q_rshift64's value (round to nearest, ties away from zero) for
+/* q_rshift64_sym's value (round to nearest, ties away from zero) for
  * x <= INT64_MAX - 2^(sh-1), a precondition the caller proves from its Q
  * formats (sh in 1..62). With h = 2^(sh-1): round(x / 2^sh) =
  * floor((x + h - [x < 0]) / 2^sh) (for x = -y < 0: floor((h - 1 - y) /
@@ -306,10 +306,11 @@ static inline uint32_t q_isqrt32(uint32_t x)
     return r;
 }
 
-/* Rounded division a / b of 64-bit values, saturated to int32; b == 0 gives
+/* Division a / b of 64-bit values rounded to nearest, ties away from zero
+ * (symmetric, as q_rshift64_sym), saturated to int32; b == 0 gives
  * the saturated sign of a (callers treat that as "no measurement").
  * |b| < 2^24 and |a| < 2^56 (the tick's R = V / I) take four 32-bit UDIVs;
  * anything else the 64-bit library division. */
-int32_t q_div_round(int64_t a, int64_t b);
+int32_t q_div_sym(int64_t a, int64_t b);
 
 #endif

@@ -392,7 +392,7 @@ static bool s_keepalive(const sup_t *s, const sup_cfg_t *c, uint32_t now)
 /* Supply voltage outside [sup.vsup_min, sup.vsup_max], where measured. */
 static bool s_supply_out(const sup_cfg_t *c, const ctl_raw_t *raw)
 {
-    const int32_t v = q_sat32(q_rshift64((int64_t)raw->vsup_code * c->vsup_gain_q32, 16U));
+    const int32_t v = q_sat32(q_rshift64_sym((int64_t)raw->vsup_code * c->vsup_gain_q32, 16U));
     return (v < c->vsup_min_q16) || (v > c->vsup_max_q16);
 }
 

@@ -164,7 +164,7 @@ static void test_lshift64_saturate(void **state)
     ASSERT_I64_EQ(q_lshift64(INT32_MAX, 28U), (int64_t)INT32_MAX * (1 << 28));
 }
 
-/* ---- symmetric rounding of q_rshift64 --------------------------------- */
+/* ---- symmetric rounding of q_rshift64_sym --------------------------------- */
 
 /* Independent reference: round(x / 2^sh), ties away from zero, computed
  * from quotient and remainder of |x| (no overflow anywhere). */
@@ -182,7 +182,7 @@ static void test_rshift64_small_exhaustive(void **state)
     for (unsigned sh = 1U; sh <= 12U; ++sh) {
         const int64_t one = (int64_t)1 << sh;
         for (int64_t x = -20000; x <= 20000; ++x) {
-            const int64_t r = q_rshift64(x, sh);
+            const int64_t r = q_rshift64_sym(x, sh);
             /* |err| <= 0.5 LSB: |x - r 2^sh| <= 2^(sh-1). */
             const int64_t err = x - r * one;
             if (err > one / 2 || err < -one / 2) {
@@ -194,17 +194,17 @@ static void test_rshift64_small_exhaustive(void **state)
                 assert_true((x > 0 && r * one > x) || (x < 0 && r * one < x));
             }
             /* Odd symmetry: round(-x) = -round(x). */
-            ASSERT_I64_EQ(q_rshift64(-x, sh), -r);
+            ASSERT_I64_EQ(q_rshift64_sym(-x, sh), -r);
         }
     }
     /* Named cases, negative values. */
-    ASSERT_I64_EQ(q_rshift64(-1, 1U), -1);  /* -0.5 -> -1 */
-    ASSERT_I64_EQ(q_rshift64(-3, 1U), -2);  /* -1.5 -> -2 */
-    ASSERT_I64_EQ(q_rshift64(-5, 2U), -1);  /* -1.25 -> -1 */
-    ASSERT_I64_EQ(q_rshift64(-7, 2U), -2);  /* -1.75 -> -2 */
-    ASSERT_I64_EQ(q_rshift64(-6, 2U), -2);  /* -1.5 -> -2 */
-    ASSERT_I64_EQ(q_rshift64(6, 2U), 2);    /* 1.5 -> 2 */
-    ASSERT_I64_EQ(q_rshift64(-1, 2U), 0);   /* -0.25 -> 0 */
+    ASSERT_I64_EQ(q_rshift64_sym(-1, 1U), -1);  /* -0.5 -> -1 */
+    ASSERT_I64_EQ(q_rshift64_sym(-3, 1U), -2);  /* -1.5 -> -2 */
+    ASSERT_I64_EQ(q_rshift64_sym(-5, 2U), -1);  /* -1.25 -> -1 */
+    ASSERT_I64_EQ(q_rshift64_sym(-7, 2U), -2);  /* -1.75 -> -2 */
+    ASSERT_I64_EQ(q_rshift64_sym(-6, 2U), -2);  /* -1.5 -> -2 */
+    ASSERT_I64_EQ(q_rshift64_sym(6, 2U), 2);    /* 1.5 -> 2 */
+    ASSERT_I64_EQ(q_rshift64_sym(-1, 2U), 0);   /* -0.25 -> 0 */
 }
 
 static void test_rshift64_random_large(void **state)
@@ -219,11 +219,11 @@ static void test_rshift64_random_large(void **state)
         if ((tu_rand(&seed) & 1U) != 0U) {
             x = -x;
         }
-        ASSERT_I64_EQ(q_rshift64(x, sh), ref_rshift(x, sh));
+        ASSERT_I64_EQ(q_rshift64_sym(x, sh), ref_rshift(x, sh));
     }
 }
 
-/* q_rshift64_sym_fast (the PID's rounding) is q_rshift64 wherever its
+/* q_rshift64_sym_fast (the PID's rounding) is q_rshift64_sym wherever its
  * precondition x <= INT64_MAX - 2^(sh-1) holds: random magnitudes up to
  * 2^63 of both signs for every sh, exhaustive small values around the
  * ties, and the two ends of its domain (INT64_MIN, INT64_MAX - 2^(sh-1)). */
@@ -245,7 +245,7 @@ static void test_rshift64_sym_fast(void **state)
     }
     for (unsigned sh = 1U; sh <= 10U; ++sh) {
         for (int64_t x = -5000; x <= 5000; ++x) {
-            ASSERT_I64_EQ(q_rshift64_sym_fast(x, sh), q_rshift64(x, sh));
+            ASSERT_I64_EQ(q_rshift64_sym_fast(x, sh), q_rshift64_sym(x, sh));
         }
     }
     for (unsigned sh = 1U; sh <= 62U; ++sh) {
@@ -290,20 +290,20 @@ static void test_mul64_sym(void **state)
     }
 }
 
-/* Regression test for a bug found and fixed (was: q.h q_rshift64, the magnitude clip "x = INT64_MAX - half"): for
+/* Regression test for a bug found and fixed (was: q.h q_rshift64_sym, the magnitude clip "x = INT64_MAX - half"): for
  * |x| within half an output LSB of 2^63 the clip changes the result, so
  * the error reaches 1 LSB instead of <= 0.5 LSB, e.g.
- * q_rshift64(INT64_MIN, 1) = -2^62 + 1 although -2^63 / 2 = -2^62 is exact,
- * and q_rshift64(INT64_MAX, 30) = 2^33 - 1 instead of 2^33. */
+ * q_rshift64_sym(INT64_MIN, 1) = -2^62 + 1 although -2^63 / 2 = -2^62 is exact,
+ * and q_rshift64_sym(INT64_MAX, 30) = 2^33 - 1 instead of 2^33. */
 static void test_rshift64_int64_edges(void **state)
 {
     (void)state;
-    ASSERT_I64_EQ(q_rshift64(INT64_MIN, 1U), -((int64_t)1 << 62));
-    ASSERT_I64_EQ(q_rshift64(INT64_MIN, 30U), -((int64_t)1 << 33));
-    ASSERT_I64_EQ(q_rshift64(INT64_MIN, 62U), -2);
-    ASSERT_I64_EQ(q_rshift64(INT64_MAX, 30U), (int64_t)1 << 33);
-    ASSERT_I64_EQ(q_rshift64(INT64_MAX, 1U), (int64_t)1 << 62); /* tie, away */
-    ASSERT_I64_EQ(q_rshift64(-INT64_MAX, 1U), -((int64_t)1 << 62));
+    ASSERT_I64_EQ(q_rshift64_sym(INT64_MIN, 1U), -((int64_t)1 << 62));
+    ASSERT_I64_EQ(q_rshift64_sym(INT64_MIN, 30U), -((int64_t)1 << 33));
+    ASSERT_I64_EQ(q_rshift64_sym(INT64_MIN, 62U), -2);
+    ASSERT_I64_EQ(q_rshift64_sym(INT64_MAX, 30U), (int64_t)1 << 33);
+    ASSERT_I64_EQ(q_rshift64_sym(INT64_MAX, 1U), (int64_t)1 << 62); /* tie, away */
+    ASSERT_I64_EQ(q_rshift64_sym(-INT64_MAX, 1U), -((int64_t)1 << 62));
 }
 
 /* q_rshift64_half_up_fast: round half up, floor((x + 2^(sh-1)) / 2^sh), for
@@ -470,7 +470,7 @@ static int32_t s_div_ref(int64_t a, int64_t b)
     return (int32_t)(q > INT32_MAX ? INT32_MAX : (q < INT32_MIN ? INT32_MIN : q));
 }
 
-/* The word-by-word path of q_div_round (|b| < 2^24, |a| < 2^56: the tick's
+/* The word-by-word path of q_div_sym (|b| < 2^24, |a| < 2^56: the tick's
  * R = V / I) against the reference, at its edges and at random, with
  * quotients around the saturation point 2^31 and the early-out 2^32. */
 static void test_div_round_word_path(void **state)
@@ -484,7 +484,7 @@ static void test_div_round_word_path(void **state)
             for (int sg = 0; sg < 4; ++sg) {
                 const int64_t a = (sg & 1) ? -a_edge[i] : a_edge[i];
                 const int64_t b = (sg & 2) ? -b_edge[j] : b_edge[j];
-                assert_int_equal(q_div_round(a, b), s_div_ref(a, b));
+                assert_int_equal(q_div_sym(a, b), s_div_ref(a, b));
             }
         }
     }
@@ -501,9 +501,9 @@ static void test_div_round_word_path(void **state)
         if ((tu_rand(&seed) & 1U) != 0U) {
             a = -a;
         }
-        const int32_t r = q_div_round(a, b);
+        const int32_t r = q_div_sym(a, b);
         if (r != s_div_ref(a, b)) {
-            print_error("q_div_round(%" PRId64 ", %" PRId64 ") = %d, expected %d\n",
+            print_error("q_div_sym(%" PRId64 ", %" PRId64 ") = %d, expected %d\n",
                         a, b, r, s_div_ref(a, b));
             fail();
         }
@@ -513,36 +513,36 @@ static void test_div_round_word_path(void **state)
 static void test_div_round_basic(void **state)
 {
     (void)state;
-    assert_int_equal(q_div_round(7, 2), 4);    /* 3.5 -> 4 */
-    assert_int_equal(q_div_round(-7, 2), -4);  /* -3.5 -> -4 */
-    assert_int_equal(q_div_round(5, 3), 2);    /* 1.67 -> 2 */
-    assert_int_equal(q_div_round(4, 3), 1);    /* 1.33 -> 1 */
-    assert_int_equal(q_div_round(-4, 3), -1);
-    assert_int_equal(q_div_round(0, 5), 0);
+    assert_int_equal(q_div_sym(7, 2), 4);    /* 3.5 -> 4 */
+    assert_int_equal(q_div_sym(-7, 2), -4);  /* -3.5 -> -4 */
+    assert_int_equal(q_div_sym(5, 3), 2);    /* 1.67 -> 2 */
+    assert_int_equal(q_div_sym(4, 3), 1);    /* 1.33 -> 1 */
+    assert_int_equal(q_div_sym(-4, 3), -1);
+    assert_int_equal(q_div_sym(0, 5), 0);
     /* Negative divisor. */
-    assert_int_equal(q_div_round(7, -2), -4);
-    assert_int_equal(q_div_round(-7, -2), 4);
-    assert_int_equal(q_div_round(5, -2), -3);  /* -2.5 -> -3 */
-    assert_int_equal(q_div_round(1, -3), 0);
-    assert_int_equal(q_div_round(2, -3), -1);
-    assert_int_equal(q_div_round(-2, -3), 1);
+    assert_int_equal(q_div_sym(7, -2), -4);
+    assert_int_equal(q_div_sym(-7, -2), 4);
+    assert_int_equal(q_div_sym(5, -2), -3);  /* -2.5 -> -3 */
+    assert_int_equal(q_div_sym(1, -3), 0);
+    assert_int_equal(q_div_sym(2, -3), -1);
+    assert_int_equal(q_div_sym(-2, -3), 1);
     /* b == 0: saturated sign of a. */
-    assert_int_equal(q_div_round(5, 0), INT32_MAX);
-    assert_int_equal(q_div_round(0, 0), INT32_MAX);
-    assert_int_equal(q_div_round(-1, 0), INT32_MIN);
-    assert_int_equal(q_div_round(INT64_MIN, 0), INT32_MIN);
+    assert_int_equal(q_div_sym(5, 0), INT32_MAX);
+    assert_int_equal(q_div_sym(0, 0), INT32_MAX);
+    assert_int_equal(q_div_sym(-1, 0), INT32_MIN);
+    assert_int_equal(q_div_sym(INT64_MIN, 0), INT32_MIN);
     /* Saturation of the quotient. */
-    assert_int_equal(q_div_round((int64_t)1 << 40, 2), INT32_MAX);
-    assert_int_equal(q_div_round(-((int64_t)1 << 40), 2), INT32_MIN);
-    assert_int_equal(q_div_round((int64_t)1 << 40, -2), INT32_MIN);
+    assert_int_equal(q_div_sym((int64_t)1 << 40, 2), INT32_MAX);
+    assert_int_equal(q_div_sym(-((int64_t)1 << 40), 2), INT32_MIN);
+    assert_int_equal(q_div_sym((int64_t)1 << 40, -2), INT32_MIN);
     /* INT64_MIN: no UB, right sign. */
-    assert_int_equal(q_div_round(INT64_MIN, 1), INT32_MIN);
-    assert_int_equal(q_div_round(INT64_MIN, -1), INT32_MAX);
-    assert_int_equal(q_div_round(INT64_MIN, INT64_MIN), 1);
-    assert_int_equal(q_div_round(INT64_MAX, INT64_MIN), -1);
-    assert_int_equal(q_div_round(INT64_MIN, INT64_MAX), -1);
-    assert_int_equal(q_div_round(1, INT64_MIN), 0);
-    assert_int_equal(q_div_round(INT64_MIN, (int64_t)1 << 33), -(1 << 30));
+    assert_int_equal(q_div_sym(INT64_MIN, 1), INT32_MIN);
+    assert_int_equal(q_div_sym(INT64_MIN, -1), INT32_MAX);
+    assert_int_equal(q_div_sym(INT64_MIN, INT64_MIN), 1);
+    assert_int_equal(q_div_sym(INT64_MAX, INT64_MIN), -1);
+    assert_int_equal(q_div_sym(INT64_MIN, INT64_MAX), -1);
+    assert_int_equal(q_div_sym(1, INT64_MIN), 0);
+    assert_int_equal(q_div_sym(INT64_MIN, (int64_t)1 << 33), -(1 << 30));
 }
 
 static void test_div_round_random(void **state)
@@ -564,28 +564,28 @@ static void test_div_round_random(void **state)
         if ((tu_rand(&seed) & 1U) != 0U) {
             b = -b;
         }
-        const int32_t r = q_div_round(a, b);
+        const int32_t r = q_div_sym(a, b);
         const int32_t want = s_div_ref(a, b);
         if (r != want) {
-            print_error("q_div_round(%" PRId64 ", %" PRId64 ") = %d, expected %d\n",
+            print_error("q_div_sym(%" PRId64 ", %" PRId64 ") = %d, expected %d\n",
                         a, b, r, want);
             fail();
         }
     }
 }
 
-/* Regression test for a bug found and fixed (was: q.c q_div_round, the "a > INT64_MAX - half ? a / b" and
+/* Regression test for a bug found and fixed (was: q.c q_div_sym, the "a > INT64_MAX - half ? a / b" and
  * "a < INT64_MIN + half ? a / b" fallbacks): near the int64 edges the
  * quotient is truncated instead of rounded, an error of up to 1 LSB, e.g.
- * q_div_round(INT64_MAX, 2^33) = 2^30 - 1 (exact 2^30 - 2^-33 -> 2^30) and
- * q_div_round(INT64_MIN + 1, 2^33) = -2^30 + 1 (should be -2^30). */
+ * q_div_sym(INT64_MAX, 2^33) = 2^30 - 1 (exact 2^30 - 2^-33 -> 2^30) and
+ * q_div_sym(INT64_MIN + 1, 2^33) = -2^30 + 1 (should be -2^30). */
 static void test_div_round_int64_edges(void **state)
 {
     (void)state;
     const int64_t b = (int64_t)1 << 33;
-    assert_int_equal(q_div_round(INT64_MAX, b), 1 << 30);
-    assert_int_equal(q_div_round(INT64_MIN + 1, b), -(1 << 30));
-    assert_int_equal(q_div_round(INT64_MAX, -b), -(1 << 30));
+    assert_int_equal(q_div_sym(INT64_MAX, b), 1 << 30);
+    assert_int_equal(q_div_sym(INT64_MIN + 1, b), -(1 << 30));
+    assert_int_equal(q_div_sym(INT64_MAX, -b), -(1 << 30));
 }
 
 int main(void)

@@ -169,11 +169,11 @@ static void test_resistance_accuracy(void **state)
 }
 
 /* ctl_rapid_resistance's 32-bit long division (V >= 0, 0 < I < 2^24) is
- * q_div_round(V 2^24, I) exactly, the generic path (docs/firmware.md
+ * q_div_sym(V 2^24, I) exactly, the generic path (docs/firmware.md
  * "ISR cost"): random V over the whole int32 range and I over [1, 2^24),
  * exhaustive near-tie and saturation cases (R just below / at / above
  * 2^31 - 1, first quotient 127 / 128), and the cases that still take
- * q_div_round (V < 0, I >= 2^24). i_trust 1 so every I >= 1 is trusted. */
+ * q_div_sym (V < 0, I >= 2^24). i_trust 1 so every I >= 1 is trusted. */
 static void test_resistance_fast_division(void **state)
 {
     (void)state;
@@ -183,7 +183,7 @@ static void test_resistance_fast_division(void **state)
     for (int k = 0; k < 300000; ++k) {
         const int32_t v = (int32_t)(tu_rand(&seed) >> (33U + (unsigned)(tu_rand(&seed) % 31U)));
         const int32_t i = 1 + (int32_t)(tu_rand(&seed) >> (40U + (unsigned)(tu_rand(&seed) % 24U)));
-        const int32_t want = q_div_round((int64_t)v * ((int64_t)1 << 24), i);
+        const int32_t want = q_div_sym((int64_t)v * ((int64_t)1 << 24), i);
         if (ctl_rapid_resistance(&c, v, i) != want) {
             print_error("v=%d i=%d want %d\n", (int)v, (int)i, (int)want);
             fail();
@@ -203,15 +203,15 @@ static void test_resistance_fast_division(void **state)
                 }
                 const int32_t v = (int32_t)v64;
                 assert_int_equal(ctl_rapid_resistance(&c, v, i),
-                                 q_div_round((int64_t)v * ((int64_t)1 << 24), i));
+                                 q_div_sym((int64_t)v * ((int64_t)1 << 24), i));
             }
         }
     }
     assert_int_equal(ctl_rapid_resistance(&c, INT32_MAX, 1), INT32_MAX);
     assert_int_equal(ctl_rapid_resistance(&c, -tq(3.0, 16), tq(0.2, 24)),
-                     q_div_round(-(int64_t)tq(3.0, 16) * ((int64_t)1 << 24), tq(0.2, 24)));
+                     q_div_sym(-(int64_t)tq(3.0, 16) * ((int64_t)1 << 24), tq(0.2, 24)));
     assert_int_equal(ctl_rapid_resistance(&c, tq(3.0, 16), 1 << 24),
-                     q_div_round((int64_t)tq(3.0, 16) * ((int64_t)1 << 24), 1 << 24));
+                     q_div_sym((int64_t)tq(3.0, 16) * ((int64_t)1 << 24), 1 << 24));
 }
 
 /* ctl_rapid_recip, the reciprocal behind the tick's R = V / I: for every
@@ -240,7 +240,7 @@ static void test_resistance_recip_every_divisor(void **state)
     print_message("ctl_rapid_recip: max 2^56/d - x = %.4f\n", (double)worst / 1048576.0);
 }
 
-/* One (V, I) against q_div_round; counts the calls for the message. */
+/* One (V, I) against q_div_sym; counts the calls for the message. */
 static unsigned long s_n_checked;
 
 static void s_check_r(const ctl_rapid_coef_t *c, int64_t v64, int32_t i)
@@ -249,11 +249,11 @@ static void s_check_r(const ctl_rapid_coef_t *c, int64_t v64, int32_t i)
         return;
     }
     const int32_t v = (int32_t)v64;
-    const int32_t want = q_div_round((int64_t)v * ((int64_t)1 << 24), i);
+    const int32_t want = q_div_sym((int64_t)v * ((int64_t)1 << 24), i);
     const int32_t got = ctl_rapid_resistance(c, v, i);
     ++s_n_checked;
     if (got != want) {
-        print_error("ctl_rapid_resistance(v=%d, i=%d) = %d, q_div_round %d\n", (int)v, (int)i,
+        print_error("ctl_rapid_resistance(v=%d, i=%d) = %d, q_div_sym %d\n", (int)v, (int)i,
                     (int)got, (int)want);
         fail();
     }
@@ -308,7 +308,7 @@ static void s_check_i(const ctl_rapid_coef_t *c, int32_t i, uint64_t *seed)
     s_check_r(c, (int64_t)(tu_rand(seed) % top), i);
 }
 
-/* The reciprocal path of ctl_rapid_resistance against q_div_round: every
+/* The reciprocal path of ctl_rapid_resistance against q_div_sym: every
  * I up to 4096, then I up to 2^24 with a stride of 37 (from below i_trust), all
  * powers of two and +-1 around them (2^24 and above take the slow path),
  * the seed table's bucket edges (d = (256 + j) 2^15 + {-1, 0, 1}) at
@@ -355,17 +355,17 @@ static void test_resistance_reciprocal(void **state)
             v = (int64_t)(int32_t)(uint32_t)(b >> 32);
         }
         if (v < 0) {
-            const int32_t want = q_div_round(v * ((int64_t)1 << 24), i);
+            const int32_t want = q_div_sym(v * ((int64_t)1 << 24), i);
             assert_int_equal(ctl_rapid_resistance(&c, (int32_t)v, i), want);
         } else {
             s_check_r(&c, v, i);
         }
     }
-    print_message("ctl_rapid_resistance: %lu structured + 3000000 random pairs equal to q_div_round\n",
+    print_message("ctl_rapid_resistance: %lu structured + 3000000 random pairs equal to q_div_sym\n",
                   structured);
 }
 
-/* The slow path alone is q_div_round for any input, including the fast
+/* The slow path alone is q_div_sym for any input, including the fast
  * path's range (it is correct on its own, not only where it is called). */
 static void test_resistance_slow(void **state)
 {
@@ -375,12 +375,12 @@ static void test_resistance_slow(void **state)
     const int32_t vs[] = {INT32_MIN, -1, 0, 1, 0x10000, 0x7FFFFF, 0x7FFFFFFF};
     for (size_t b = 0; b < sizeof is / sizeof is[0]; ++b) {
         for (size_t a = 0; a < sizeof vs / sizeof vs[0]; ++a) {
-            const int32_t want = q_div_round((int64_t)vs[a] * ((int64_t)1 << 24), is[b]);
+            const int32_t want = q_div_sym((int64_t)vs[a] * ((int64_t)1 << 24), is[b]);
             assert_int_equal(ctl_rapid_resistance_slow(vs[a], is[b]), want);
             if ((is[b] > 0) && (is[b] < 0x00800000)) {
                 const int32_t v = 128 * is[b];
                 assert_int_equal(ctl_rapid_resistance_slow(v - 1, is[b]),
-                                 q_div_round((int64_t)(v - 1) * ((int64_t)1 << 24), is[b]));
+                                 q_div_sym((int64_t)(v - 1) * ((int64_t)1 << 24), is[b]));
                 assert_int_equal(ctl_rapid_resistance_slow(v, is[b]), INT32_MAX);
             }
         }

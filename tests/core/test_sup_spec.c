@@ -97,7 +97,7 @@ static uint32_t m_bound(uint32_t w)
 /* The supply reading of a code (the sense's gain, V per code, Q32). */
 static int32_t m_vsup(const sup_cfg_t *c, uint16_t code)
 {
-    return q_sat32(q_rshift64((int64_t)code * c->vsup_gain_q32, 16U));
+    return q_sat32(q_rshift64_sym((int64_t)code * c->vsup_gain_q32, 16U));
 }
 
 static bool m_supply_out(const sup_cfg_t *c, uint16_t code)
@@ -469,7 +469,7 @@ static void s_same_counts(sup_cfg_t *b, const sup_cfg_t *a)
 /* The supply reading of a code, as the supervisor forms it. */
 static int32_t s_vsup(const sup_cfg_t *c, uint16_t code)
 {
-    return q_sat32(q_rshift64((int64_t)code * c->vsup_gain_q32, 16U));
+    return q_sat32(q_rshift64_sym((int64_t)code * c->vsup_gain_q32, 16U));
 }
 
 /* A healthy board for configuration c: forces well inside the overforce
