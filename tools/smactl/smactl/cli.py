@@ -152,7 +152,10 @@ def parse_args(argv):
     verbs = "\n".join("  %-10s %s" % (k, v) for k, v in VERBS.items())
     p = add("cmd", "one request to a board (waits for its ACK)", EXAMPLES["cmd"] % verbs)
     bus_opts(p)
-    p.add_argument("what", metavar="VERB", help="one of: " + ", ".join(VERBS))
+    # validated by command.run (one line naming the verbs), completed from
+    # VERBS by argcomplete
+    p.add_argument("what", metavar="VERB", help="one of: " + ", ".join(VERBS)).completer = \
+        lambda **_: list(VERBS)
     p.add_argument("args", nargs="*", metavar="ARG")
     p.add_argument("--seg", type=int, default=None,
                    help="waveform: send one raw segment K instead of a whole program")
