@@ -96,5 +96,12 @@ add_test(NAME tools/python
 set_tests_properties(tools/python PROPERTIES LABELS unit
   ENVIRONMENT "SMA_SIM=$<TARGET_FILE:sma_sim>")
 
+# smactl's long-run figures (tools/smactl/bench.py; printed, not asserted):
+# CI plots 10 minutes at 5 kHz (3 M rows); the hour is `bench.py --minutes 60`.
+add_test(NAME smactl/bench
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/smactl/bench.py --minutes 10)
+set_tests_properties(smactl/bench PROPERTIES LABELS "unit;bench"
+  ENVIRONMENT "SMA_SIM=$<TARGET_FILE:sma_sim>")
+
 # System identification (tools/sysid, docs/sysid.md): tests/sysid/CMakeLists.txt.
 add_subdirectory(sysid)

@@ -10,6 +10,7 @@ import re
 from .common import PLOT_EXTS, Progress, UserError, check_output, save_figure, warn
 
 BUCKETS = 3000          # display columns per signal (a 12-inch figure at 100 dpi is 1200 px)
+FLUSH_ROWS = 65536      # pending rows reduced at once: ~0.5 MB a column
 CHUNK_BYTES = 8 << 20   # CSV read in 8 MB pieces
 
 
@@ -43,7 +44,10 @@ class Envelope:
         self.npend += n
         if self.target is None:
             return
-        if self.npend >= self.w * 256:
+        # Reduce once a fixed number of rows waits (and at least a bucket's
+        # worth, for the flush to make progress), so what is pending stays
+        # FLUSH_ROWS rows whatever the bucket width has grown to.
+        if self.npend >= max(FLUSH_ROWS, self.w):
             self._flush(final=False)
 
     def _flush(self, final):
