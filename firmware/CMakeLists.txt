@@ -25,3 +25,7 @@ target_include_directories(sma_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/servic
   ${CMAKE_CURRENT_SOURCE_DIR}/config ${CMAKE_SOURCE_DIR}/hal/include)
 target_link_libraries(sma_service PUBLIC sma_app sma_proto sma_core)
 target_compile_options(sma_service PRIVATE ${SMA_WARNINGS})
+# The answer to IDENTIFY carries the tree's VERSION (the top CMakeLists.txt
+# reads it into PROJECT_VERSION).
+target_compile_definitions(sma_service PRIVATE SMA_FW_VERSION_MAJOR=${PROJECT_VERSION_MAJOR}
+  SMA_FW_VERSION_MINOR=${PROJECT_VERSION_MINOR} SMA_FW_VERSION_PATCH=${PROJECT_VERSION_PATCH})

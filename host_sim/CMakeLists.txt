@@ -14,7 +14,8 @@ target_compile_options(sma_plant PRIVATE ${SMA_HOST_WARNINGS})
 # hal/sim: host_sim's port of hal/include (CAN controller, configuration
 # flash, system), which the board service runs over.
 add_library(sma_hal_sim STATIC ${CMAKE_SOURCE_DIR}/hal/sim/hal_can_sim.c
-  ${CMAKE_SOURCE_DIR}/hal/sim/hal_flash_file.c ${CMAKE_SOURCE_DIR}/hal/sim/hal_sys_sim.c)
+  ${CMAKE_SOURCE_DIR}/hal/sim/hal_flash_file.c ${CMAKE_SOURCE_DIR}/hal/sim/hal_sys_sim.c
+  ${CMAKE_SOURCE_DIR}/hal/sim/hal_id_sim.c)
 target_include_directories(sma_hal_sim PUBLIC ${CMAKE_SOURCE_DIR}/hal/sim ${CMAKE_SOURCE_DIR}/hal/include)
 target_compile_definitions(sma_hal_sim PRIVATE _POSIX_C_SOURCE=200809L)
 target_compile_options(sma_hal_sim PRIVATE ${SMA_HOST_WARNINGS})
@@ -31,6 +32,8 @@ add_executable(sma_sim main.c)
 target_compile_definitions(sma_sim PRIVATE _POSIX_C_SOURCE=200809L SMA_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sma_sim PRIVATE sma_simlib)
 target_compile_options(sma_sim PRIVATE ${SMA_HOST_WARNINGS})
+# The build id IDENTIFY reports (hal/sim/hal_id_sim.c reads the note).
+target_link_options(sma_sim PRIVATE -Wl,--build-id=sha1)
 
 # CAN: the board service (firmware/service, over the generated protocol)
 # and host_sim's virtual-board outputs (candump log, SocketCAN).
@@ -69,6 +72,6 @@ target_include_directories(sma_emulib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/emu ${S
 target_link_libraries(sma_emulib PUBLIC sma_emu_svd ${SMA_UNICORN_LIB})
 target_compile_options(sma_emulib PRIVATE ${SMA_HOST_WARNINGS})
 add_executable(sma_emu emu/emu_main.c emu/emu_pil.c emu/emu_pil_log.c emu/emu_cfgtest.c)
-target_compile_definitions(sma_emu PRIVATE _POSIX_C_SOURCE=200809L)
+target_compile_definitions(sma_emu PRIVATE _POSIX_C_SOURCE=200809L SMA_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sma_emu PRIVATE sma_emulib sma_simlib)
 target_compile_options(sma_emu PRIVATE ${SMA_HOST_WARNINGS})

@@ -9,6 +9,7 @@
 
 #include "cal_proc.h"
 #include "hal_can_sim.h"
+#include "hal_id_sim.h"
 
 
 int can_cli_opt(can_cli_t *c, const char *a, const char *v)
@@ -32,6 +33,18 @@ int can_cli_opt(can_cli_t *c, const char *a, const char *v)
         }
         c->node = n;
         c->node_set = 1;
+        return 1;
+    }
+    if (strcmp(a, "--serial") == 0) {
+        char *end = NULL;
+        errno = 0;
+        const unsigned long long n = strtoull(v, &end, 0);
+        if (end == v || *end != '\0' || errno != 0 || v[0] == '-' || n > 0xFFFFFFFFULL) {
+            fprintf(stderr, "error: --serial '%s': expected a whole number in [0, 4294967295]\n", v);
+            return -1;
+        }
+        c->serial = (uint32_t)n;
+        c->serial_set = 1;
         return 1;
     }
     if (strcmp(a, "--stream") == 0) {
@@ -101,7 +114,18 @@ static int s_parse_streams(can_cli_t *c)
 
 int can_cli_open(can_cli_t *c, sim_setup_t *su)
 {
-    const unsigned node = c->node_set ? (unsigned)c->node : 1U;
+    /* --node, else the board's own can.node: the stored set's (--flash),
+     * the default (1) or a --set of it, as the firmware reads it at boot
+     * (range-checked with the rest of the set by sim_setup_validate). */
+    const unsigned node = c->node_set ? (unsigned)c->node : (unsigned)su->ctl.v[CTL_P_CAN_NODE];
+    if (c->node_set) {
+        su->ctl.v[CTL_P_CAN_NODE] = (float)node; /* the live set says where it answers */
+    }
+    /* The virtual board's UID (hal_id_sim.h): --serial, else the node it
+     * boots at, so boards started at different nodes differ. */
+    uint32_t uid[3];
+    hal_id_sim_uid_of(c->serial_set ? c->serial : (uint32_t)node, uid);
+    hal_id_sim_set_uid(uid);
     if (c->streams != NULL && c->candump == NULL && c->iface == NULL) {
         fprintf(stderr, "error: --stream sets what the board sends: give --candump FILE or --can IFACE\n");
         return -1;

@@ -3,7 +3,10 @@
  *                    candump's log format ("-" = stdout), simulated time
  *   --can IFACE      stream on a SocketCAN interface, paced to real time,
  *                    and answer command frames
- *   --node N         node id 0..31 (default 1)
+ *   --node N         node id 0..31 (default: the board's can.node, 1 unless
+ *                    its --flash record or a --set says otherwise)
+ *   --serial N       the virtual board's serial number, from which its
+ *                    96-bit UID is made (hal_id_sim.h; default: the node)
  *   --can-mode fd|classic   CAN FD (default: full-rate tlm_fd) or classic
  *                    (decimated 8-byte streams, up to 1 kHz)
  *   --stream NAME=DIV[,NAME=DIV...]   stream dividers from the first tick
@@ -23,6 +26,8 @@ typedef struct {
     long node;
     int classic;
     int node_set;
+    uint32_t serial;       /* --serial */
+    int serial_set;
     const char *streams;   /* --stream, checked by can_cli_open */
     uint16_t stream_div[SMA_STREAM__COUNT];
     uint8_t stream_given[SMA_STREAM__COUNT];

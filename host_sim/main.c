@@ -46,7 +46,7 @@ static const s_cmd_usage_t s_cmds[] = {
     {"run",
      "sma_sim run --scenario NAME [--plant thesis|thermal] [--set key=value]... [--duration S]\n"
      "               [--seed N] [--csv FILE] [--every N] [--fault NAME@S[:ARG]]... [--quiet]\n"
-     "               [--candump FILE] [--can IFACE] [--node N] [--can-mode fd|classic]\n"
+     "               [--candump FILE] [--can IFACE] [--node N] [--serial N] [--can-mode fd|classic]\n"
      "               [--stream NAME=DIV[,NAME=DIV...]]\n"
      "               [--flash FILE]\n",
      {"--quiet", NULL}},

@@ -46,6 +46,8 @@ add_subdirectory(hal)
 sma_add_tests(plant plant)
 sma_add_tests(proto unit)
 sma_add_tests(service unit)
+# hal_build_id reads the executable's build-id note (hal/sim/hal_id_sim.c).
+target_link_options(service_test_ident PRIVATE -Wl,--build-id=sha1)
 sma_add_tests(fault fault)
 # The simulated hour of fig. 6.22 on the thermal plant (tests/soak).
 add_subdirectory(soak)

@@ -6,7 +6,7 @@ add_library(sma_hal_stm32g4 STATIC
   ${SMA_HAL_DIR}/hal_adc.c ${SMA_HAL_DIR}/hal_can.c ${SMA_HAL_DIR}/hal_clock.c
   ${SMA_HAL_DIR}/hal_dac.c ${SMA_HAL_DIR}/hal_enc.c ${SMA_HAL_DIR}/hal_fault.c
   ${SMA_HAL_DIR}/hal_gpio.c ${SMA_HAL_DIR}/hal_wdg.c ${SMA_HAL_DIR}/hal_flash_stm32g4.c
-  ${SMA_HAL_DIR}/hal_irq.c)
+  ${SMA_HAL_DIR}/hal_irq.c ${SMA_HAL_DIR}/hal_id.c)
 target_include_directories(sma_hal_stm32g4 PUBLIC ${SMA_HAL_DIR} ${CMAKE_SOURCE_DIR}/hal/include)
 target_compile_options(sma_hal_stm32g4 PRIVATE ${SMA_WARNINGS})
 
@@ -32,7 +32,7 @@ function(sma_firmware_image name startup)
   target_link_libraries(${name} PRIVATE sma_service sma_app sma_hal_stm32g4 sma_core m)
   target_compile_options(${name} PRIVATE ${SMA_WARNINGS})
   target_link_options(${name} PRIVATE -T${SMA_HAL_DIR}/stm32g474re.ld
-    -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${name}.map -Wl,--print-memory-usage)
+    -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${name}.map -Wl,--print-memory-usage -Wl,--build-id=sha1)
   set_target_properties(${name} PROPERTIES LINK_DEPENDS ${SMA_HAL_DIR}/stm32g474re.ld)
 endfunction()
 sma_firmware_image(smadrive sma_startup)

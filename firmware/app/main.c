@@ -27,7 +27,6 @@
 #include "svc_loop.h"
 
 #define APP_WDG_MS 50U
-#define APP_CAN_NODE 1U  /* node id of this board (docs/protocol.md: 0..31) */
 #define APP_CAN_MODE HAL_CAN_FD_1M_5M
 
 static ctl_params_t s_params;
@@ -45,7 +44,6 @@ int main(void)
      * validated a loaded set the way app_init will). */
     svc_boot_t boot;
     memset(&boot, 0, sizeof boot);
-    boot.node = APP_CAN_NODE;
     boot.can_mode = APP_CAN_MODE;
     boot.params = &s_params;
     boot.store.page[0] = HAL_FLASH_CFG_PAGE0;
@@ -69,9 +67,13 @@ int main(void)
     }
     hal_fault_clear(); /* reported through the boot flags (HARDFAULT) */
     boot.rate_hz = (uint32_t)s_params.v[CTL_P_RATE];
+    /* The node id is the loaded set's can.node (default 1; a SET of it
+     * takes effect here, at the next boot: docs/protocol.md "Boards on a
+     * bus"); app_init has range-checked it (0..SMA_NODE_MAX). */
+    boot.node = (uint8_t)s_params.v[CTL_P_CAN_NODE];
     /* Every frame for this node (any function: unknown ones are refused and
      * counted, not dropped unseen by the filter) and the broadcast id. */
-    static const uint16_t filt[2] = {APP_CAN_NODE, SMA_BCAST_ID};
+    const uint16_t filt[2] = {boot.node, SMA_BCAST_ID};
     static const uint16_t mask[2] = {SMA_NODE_MAX, 0x7FFU};
     (void)hal_can_init(APP_CAN_MODE, filt, mask, 2U);
     (void)hal_wdg_init(APP_WDG_MS);

@@ -124,7 +124,9 @@
     X(CAL_VSUP_GAIN, "cal.vsup_gain", "V/code", 1.0e-3f, 1e-6f, 0.01f, 0,       \
       "supply sense: volts per ADC code")                                       \
     X(SUP_BOOT_TICKS, "sup.boot_ticks", "tick", 50.0f, 1.0f, 10000.0f, 1,       \
-      "ticks in boot (filters priming) before requests are taken")
+      "ticks in boot (filters priming) before requests are taken")             \
+    X(CAN_NODE, "can.node", "-", 1.0f, 0.0f, 31.0f, 1,                          \
+      "CAN node id (id = func << 5 | node); read at boot, as ctl.rate_hz")
 
 #define CTL_PARAM_ENUM(id, key, unit, def, lo, hi, integer, help) CTL_P_##id,
 typedef enum { CTL_PARAM_TABLE(CTL_PARAM_ENUM) CTL_P_COUNT } ctl_param_id_t;

@@ -76,6 +76,9 @@ const sma_msg_info_t sma_msg_info[SMA_MSG__COUNT] = {
     {"status", 0x05u, 8u, 0u, 0u, 0u},
     {"capture_info", 0x06u, 8u, 0u, 0u, 0u},
     {"capture_data", 0x07u, 8u, 0u, 0u, 0u},
+    {"identify", 0x0bu, 8u, 0u, 0u, 0u},
+    {"uid_lo", 0x1au, 8u, 0u, 0u, 0u},
+    {"uid_hi", 0x1bu, 4u, 0u, 0u, 0u},
     {"tlm_force", 0x08u, 8u, 0u, 0u, 0u},
     {"tlm_power", 0x09u, 8u, 0u, 0u, 0u},
     {"tlm_pos", 0x0au, 8u, 0u, 0u, 0u},
@@ -345,6 +348,76 @@ sma_proto_err_t sma_unpack_capture_data(sma_capture_data_msg_t *m, const uint8_t
     t.w0 = (int16_t)s_to_signed(s_get(buf, 16u, 16u), 16u);
     t.w1 = (int16_t)s_to_signed(s_get(buf, 32u, 16u), 16u);
     t.w2 = (int16_t)s_to_signed(s_get(buf, 48u, 16u), 16u);
+    *m = t;
+    (void)detail;
+    return SMA_PROTO_ERR_OK;
+}
+
+uint8_t sma_pack_identify(const sma_identify_msg_t *m, uint8_t *buf)
+{
+    memset(buf, 0, 8u);
+    s_put(buf, 0u, 8u, (uint32_t)m->ver_major);
+    s_put(buf, 8u, 8u, (uint32_t)m->ver_minor);
+    s_put(buf, 16u, 8u, (uint32_t)m->ver_patch);
+    s_put(buf, 24u, 8u, (uint32_t)m->proto);
+    s_put(buf, 32u, 32u, (uint32_t)m->build_id);
+    return 8u;
+}
+
+sma_proto_err_t sma_unpack_identify(sma_identify_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail)
+{
+    if (len != 8u) {
+        *detail = len;
+        return SMA_PROTO_ERR_DLC;
+    }
+    sma_identify_msg_t t;
+    t.ver_major = (uint8_t)s_get(buf, 0u, 8u);
+    t.ver_minor = (uint8_t)s_get(buf, 8u, 8u);
+    t.ver_patch = (uint8_t)s_get(buf, 16u, 8u);
+    t.proto = (uint8_t)s_get(buf, 24u, 8u);
+    t.build_id = (uint32_t)s_get(buf, 32u, 32u);
+    *m = t;
+    (void)detail;
+    return SMA_PROTO_ERR_OK;
+}
+
+uint8_t sma_pack_uid_lo(const sma_uid_lo_msg_t *m, uint8_t *buf)
+{
+    memset(buf, 0, 8u);
+    s_put(buf, 0u, 32u, (uint32_t)m->w0);
+    s_put(buf, 32u, 32u, (uint32_t)m->w1);
+    return 8u;
+}
+
+sma_proto_err_t sma_unpack_uid_lo(sma_uid_lo_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail)
+{
+    if (len != 8u) {
+        *detail = len;
+        return SMA_PROTO_ERR_DLC;
+    }
+    sma_uid_lo_msg_t t;
+    t.w0 = (uint32_t)s_get(buf, 0u, 32u);
+    t.w1 = (uint32_t)s_get(buf, 32u, 32u);
+    *m = t;
+    (void)detail;
+    return SMA_PROTO_ERR_OK;
+}
+
+uint8_t sma_pack_uid_hi(const sma_uid_hi_msg_t *m, uint8_t *buf)
+{
+    memset(buf, 0, 4u);
+    s_put(buf, 0u, 32u, (uint32_t)m->w2);
+    return 4u;
+}
+
+sma_proto_err_t sma_unpack_uid_hi(sma_uid_hi_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail)
+{
+    if (len != 4u) {
+        *detail = len;
+        return SMA_PROTO_ERR_DLC;
+    }
+    sma_uid_hi_msg_t t;
+    t.w2 = (uint32_t)s_get(buf, 0u, 32u);
     *m = t;
     (void)detail;
     return SMA_PROTO_ERR_OK;
@@ -843,7 +916,7 @@ sma_proto_err_t sma_unpack_bcast(sma_bcast_msg_t *m, const uint8_t *buf, uint8_t
     }
     sma_bcast_msg_t t;
     t.cmd = (uint8_t)s_get(buf, 0u, 8u);
-    if (t.cmd >= 8u) {
+    if (t.cmd >= 9u) {
         *detail = 0u;
         return SMA_PROTO_ERR_ENUM;
     }
@@ -867,7 +940,7 @@ sma_proto_err_t sma_unpack_command(sma_command_msg_t *m, const uint8_t *buf, uin
     }
     sma_command_msg_t t;
     t.cmd = (uint8_t)s_get(buf, 0u, 8u);
-    if (t.cmd >= 8u) {
+    if (t.cmd >= 9u) {
         *detail = 0u;
         return SMA_PROTO_ERR_ENUM;
     }

@@ -84,7 +84,8 @@ typedef enum {
     SMA_COMMAND_TARE = 5,
     SMA_COMMAND_CAPTURE_ARM = 6,
     SMA_COMMAND_CAPTURE_READ = 7,
-    SMA_COMMAND__COUNT = 8
+    SMA_COMMAND_IDENTIFY = 8,
+    SMA_COMMAND__COUNT = 9
 } sma_command_t;
 
 typedef enum {
@@ -182,24 +183,27 @@ typedef enum {
     SMA_MSG_STATUS = 4,
     SMA_MSG_CAPTURE_INFO = 5,
     SMA_MSG_CAPTURE_DATA = 6,
-    SMA_MSG_TLM_FORCE = 7,
-    SMA_MSG_TLM_POWER = 8,
-    SMA_MSG_TLM_POS = 9,
-    SMA_MSG_TLM_FD = 10,
-    SMA_MSG_TLM_RAW = 11,
-    SMA_MSG_REPLAY_CMD = 12,
-    SMA_MSG_REPLAY_BLOB = 13,
-    SMA_MSG_BCAST = 14,
-    SMA_MSG_COMMAND = 15,
-    SMA_MSG_SET_MODE = 16,
-    SMA_MSG_SETPOINT = 17,
-    SMA_MSG_WAVEFORM = 18,
-    SMA_MSG_PARAM_REQ = 19,
-    SMA_MSG_STREAM_RATE = 20,
-    SMA_MSG_CONFIG_REQ = 21,
-    SMA_MSG_SWEEP = 22,
-    SMA_MSG_CAPTURE_CFG = 23,
-    SMA_MSG__COUNT = 24
+    SMA_MSG_IDENTIFY = 7,
+    SMA_MSG_UID_LO = 8,
+    SMA_MSG_UID_HI = 9,
+    SMA_MSG_TLM_FORCE = 10,
+    SMA_MSG_TLM_POWER = 11,
+    SMA_MSG_TLM_POS = 12,
+    SMA_MSG_TLM_FD = 13,
+    SMA_MSG_TLM_RAW = 14,
+    SMA_MSG_REPLAY_CMD = 15,
+    SMA_MSG_REPLAY_BLOB = 16,
+    SMA_MSG_BCAST = 17,
+    SMA_MSG_COMMAND = 18,
+    SMA_MSG_SET_MODE = 19,
+    SMA_MSG_SETPOINT = 20,
+    SMA_MSG_WAVEFORM = 21,
+    SMA_MSG_PARAM_REQ = 22,
+    SMA_MSG_STREAM_RATE = 23,
+    SMA_MSG_CONFIG_REQ = 24,
+    SMA_MSG_SWEEP = 25,
+    SMA_MSG_CAPTURE_CFG = 26,
+    SMA_MSG__COUNT = 27
 } sma_msg_t;
 
 typedef struct {
@@ -315,6 +319,38 @@ typedef struct {
 } sma_capture_data_msg_t;
 uint8_t sma_pack_capture_data(const sma_capture_data_msg_t *m, uint8_t *buf);
 sma_proto_err_t sma_unpack_capture_data(sma_capture_data_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
+
+/* identify: func 0x0b, 8 bytes, board -> laptop. answer to IDENTIFY (1 of 3): firmware version (the tree's VERSION), protocol version, build id */
+#define SMA_FUNC_IDENTIFY 0x0bu
+#define SMA_LEN_IDENTIFY 8u
+typedef struct {
+    uint8_t ver_major; /* u8 bit */
+    uint8_t ver_minor; /* u8 bit */
+    uint8_t ver_patch; /* u8 bit */
+    uint8_t proto; /* u8 bit; protocol.yaml version the firmware was generated from */
+    uint32_t build_id; /* u32 bit; the first 4 bytes of the image's GNU build-id as one number, byte 0 the most significant (printed %08x: readelf -n's first 8 hex digits); host_sim: its executable's */
+} sma_identify_msg_t;
+uint8_t sma_pack_identify(const sma_identify_msg_t *m, uint8_t *buf);
+sma_proto_err_t sma_unpack_identify(sma_identify_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
+
+/* uid_lo: func 0x1a, 8 bytes, board -> laptop. answer to IDENTIFY (2 of 3): the MCU's 96-bit unique ID, words 0 and 1 (RM0440 "Device electronic signature": U_ID[31:0] wafer X, Y; U_ID[63:32] wafer number, lot number) */
+#define SMA_FUNC_UID_LO 0x1au
+#define SMA_LEN_UID_LO 8u
+typedef struct {
+    uint32_t w0; /* u32 bit; U_ID[31:0] */
+    uint32_t w1; /* u32 bit; U_ID[63:32] */
+} sma_uid_lo_msg_t;
+uint8_t sma_pack_uid_lo(const sma_uid_lo_msg_t *m, uint8_t *buf);
+sma_proto_err_t sma_unpack_uid_lo(sma_uid_lo_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
+
+/* uid_hi: func 0x1b, 4 bytes, board -> laptop. answer to IDENTIFY (3 of 3): the unique ID's word 2 */
+#define SMA_FUNC_UID_HI 0x1bu
+#define SMA_LEN_UID_HI 4u
+typedef struct {
+    uint32_t w2; /* u32 bit; U_ID[95:64] (lot number) */
+} sma_uid_hi_msg_t;
+uint8_t sma_pack_uid_hi(const sma_uid_hi_msg_t *m, uint8_t *buf);
+sma_proto_err_t sma_unpack_uid_hi(sma_uid_hi_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
 
 /* tlm_force: func 0x08, 8 bytes, board -> laptop. forces (decimated, classic CAN) */
 #define SMA_FUNC_TLM_FORCE 0x08u
@@ -452,7 +488,7 @@ typedef struct {
 uint8_t sma_pack_replay_blob(const sma_replay_blob_msg_t *m, uint8_t *buf);
 sma_proto_err_t sma_unpack_replay_blob(sma_replay_blob_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
 
-/* bcast: func 0x00, 1 bytes, laptop -> board. broadcast command (id 0x000): every board obeys (KEEPALIVE, DISARM, ESTOP) */
+/* bcast: func 0x00, 1 bytes, laptop -> board. broadcast command (id 0x000): every board obeys (KEEPALIVE, DISARM, ESTOP; IDENTIFY, which every board answers) */
 #define SMA_FUNC_BCAST 0x00u
 #define SMA_LEN_BCAST 1u
 typedef struct {
@@ -461,7 +497,7 @@ typedef struct {
 uint8_t sma_pack_bcast(const sma_bcast_msg_t *m, uint8_t *buf);
 sma_proto_err_t sma_unpack_bcast(sma_bcast_msg_t *m, const uint8_t *buf, uint8_t len, uint16_t *detail);
 
-/* command: func 0x10, 1 bytes, laptop -> board. arm, disarm, clear faults, e-stop, tare, keepalive, capture */
+/* command: func 0x10, 1 bytes, laptop -> board. arm, disarm, clear faults, e-stop, tare, keepalive, capture, identify (answered by identify, uid_lo, uid_hi instead of an ACK) */
 #define SMA_FUNC_COMMAND 0x10u
 #define SMA_LEN_COMMAND 1u
 typedef struct {

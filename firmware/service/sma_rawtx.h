@@ -52,9 +52,10 @@
  * it through): ctl_pid_state_t's int32 derivative, sup_t's last codes as
  * three words and its rotated detection state (a tick counter, the
  * keepalive's stamp, the stuck check's count in one word) are such
- * layouts (version 5). */
+ * layouts (version 5). Version 6: ctl_params_t has can.node (224 bytes; a
+ * parameter set is 5 parts). */
 #define SMA_RAWTX_MAGIC 0x4b53U /* "SK" */
-#define SMA_RAWTX_VERSION 5U
+#define SMA_RAWTX_VERSION 6U
 #define SMA_RAWTX_HDR 20U
 #define SMA_RAWTX_BLOB_MAX \
     (SMA_RAWTX_HDR + sizeof(ctl_core_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))

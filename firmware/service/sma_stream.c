@@ -286,7 +286,8 @@ sma_rx_result_t sma_rx_decode(uint8_t node, const sma_frame_t *f, sma_rx_t *rx,
         break;
     }
     if (e == SMA_PROTO_ERR_OK && t.msg == SMA_MSG_BCAST && t.u.bcast.cmd != SMA_COMMAND_KEEPALIVE &&
-        t.u.bcast.cmd != SMA_COMMAND_DISARM && t.u.bcast.cmd != SMA_COMMAND_ESTOP) {
+        t.u.bcast.cmd != SMA_COMMAND_DISARM && t.u.bcast.cmd != SMA_COMMAND_ESTOP &&
+        t.u.bcast.cmd != SMA_COMMAND_IDENTIFY) {
         e = SMA_PROTO_ERR_ENUM;   /* only these may be broadcast */
         detail = 0U;
     }

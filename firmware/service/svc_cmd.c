@@ -67,6 +67,11 @@ static sma_proto_err_t s_command(svc_cmd_t *b, uint8_t cmd)
         return b->cap != NULL ? sma_capture_arm(b->cap) : SMA_PROTO_ERR_STATE;
     case SMA_COMMAND_CAPTURE_READ:
         return b->cap != NULL ? sma_capture_read(b->cap) : SMA_PROTO_ERR_STATE;
+    case SMA_COMMAND_IDENTIFY:
+        /* Answered by the application (three frames, svc_loop.c); a
+         * second request before the answer goes out gets the same one. */
+        b->pending |= SVC_CMD_PEND_IDENT;
+        return SMA_PROTO_ERR_OK;
     default:
         return SMA_PROTO_ERR_ENUM; /* the decoder refuses these first */
     }
@@ -115,7 +120,9 @@ int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
     switch (rx.msg) {
     case SMA_MSG_BCAST:
         /* Obeyed by every board, answered by none (32 ACKs at once would
-         * be a burst on the bus for nothing). */
+         * be a burst on the bus for nothing), except IDENTIFY, whose
+         * answer is the point: every board's three frames, which
+         * arbitration orders by id (docs/protocol.md "Boards on a bus"). */
         if (s_command(b, rx.u.bcast.cmd) == SMA_PROTO_ERR_OK) {
             b->rx_ok++;
         } else {
@@ -124,9 +131,10 @@ int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
         return 0;
     case SMA_MSG_COMMAND:
         e = s_command(b, rx.u.command.cmd);
-        if (e == SMA_PROTO_ERR_OK && rx.u.command.cmd == (uint8_t)SMA_COMMAND_TARE) {
+        if (e == SMA_PROTO_ERR_OK && (rx.u.command.cmd == (uint8_t)SMA_COMMAND_TARE ||
+                                      rx.u.command.cmd == (uint8_t)SMA_COMMAND_IDENTIFY)) {
             b->rx_ok++;
-            return 0; /* answered when done (svc_cmd_answer_tare) */
+            return 0; /* answered when done (svc_cmd_answer_tare, _identify) */
         }
         break;
     case SMA_MSG_SET_MODE:
@@ -262,4 +270,28 @@ void svc_cmd_link(const svc_cmd_t *b, ctl_cmd_t *cmd)
     if (b->uncal != 0U) {
         cmd->link |= (uint8_t)SUP_LINK_UNCAL;
     }
+}
+
+int svc_cmd_answer_identify(svc_cmd_t *b, const svc_ident_t *id, sma_frame_t *out)
+{
+    sma_identify_msg_t v;
+    v.ver_major = id->ver[0];
+    v.ver_minor = id->ver[1];
+    v.ver_patch = id->ver[2];
+    v.proto = (uint8_t)SMA_PROTO_VERSION;
+    v.build_id = id->build_id;
+    sma_uid_lo_msg_t lo;
+    lo.w0 = id->uid[0];
+    lo.w1 = id->uid[1];
+    sma_uid_hi_msg_t hi;
+    hi.w2 = id->uid[2];
+    memset(out, 0, SVC_CMD_IDENT_FRAMES * sizeof *out);
+    out[0].id = SMA_CAN_ID(SMA_FUNC_IDENTIFY, b->node);
+    out[0].len = sma_pack_identify(&v, out[0].data);
+    out[1].id = SMA_CAN_ID(SMA_FUNC_UID_LO, b->node);
+    out[1].len = sma_pack_uid_lo(&lo, out[1].data);
+    out[2].id = SMA_CAN_ID(SMA_FUNC_UID_HI, b->node);
+    out[2].len = sma_pack_uid_hi(&hi, out[2].data);
+    b->pending &= (uint8_t)~SVC_CMD_PEND_IDENT;
+    return (int)SVC_CMD_IDENT_FRAMES;
 }

@@ -22,6 +22,10 @@
  *                         load-cell codes of SMA_TARE_TICKS ticks, the
  *                         application runs cal_tare and publishes the
  *                         result, then svc_cmd_answer_tare)
+ *   command IDENTIFY (node-addressed or broadcast)
+ *                         flagged; the application answers with
+ *                         svc_cmd_answer_identify's three frames (no ACK:
+ *                         they are the answer)
  *   capture_cfg, CAPTURE_ARM, CAPTURE_READ
  *                         the capture buffer (sma_capture.h) the
  *                         application attached (b->cap); refused (STATE)
@@ -59,6 +63,18 @@
 #define SVC_CMD_PEND_SAVE 0x01U
 #define SVC_CMD_PEND_TARE 0x02U
 #define SVC_CMD_PEND_CONFIG 0x04U
+#define SVC_CMD_PEND_IDENT 0x08U
+
+/* The board's identity, as the answer to IDENTIFY carries it (svc_init
+ * reads it once at boot: the HAL's UID and build id, the build's version). */
+typedef struct {
+    uint8_t ver[3];            /* major, minor, patch: the tree's VERSION */
+    uint32_t build_id;         /* hal_build_id */
+    uint32_t uid[3];           /* hal_uid: U_ID[31:0], [63:32], [95:64] */
+} svc_ident_t;
+
+/* Frames of the answer to IDENTIFY: identify, uid_lo, uid_hi. */
+#define SVC_CMD_IDENT_FRAMES 3U
 
 /* Ticks of load-cell codes a tare averages: 0.1 s at 5 kHz, twice
  * cal_proc.h's CAL_MIN_SAMPLES many times over (the mean of 500 codes with
@@ -156,6 +172,11 @@ void svc_cmd_answer_tare(svc_cmd_t *b, uint8_t err, uint16_t detail, sma_frame_t
 
 /* The application's answer to a pending config_req. */
 void svc_cmd_answer_config(svc_cmd_t *b, const sma_config_rsp_msg_t *rsp, sma_frame_t *out);
+
+/* The answer to a pending IDENTIFY: the frames identify (version, protocol
+ * version, build id), uid_lo and uid_hi into out[0..2], in the order they
+ * are to be sent. Clears the pending flag; returns SVC_CMD_IDENT_FRAMES. */
+int svc_cmd_answer_identify(svc_cmd_t *b, const svc_ident_t *id, sma_frame_t *out);
 
 /* What the tick is handed, link flags included (SUP_LINK_UNCAL). */
 void svc_cmd_link(const svc_cmd_t *b, ctl_cmd_t *cmd);

@@ -8,11 +8,17 @@
 #include "hal_clock.h"
 #include "hal_fault.h"
 #include "hal_gpio.h"
+#include "hal_id.h"
 #include "hal_irq.h"
 #include "hal_wdg.h"
 #include "sup_supervisor.h"
 
 #define S_CYCLES_PER_MS (HAL_SYSCLK_HZ / 1000U)
+
+/* The tree's VERSION (CMake's PROJECT_VERSION_*, firmware/CMakeLists.txt). */
+#if !defined(SMA_FW_VERSION_MAJOR) || !defined(SMA_FW_VERSION_MINOR) || !defined(SMA_FW_VERSION_PATCH)
+#error "SMA_FW_VERSION_MAJOR/MINOR/PATCH come from the tree's VERSION file (firmware/CMakeLists.txt)"
+#endif
 
 void svc_init(svc_t *s, const svc_boot_t *b)
 {
@@ -33,6 +39,11 @@ void svc_init(svc_t *s, const svc_boot_t *b)
     s->pub = s->cmd.cmd;
     svc_cmd_link(&s->cmd, &s->pub);
     app_set_cmd(&s->pub);
+    s->ident.ver[0] = (uint8_t)SMA_FW_VERSION_MAJOR;
+    s->ident.ver[1] = (uint8_t)SMA_FW_VERSION_MINOR;
+    s->ident.ver[2] = (uint8_t)SMA_FW_VERSION_PATCH;
+    s->ident.build_id = hal_build_id();
+    hal_uid(s->ident.uid);
     s->sup_state = (uint8_t)SUP_BOOT;
     s->tick_seen = atomic_load_explicit(&g_app.ring.head, memory_order_relaxed);
     s->tick_seen_at = hal_cycles_now();
@@ -307,6 +318,13 @@ void svc_service(svc_t *s)
         svc_frame_from_hal(&s->hw, &s->in);
         if (svc_cmd_rx(&s->cmd, &s->in, &s->out) == 1) {
             (void)svc_send(s, &s->out);
+        }
+    }
+    if ((s->cmd.pending & SVC_CMD_PEND_IDENT) != 0U) {
+        /* s->fr is free here: the records' frames are queued. */
+        const int n = svc_cmd_answer_identify(&s->cmd, &s->ident, s->fr);
+        for (int i = 0; i < n; ++i) {
+            (void)svc_send(s, &s->fr[i]);
         }
     }
     if ((s->cmd.pending & (SVC_CMD_PEND_SAVE | SVC_CMD_PEND_CONFIG)) != 0U) {

@@ -12,6 +12,7 @@
  *       replay stream and its keyframes (sma_rawtx.h), the capture
  *       buffer's sample and its paced readout, a TARE's load-cell codes;
  *     - every received frame through svc_cmd_rx, its answer sent;
+ *     - a pending IDENTIFY's three frames (svc_cmd_answer_identify);
  *     - param SAVE and config_req on the configuration store (cfg_store.h);
  *   svc_publish:
  *     - one queued supervisor request per pass that drained a record;
@@ -69,6 +70,7 @@ typedef struct {
     svc_cmd_t cmd;           /* the command path (svc_cmd.h) */
     sma_capture_t cap;       /* 64 kB (sma_capture.h) */
     sma_tare_buf_t tare;
+    svc_ident_t ident;       /* what IDENTIFY answers (read at svc_init) */
     cal_tare_refusal_t tare_why; /* the last refused TARE, for a host's log */
     uint32_t tare_refused;   /* TAREs refused by cal_tare so far */
     /* The replay stream and its keyframe copy of the core's state. */

@@ -69,6 +69,14 @@ SECTIONS
         . = ALIGN(4);
     } > FLASH
     .ARM.exidx : { *(.ARM.exidx* .gnu.linkonce.armexidx.*) } > FLASH
+    /* ld --build-id's note (a hash of the linked image), kept in flash for
+     * the answer to IDENTIFY (hal_id.c reads it between these symbols). */
+    .note.gnu.build-id : {
+        . = ALIGN(4);
+        _sbuild_id = .;
+        KEEP(*(.note.gnu.build-id))
+        _ebuild_id = .;
+    } > FLASH
 
     .ccm_bss (NOLOAD) : {
         . = ALIGN(4);

@@ -175,6 +175,13 @@ extern uint8_t fake_flash_array[];
 #define SMA_BASE_FLASH_MEM 0x08000000UL
 #endif
 
+/* The 96-bit unique device ID: three read-only words in the system memory
+ * area, factory programmed (RM0440 "Device electronic signature", "Unique
+ * device ID register (96 bits)"). Target only: no host test reads it. */
+#ifndef SMA_HAL_FAKE
+#define SMA_BASE_UID 0x1FFF7590UL
+#endif
+
 /* ---- PWR (RM0440 6.4.1 CR1, 6.4.19 CR5) ---- */
 typedef struct {
     volatile uint32_t CR1;    /* 0x00 */

@@ -28,6 +28,12 @@
 #define EMU_CCM_BASE 0x10000000UL
 #define EMU_CCM_ALIAS 0x20018000UL /* CCM SRAM also right after SRAM2 */
 #define EMU_CCM_SIZE (32U * 1024U)
+/* The page of the system memory area holding OTP and the device
+ * electronic signature (RM0440 "Device electronic signature"): read-only,
+ * the 96-bit unique ID at 0x1FFF7590 (EMU_UID_ADDR), the rest erased OTP. */
+#define EMU_SYSINFO_BASE 0x1FFF7000UL
+#define EMU_SYSINFO_SIZE 0x1000U
+#define EMU_UID_ADDR 0x1FFF7590UL
 /* Trap pattern: every RAM halfword starts as 0xDEFE, UDF #254 in Thumb,
  * so code run from RAM nobody wrote stops at once even without the
  * tracking below. */
@@ -64,6 +70,7 @@ typedef struct emu {
     uint8_t flash[EMU_FLASH_SIZE];
     uint8_t sram[EMU_SRAM_SIZE];
     uint8_t ccm[EMU_CCM_SIZE];
+    uint8_t sysinfo[EMU_SYSINFO_SIZE]; /* OTP and the UID (EMU_SYSINFO_BASE) */
     /* One byte a RAM byte: nonzero once written since power-up. */
     uint8_t sram_w[EMU_SRAM_SIZE];
     uint8_t ccm_w[EMU_CCM_SIZE];
@@ -111,6 +118,11 @@ typedef struct emu {
  * (it is large: allocate it). */
 int emu_open(emu_t *e, const char *elf_path, const char *bin_path);
 void emu_close(emu_t *e);
+
+/* The emulated chip's unique ID (words as hal_uid returns them); emu_open
+ * gives it emu_default_uid's. */
+void emu_set_uid(emu_t *e, const uint32_t uid[3]);
+void emu_default_uid(uint32_t out[3]);
 
 /* Runs until cycle `until` (absolute), a failure, or the mark. */
 emu_stop_t emu_run(emu_t *e, uint64_t until);

@@ -6,7 +6,12 @@
  *      back over CAN: the saved value, the record's sequence one more;
  *   2. the same SAVE cut by a power loss during each of its flash
  *      operations in turn (the erase, every double word): every boot after
- *      it must come up calibrated on a whole set, the old one or the new.
+ *      it must come up calibrated on a whole set, the old one or the new;
+ *   3. the board's identity and node (docs/protocol.md "Boards on a bus"):
+ *      IDENTIFY answered with the tree's VERSION, the image's build-id
+ *      note and the emulated chip's unique ID register; can.node SET to 7
+ *      and saved over CAN at node 1, a power cycle, then the heartbeat,
+ *      a GET and IDENTIFY at node 7 and nothing from node 1.
  *
  * Exit 0 when every check holds, 1 otherwise, 2 on bad arguments. */
 #include "emu_cfgtest.h"
@@ -19,6 +24,7 @@
 #include "cfg_store.h"
 #include "ctl_params.h"
 #include "emu.h"
+#include "emu_elf.h"
 #include "hal_flash.h"
 #include "sma_proto.h"
 #include "sma_stream.h"
@@ -31,6 +37,7 @@
 typedef struct {
     sma_frame_t f[64];
     uint32_t n;
+    uint32_t hb[SMA_NODE_MAX + 1U]; /* heartbeats per node (not kept: 10 Hz) */
 } s_rx_t;
 
 static void s_tx(void *ctx, uint64_t cycle, uint32_t id, uint8_t len, uint8_t fd, uint8_t brs, const uint8_t *data)
@@ -39,7 +46,12 @@ static void s_tx(void *ctx, uint64_t cycle, uint32_t id, uint8_t len, uint8_t fd
     s_rx_t *r = ctx;
     uint8_t node = 0U;
     const int m = sma_msg_lookup(id, &node);
-    if ((m != (int)SMA_MSG_PARAM_RSP && m != (int)SMA_MSG_CONFIG_RSP) || r->n >= 64U) {
+    if (m == (int)SMA_MSG_HEARTBEAT) {
+        r->hb[node]++;
+        return;
+    }
+    if ((m != (int)SMA_MSG_PARAM_RSP && m != (int)SMA_MSG_CONFIG_RSP && m != (int)SMA_MSG_IDENTIFY &&
+         m != (int)SMA_MSG_UID_LO && m != (int)SMA_MSG_UID_HI) || r->n >= 64U) {
         return;
     }
     sma_frame_t *f = &r->f[r->n++];
@@ -49,11 +61,11 @@ static void s_tx(void *ctx, uint64_t cycle, uint32_t id, uint8_t len, uint8_t fd
     memcpy(f->data, data, len);
 }
 
-static void s_send(emu_t *e, uint8_t func, const uint8_t *data, uint8_t len)
+static void s_send_to(emu_t *e, uint8_t node, uint8_t func, const uint8_t *data, uint8_t len)
 {
     emu_can_frame_t fr;
     memset(&fr, 0, sizeof fr);
-    fr.id = SMA_CAN_ID(func, S_NODE);
+    fr.id = SMA_CAN_ID(func, node);
     fr.len = len;
     memcpy(fr.data, data, len);
     fr.at = e->cycles + 1U;
@@ -79,12 +91,18 @@ static int s_await(emu_t *e, s_rx_t *rx, int m, double ms, sma_frame_t *out)
     return -1;
 }
 
-static int s_param(emu_t *e, s_rx_t *rx, uint8_t op, float value, float *now)
+static void s_send(emu_t *e, uint8_t func, const uint8_t *data, uint8_t len)
 {
-    const int k = prm_find(ctl_param_defs, CTL_P_COUNT, S_KEY);
-    sma_param_req_msg_t q = {(uint8_t)k, op, sma_key_hash16(S_KEY), value};
+    s_send_to(e, S_NODE, func, data, len);
+}
+
+static int s_param_at(emu_t *e, s_rx_t *rx, uint8_t node, const char *key, uint8_t op, float value,
+                      float *now)
+{
+    const int k = prm_find(ctl_param_defs, CTL_P_COUNT, key);
+    sma_param_req_msg_t q = {(uint8_t)k, op, sma_key_hash16(key), value};
     uint8_t b[8];
-    s_send(e, SMA_FUNC_PARAM_REQ, b, sma_pack_param_req(&q, b));
+    s_send_to(e, node, SMA_FUNC_PARAM_REQ, b, sma_pack_param_req(&q, b));
     sma_frame_t f;
     sma_param_rsp_msg_t r;
     uint16_t detail = 0U;
@@ -96,7 +114,61 @@ static int s_param(emu_t *e, s_rx_t *rx, uint8_t op, float value, float *now)
     if (now != NULL) {
         *now = r.value;
     }
+    return (f.id & SMA_NODE_MAX) == node ? 0 : -1;
+}
+
+static int s_param(emu_t *e, s_rx_t *rx, uint8_t op, float value, float *now)
+{
+    return s_param_at(e, rx, S_NODE, S_KEY, op, value, now);
+}
+
+/* IDENTIFY at node: its three answer frames from node, 0 and the values. */
+static int s_identify(emu_t *e, s_rx_t *rx, uint8_t node, sma_identify_msg_t *v, uint32_t uid[3])
+{
+    const sma_command_msg_t q = {SMA_COMMAND_IDENTIFY};
+    uint8_t b[8];
+    s_send_to(e, node, SMA_FUNC_COMMAND, b, sma_pack_command(&q, b));
+    sma_frame_t f[3];
+    uint16_t d = 0U;
+    sma_uid_lo_msg_t lo;
+    sma_uid_hi_msg_t hi;
+    if (s_await(e, rx, (int)SMA_MSG_IDENTIFY, 50.0, &f[0]) != 0 ||
+        s_await(e, rx, (int)SMA_MSG_UID_LO, 5.0, &f[1]) != 0 ||
+        s_await(e, rx, (int)SMA_MSG_UID_HI, 5.0, &f[2]) != 0) {
+        return -1;
+    }
+    for (int i = 0; i < 3; ++i) {
+        if ((f[i].id & SMA_NODE_MAX) != node) {
+            return -1;
+        }
+    }
+    if (sma_unpack_identify(v, f[0].data, f[0].len, &d) != SMA_PROTO_ERR_OK ||
+        sma_unpack_uid_lo(&lo, f[1].data, f[1].len, &d) != SMA_PROTO_ERR_OK ||
+        sma_unpack_uid_hi(&hi, f[2].data, f[2].len, &d) != SMA_PROTO_ERR_OK) {
+        return -1;
+    }
+    uid[0] = lo.w0;
+    uid[1] = lo.w1;
+    uid[2] = hi.w2;
     return 0;
+}
+
+/* The image's build id as hal_build_id computes it: the note's first 4
+ * descriptor bytes, byte 0 the most significant (0: no note). */
+static uint32_t s_image_build_id(const emu_t *e)
+{
+    const emu_sec_t *n = emu_elf_sec(&e->elf, ".note.gnu.build-id");
+    if (n == NULL || n->size < 20U || n->addr < EMU_FLASH_BASE ||
+        n->addr + n->size > EMU_FLASH_BASE + EMU_FLASH_SIZE) {
+        return 0U;
+    }
+    const uint8_t *p = &e->flash[n->addr - EMU_FLASH_BASE];
+    const uint32_t namesz = (uint32_t)p[0] | ((uint32_t)p[1] << 8);
+    const uint32_t at = 12U + ((namesz + 3U) & ~3U);
+    if (at + 4U > n->size) {
+        return 0U;
+    }
+    return ((uint32_t)p[at] << 24) | ((uint32_t)p[at + 1U] << 16) | ((uint32_t)p[at + 2U] << 8) | p[at + 3U];
 }
 
 static int s_info(emu_t *e, s_rx_t *rx, sma_config_rsp_msg_t *ci)
@@ -140,6 +212,52 @@ static int s_boot_after(emu_t *e, s_rx_t *rx)
     emu_power_cycle(e);
     (void)emu_run(e, e->cycles + EMU_SYSCLK_HZ / 20U);
     return e->stop == EMU_STOP_FAIL ? -1 : 0;
+}
+
+/* 3. Identity, then can.node 7 saved, a power cycle, the board at node 7. */
+static int s_node_test(const char *elf, const char *bin, const uint8_t *img, s_rx_t *rx)
+{
+    char err[1024] = "";
+    emu_t *e = s_board(elf, bin, img, rx, err, sizeof err);
+    if (e == NULL) {
+        printf("config: FAIL: %s\n", err);
+        return 1;
+    }
+    sma_identify_msg_t v;
+    uint32_t uid[3] = {0U, 0U, 0U}, want[3];
+    emu_default_uid(want);
+    unsigned ver[3] = {0U, 0U, 0U};
+    const int ok_v = sscanf(SMA_VERSION, "%u.%u.%u", &ver[0], &ver[1], &ver[2]) == 3;
+    const uint32_t build = s_image_build_id(e);
+    const int ok_id = s_identify(e, rx, S_NODE, &v, uid) == 0;
+    const int pass_id = ok_id && ok_v && v.ver_major == ver[0] && v.ver_minor == ver[1] &&
+                        v.ver_patch == ver[2] && v.proto == SMA_PROTO_VERSION && build != 0U &&
+                        v.build_id == build && memcmp(uid, want, sizeof uid) == 0;
+    printf("config: IDENTIFY at node %u: version %u.%u.%u (tree %s), protocol %u, build %08x (image %08x), "
+           "uid %08X%08X%08X: %s\n",
+           S_NODE, ok_id ? v.ver_major : 0U, ok_id ? v.ver_minor : 0U, ok_id ? v.ver_patch : 0U, SMA_VERSION,
+           ok_id ? v.proto : 0U, ok_id ? v.build_id : 0U, build, uid[2], uid[1], uid[0],
+           pass_id ? "PASS" : "FAIL");
+    const uint8_t to = 7U;
+    float set = 0.0f, got = 0.0f;
+    const int ok1 = s_param_at(e, rx, S_NODE, "can.node", SMA_PARAM_OP_SET, (float)to, &set) == 0 &&
+                    s_param(e, rx, SMA_PARAM_OP_SAVE, 0.0f, NULL) == 0 && s_boot_after(e, rx) == 0;
+    memset(rx->hb, 0, sizeof rx->hb);
+    (void)emu_run(e, e->cycles + EMU_SYSCLK_HZ / 4U); /* 250 ms: 2 heartbeats or more */
+    const uint32_t hb_new = rx->hb[to], hb_old = rx->hb[S_NODE];
+    const int ok2 = ok1 && s_param_at(e, rx, to, "can.node", SMA_PARAM_OP_GET, 0.0f, &got) == 0 &&
+                    s_identify(e, rx, to, &v, uid) == 0;
+    const int pass_node = ok2 && set == (float)to && got == (float)to && hb_new >= 2U && hb_old == 0U &&
+                          memcmp(uid, want, sizeof uid) == 0;
+    printf("config: can.node set to %u and saved at node %u, power cycle: heartbeats from node %u: %u, "
+           "from node %u: %u; GET can.node at node %u = %g; IDENTIFY answered: %s\n",
+           to, S_NODE, to, hb_new, S_NODE, hb_old, to, (double)got, pass_node ? "PASS" : "FAIL");
+    if ((!pass_id || !pass_node) && e->stop == EMU_STOP_FAIL) {
+        printf("config: the board trapped: %s\n", e->why);
+    }
+    emu_close(e);
+    free(e);
+    return (!pass_id) + (!pass_node);
 }
 
 int emu_cfgtest(const char *elf, const char *bin, const uint8_t *img, int quiet)
@@ -236,6 +354,8 @@ int emu_cfgtest(const char *elf, const char *bin, const uint8_t *img, int quiet)
            "%u on the new, %u on neither: %s\n",
            ops, ops > 0U ? ops - 1U : 0U, old_n, new_n, bad_n, pass2 ? "PASS" : "FAIL");
     fails += !pass2;
+    rx->n = 0U;
+    fails += s_node_test(elf, bin, img, rx);
     free(rx);
     printf("config: %s\n", fails == 0 ? "PASS" : "FAIL");
     fflush(stdout);

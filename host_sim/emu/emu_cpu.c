@@ -238,6 +238,20 @@ static void s_cfg_pages_write(uc_engine *uc, uint64_t off, unsigned size, uint64
     emu_flash_program(user, (uint32_t)(S_CFG_PAGES + off), size, (uint32_t)value);
 }
 
+void emu_default_uid(uint32_t out[3])
+{
+    /* Wafer X = 1, Y = 1, wafer 1, lot "SMAE" (smadrive emulated): never
+     * a real chip's lot. */
+    out[0] = 0x00010001U;
+    out[1] = 0x00000001U;
+    out[2] = 0x45414D53U;
+}
+
+void emu_set_uid(emu_t *e, const uint32_t uid[3])
+{
+    memcpy(&e->sysinfo[EMU_UID_ADDR - EMU_SYSINFO_BASE], uid, 3U * sizeof uid[0]);
+}
+
 int emu_open(emu_t *e, const char *elf_path, const char *bin_path)
 {
     char err[256];
@@ -272,6 +286,11 @@ int emu_open(emu_t *e, const char *elf_path, const char *bin_path)
     s_map(e, EMU_SRAM_BASE, EMU_SRAM_SIZE, rwx, e->sram);
     s_map(e, EMU_CCM_BASE, EMU_CCM_SIZE, rwx, e->ccm);
     s_map(e, EMU_CCM_ALIAS, EMU_CCM_SIZE, rwx, e->ccm);
+    memset(e->sysinfo, 0xFF, sizeof e->sysinfo); /* OTP erased */
+    uint32_t uid[3];
+    emu_default_uid(uid);
+    emu_set_uid(e, uid);
+    s_map(e, EMU_SYSINFO_BASE, EMU_SYSINFO_SIZE, UC_PROT_READ, e->sysinfo);
     if (e->stop == EMU_STOP_FAIL || emu_periph_map(e) != 0) {
         return -1;
     }

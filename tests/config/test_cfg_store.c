@@ -228,6 +228,39 @@ static void test_crc_reference(void **state)
     assert_int_equal(cfg_crc32(0U, "123456789", 9U), 0xCBF43926U);
 }
 
+/* A record saved before can.node was in the table (every other key, in
+ * table order) loads with the node at its default, 1, counted as one key
+ * defaulted: a board updated to this firmware still answers at node 1. */
+static void test_record_without_node_key(void **state)
+{
+    (void)state;
+    fake_flash_init();
+    ctl_params_t d, got;
+    cfg_info_t info;
+    ctl_params_defaults(&d);
+    uint32_t h[CTL_P_COUNT];
+    float v[CTL_P_COUNT];
+    uint16_t n = 0U;
+    for (int i = 0; i < (int)CTL_P_COUNT; ++i) {
+        if (i != (int)CTL_P_CAN_NODE) {
+            h[n] = cfg_key_hash(ctl_param_defs[i].key);
+            v[n] = d.v[i];
+            n++;
+        }
+    }
+    assert_int_equal(cfg_write_record(&s_st, 0, CFG_LAYOUT_VERSION, 1U, h, v, n), CFG_OK);
+    assert_int_equal(cfg_load(&s_st, &got, &info), CFG_OK);
+    assert_true(got.v[CTL_P_CAN_NODE] == 1.0f);
+    assert_int_equal(info.n_defaulted, 1);
+    assert_int_equal(info.n_unknown, 0);
+    /* A saved node comes back. */
+    got.v[CTL_P_CAN_NODE] = 7.0f;
+    assert_int_equal(cfg_save(&s_st, &got, &info), CFG_OK);
+    assert_int_equal(cfg_load(&s_st, &d, &info), CFG_OK);
+    assert_true(d.v[CTL_P_CAN_NODE] == 7.0f);
+    assert_int_equal(info.n_defaulted, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -237,6 +270,7 @@ int main(void)
         cmocka_unit_test(test_power_cut_every_step),
         cmocka_unit_test(test_bit_flips_and_marks),
         cmocka_unit_test(test_layouts_and_migration),
+        cmocka_unit_test(test_record_without_node_key),
         cmocka_unit_test(test_worn_page_and_invalid_save),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

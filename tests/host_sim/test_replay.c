@@ -206,11 +206,11 @@ static void test_lossless_exact(void **state)
     s_cmp_t cmp;
     const rrx_stats_t s = s_fig622(&run, &cmp, -1, 0, "fig6.22 (change at 1.5 s)");
     /* Every tick from the first keyframe on: it is taken once the first
-     * parameter set (4 parts, one every 2 ticks) is out. */
+     * parameter set (5 parts, one every 2 ticks) is out. */
     assert_int_equal(cmp.differ, 0);
     assert_int_equal(s.keys_mismatch, 0);
     assert_int_equal(s.seq_gaps, 0);
-    assert_true(s.unreplayed <= 2U * 4U + SMA_TLM_RAW_NSAMPLES);
+    assert_true(s.unreplayed <= 2U * 5U + SMA_TLM_RAW_NSAMPLES);
     assert_int_equal((long)s.ticks + (long)s.unreplayed, run.n - (run.n % 3));
     /* 4 s: keyframes at the start and then every second, all but the
      * first checked against the replay; two parameter sets (start, change). */
@@ -362,12 +362,12 @@ static void test_lost_records_resync_at_once(void **state)
     assert_int_equal(s.keys_mismatch, 0);
     assert_true(s.seq_gaps >= 1U);
     assert_int_equal(s.keys_loaded, 2U);
-    /* the ticks before the first keyframe (a 4-part set, 2 ticks each),
+    /* the ticks before the first keyframe (a 5-part set, 2 ticks each),
      * the batch cut short, the parameter
-     * set sent again (4 parts) and the keyframe (10 parts), 2 ticks each */
+     * set sent again (5 parts) and the keyframe (10 parts), 2 ticks each */
     const long lost = (long)s.unreplayed;
     printf("unreplayed %ld ticks (7 never sent)\n", lost);
-    assert_true(lost <= 2 * 4 + 3 + 2 * (4 + 10) + 3);
+    assert_true(lost <= 2 * 5 + 3 + 2 * (5 + 10) + 3);
     remove(log);
     free(run.snap);
 }
@@ -497,14 +497,14 @@ static void test_impossible_state_refused(void **state)
            (unsigned long long)r->stats.keys_loaded, (unsigned long long)r->stats.ticks);
     assert_int_equal(r->stats.keys_refused, 1U);
     assert_int_equal(r->stats.keys_loaded, 1U);
-    /* 200 ticks less the set (8 ticks), the refused keyframe and the good
+    /* 200 ticks less the set (10 ticks), the refused keyframe and the good
      * one (10 parts, 2 ticks each, twice): more than 100 remain. */
     assert_true(r->stats.ticks > 100U);
     free(r);
 }
 
 /* The part counts tests/socketcan/busload.py's bus load assumes
- * (RAW_KEY_PARTS): a parameter set 4 parts, a keyframe 10. */
+ * (RAW_KEY_PARTS): a parameter set 5 parts (20 + 224 bytes), a keyframe 10. */
 static void test_blob_parts(void **state)
 {
     (void)state;
@@ -543,8 +543,8 @@ static void test_blob_parts(void **state)
     }
     printf("parameter set %d parts, keyframe %d parts (%u bytes)\n", nparts[SMA_BLOB_KIND_CONFIG],
            nparts[SMA_BLOB_KIND_KEYFRAME], (unsigned)SMA_RAWTX_BLOB_MAX);
-    assert_int_equal(nparts[SMA_BLOB_KIND_CONFIG], 4);
-    assert_int_equal(parts[SMA_BLOB_KIND_CONFIG], 4);
+    assert_int_equal(nparts[SMA_BLOB_KIND_CONFIG], 5);
+    assert_int_equal(parts[SMA_BLOB_KIND_CONFIG], 5);
     assert_int_equal(nparts[SMA_BLOB_KIND_KEYFRAME], 10);
     assert_int_equal(parts[SMA_BLOB_KIND_KEYFRAME], 10);
 }

@@ -33,7 +33,7 @@ enums:
   prm_err:    {OK: 0, UNKNOWN_KEY: 1, NOT_FINITE: 2, RANGE: 3, NOT_INTEGER: 4,
                INCONSISTENT: 5, PARSE: 6}
   command:    {KEEPALIVE: 0, ARM: 1, DISARM: 2, CLEAR_FAULTS: 3, ESTOP: 4, TARE: 5,
-               CAPTURE_ARM: 6, CAPTURE_READ: 7}
+               CAPTURE_ARM: 6, CAPTURE_READ: 7, IDENTIFY: 8}
   param_op:   {GET: 0, SET: 1, SAVE: 2, LOAD_DEFAULTS: 3}
   # configuration store (firmware/config/cfg_store.h, docs/calibration.md)
   cfg_op:     {INFO: 0, LOAD: 1}
@@ -139,6 +139,38 @@ messages:
       - {name: w0, bits: 16, signed: true}
       - {name: w1, bits: 16, signed: true}
       - {name: w2, bits: 16, signed: true}
+
+  # The board's identity (docs/protocol.md "Boards on a bus"): the answer to
+  # command IDENTIFY, node-addressed or broadcast, is these three frames in
+  # this order, classic-CAN sized (19 bytes of identity do not fit two).
+  - name: identify
+    func: 0x0B
+    dir: tx
+    dlc: 8
+    doc: "answer to IDENTIFY (1 of 3): firmware version (the tree's VERSION), protocol version, build id"
+    signals:
+      - {name: ver_major, bits: 8}
+      - {name: ver_minor, bits: 8}
+      - {name: ver_patch, bits: 8}
+      - {name: proto, bits: 8, doc: "protocol.yaml version the firmware was generated from"}
+      - {name: build_id, bits: 32, doc: "the first 4 bytes of the image's GNU build-id as one number, byte 0 the most significant (printed %08x: readelf -n's first 8 hex digits); host_sim: its executable's"}
+
+  - name: uid_lo
+    func: 0x1A
+    dir: tx
+    dlc: 8
+    doc: "answer to IDENTIFY (2 of 3): the MCU's 96-bit unique ID, words 0 and 1 (RM0440 \"Device electronic signature\": U_ID[31:0] wafer X, Y; U_ID[63:32] wafer number, lot number)"
+    signals:
+      - {name: w0, bits: 32, doc: "U_ID[31:0]"}
+      - {name: w1, bits: 32, doc: "U_ID[63:32]"}
+
+  - name: uid_hi
+    func: 0x1B
+    dir: tx
+    dlc: 4
+    doc: "answer to IDENTIFY (3 of 3): the unique ID's word 2"
+    signals:
+      - {name: w2, bits: 32, doc: "U_ID[95:64] (lot number)"}
 
   # classic-CAN decimated streams (divider set with stream_rate), 8 bytes each
   - name: tlm_force
@@ -283,7 +315,7 @@ messages:
     dir: rx
     dlc: 1
     broadcast: true
-    doc: "broadcast command (id 0x000): every board obeys (KEEPALIVE, DISARM, ESTOP)"
+    doc: "broadcast command (id 0x000): every board obeys (KEEPALIVE, DISARM, ESTOP; IDENTIFY, which every board answers)"
     signals:
       - {name: cmd, bits: 8, enum: command}
 
@@ -291,7 +323,7 @@ messages:
     func: 0x10
     dir: rx
     dlc: 1
-    doc: arm, disarm, clear faults, e-stop, tare, keepalive, capture
+    doc: "arm, disarm, clear faults, e-stop, tare, keepalive, capture, identify (answered by identify, uid_lo, uid_hi instead of an ACK)"
     signals:
       - {name: cmd, bits: 8, enum: command}
 
