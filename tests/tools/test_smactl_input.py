@@ -309,7 +309,8 @@ class UserErrors(unittest.TestCase):
     def test_help_with_examples(self):
         r = self.run_cli(["--help"])
         self.assertEqual(r.returncode, 0)
-        subs = ["monitor", "log", "plot", "scope", "cmd", "capture", "param", "config", "sysid"]
+        subs = ["monitor", "log", "plot", "scope", "cmd", "capture", "param", "config", "sysid",
+                "scan"]
         for s in subs:
             self.assertRegex(r.stdout, r"\n    %s  " % s)
         for s in subs:

@@ -66,6 +66,14 @@ triggers: immediate | fault | rising:SIGNAL:LEVEL | falling:SIGNAL:LEVEL
   smactl config --channel can0 diff board1.txt
   smactl config --channel can0 import board1.txt
 """,
+    "scan": """examples:
+  smactl scan --channel can0                 every board on can0: node, version, serial
+  smactl scan --channel can0 --listen 3      listen longer (boards still booting)
+  smactl scan --interface slcan --channel COM3 --bitrate 1000000
+Each board's heartbeat gives node, state and fault; a broadcast IDENTIFY
+gets every board's version, build id and serial number (the MCU's 96-bit
+unique ID). Exit status 1 when no board is found.
+""",
     "sysid": """examples:
   smactl sysid --candump fig4.12.log --scn host_sim/scenarios/fig4.12.scn -o out/sysid
   smactl sysid run.csv --freqs 0.05,0.1,0.2,0.5,1
@@ -187,6 +195,19 @@ def parse_args(argv):
     p.add_argument("what", choices=["show", "save", "load", "export", "import", "diff"])
     p.add_argument("args", nargs="*")
     p.add_argument("--timeout", type=float, default=2.0, help="a save takes about 50 ms")
+    p = add("scan", "every board on a bus: node, version, build id, serial, state, fault",
+            EXAMPLES["scan"])
+    p.add_argument("--interface", default="socketcan", help=INTERFACES_HELP)
+    p.add_argument("--channel", help="e.g. can0, vcan0, COM3, PCAN_USBBUS1")
+    p.add_argument("--fd", action="store_true", help="CAN FD bus")
+    p.add_argument("--bitrate", type=int, help="nominal bit rate (adapters that set it)")
+    p.add_argument("--data-bitrate", type=int, help="CAN FD data bit rate")
+    p.add_argument("--protocol", default=protocol.DEFAULT_PATH, help=argparse.SUPPRESS)
+    p.add_argument("--listen", type=float, default=1.2,
+                   help="seconds of heartbeats to listen to (default 1.2: 12 periods)")
+    p.add_argument("--timeout", type=float, default=0.5,
+                   help="seconds to wait for a board asked again at its own node")
+    p.set_defaults(node=1)
     sysid.add_parser(sub, bus_opts, src_opts, description="power -> force model from a "
                      "frequency sweep (thesis 4.2, docs/sysid.md)",
                      epilog=EXAMPLES["sysid"] + BUS_EPILOG,
@@ -203,7 +224,7 @@ def parse_args(argv):
 
 
 def main(argv=None):
-    from . import capture, command, config, log, monitor, param, plot, scope, sysid
+    from . import capture, command, config, log, monitor, param, plot, scan, scope, sysid
     try:
         a = parse_args(argv)
         try:
@@ -213,7 +234,7 @@ def main(argv=None):
         return {"log": log.cmd_log, "monitor": monitor.cmd_monitor, "plot": plot.cmd_plot,
                 "cmd": command.cmd_cmd, "param": param.cmd_param, "config": config.cmd_config,
                 "capture": capture.cmd_capture, "sysid": sysid.cmd_sysid,
-                "scope": scope.cmd_scope}[a.command](a, proto)
+                "scope": scope.cmd_scope, "scan": scan.cmd_scan}[a.command](a, proto)
     except UserError as exc:
         sys.stderr.write("%s: error: %s\n" % (PROG, exc))
         return 2

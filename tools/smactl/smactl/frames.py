@@ -292,9 +292,10 @@ def ip_link_hint(channel, fd):
 
 
 def open_bus(interface="socketcan", channel=None, fd=False, bitrate=None, data_bitrate=None,
-             filters=None, proto=None, node=1):
+             filters=None, proto=None, node=1, any_node=False):
     """A python-can bus. filters: message names to receive only (a kernel
-    filter, so a slow client on a busy bus still finds its answers)."""
+    filter, so a slow client on a busy bus still finds its answers), of
+    node, or of every node (any_node: smactl scan)."""
     try:
         import can
     except ImportError:
@@ -314,6 +315,8 @@ def open_bus(interface="socketcan", channel=None, fd=False, bitrate=None, data_b
     if filters:
         proto = proto or protocol.Protocol()
         mask = (1 << 11) - 1
+        if any_node:
+            mask &= ~((1 << proto.node_bits) - 1)   # the function bits only
         kw["can_filters"] = [{"can_id": proto.by_name[n].can_id(node), "can_mask": mask,
                               "extended": False} for n in filters]
     try:

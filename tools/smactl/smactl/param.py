@@ -75,10 +75,11 @@ def cmd_param(a, proto):
                         r["min"], r["max"], r["unit"], other))
                     return 1
                 print("%s = %.9g" % (key, v["value"]))
-                if key == "ctl.rate_hz":
-                    # Boot-time value (docs/protocol.md): stored, not live.
-                    print("%s: note: ctl.rate_hz takes effect at the next boot "
-                          "(param save, then reset the board)" % PROG)
+                if key in ("ctl.rate_hz", "can.node"):
+                    # Boot-time values (docs/protocol.md): stored, not live;
+                    # the board answers at its boot node until the reset.
+                    print("%s: note: %s takes effect at the next boot "
+                          "(config save, then reset the board)" % (PROG, key))
             return 0
         raise UserError("unknown param command %r" % a.what)
     finally:
