@@ -179,6 +179,7 @@ int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
         if (rx.u.param_req.op == SMA_PARAM_OP_SAVE) {
             b->pending |= SVC_CMD_PEND_SAVE;
             b->pend_key = rx.u.param_req.key;
+            b->pend_hash8 = (uint8_t)(rx.u.param_req.key_hash & 0xFFU);
             b->rx_ok++;
             return 0;
         }
@@ -223,7 +224,11 @@ void svc_cmd_answer_save(svc_cmd_t *b, uint8_t err, sma_frame_t *out)
     rsp.key = b->pend_key;
     rsp.op = (uint8_t)SMA_PARAM_OP_SAVE;
     rsp.err = err;
+    rsp.pad = 0U;
     rsp.bad_key = 255U;
+    /* The echo a laptop matches its request's answer by (smactl's
+     * param_request takes only an answer with its key and hash byte). */
+    rsp.key_hash8 = b->pend_hash8;
     rsp.value = 0.0f;
     b->pending &= (uint8_t)~SVC_CMD_PEND_SAVE;
     sma_frame_param_rsp(b->node, &rsp, out);

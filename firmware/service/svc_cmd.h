@@ -102,6 +102,7 @@ typedef struct {
     uint8_t req_n;
     uint8_t pending;           /* SVC_CMD_PEND_* */
     uint8_t pend_key;          /* the SAVE request's key, for its answer */
+    uint8_t pend_hash8;        /* its key_hash's low byte, echoed (param_rsp key_hash8) */
     uint8_t pend_cfg_op;       /* the config_req's op (sma_cfg_op_t) */
     uint8_t uncal;             /* no stored calibration: SUP_LINK_UNCAL */
     sma_capture_t *cap;        /* the capture buffer, NULL = none (CAPTURE_* refused) */

@@ -212,6 +212,35 @@ static void test_node_key(void **state)
     free(r);
 }
 
+/* The answer to a SAVE echoes the request's key and key-hash byte, as
+ * every param_rsp does (sma_param_handle): smactl config save matches its
+ * answer by both, so a SAVE with any other echo goes unanswered for it. */
+static void test_save_answer_echoes_hash(void **state)
+{
+    (void)state;
+    s_rig_t *r = s_rig();
+    svc_cmd_t *b = &r->b;
+    const uint16_t h = sma_key_hash16(ctl_param_defs[0].key);
+    sma_param_req_msg_t q = {0U, SMA_PARAM_OP_SAVE, h, 0.0f};
+    sma_frame_t in;
+    memset(&in, 0, sizeof in);
+    in.id = SMA_CAN_ID(SMA_FUNC_PARAM_REQ, NODE);
+    in.len = sma_pack_param_req(&q, in.data);
+    sma_frame_t out;
+    assert_int_equal(svc_cmd_rx(b, &in, &out), 0);
+    assert_true((b->pending & SVC_CMD_PEND_SAVE) != 0U);
+    memset(&out, 0xA5, sizeof out);
+    svc_cmd_answer_save(b, (uint8_t)PRM_OK, &out);
+    sma_param_rsp_msg_t rsp;
+    uint16_t d = 0U;
+    assert_int_equal(sma_unpack_param_rsp(&rsp, out.data, out.len, &d), SMA_PROTO_ERR_OK);
+    assert_int_equal(rsp.key, 0U);
+    assert_int_equal(rsp.op, SMA_PARAM_OP_SAVE);
+    assert_int_equal(rsp.key_hash8, h & 0xFFU);
+    assert_int_equal(rsp.pad, 0U);
+    free(r);
+}
+
 /* The identity frames host_sim's board sent, per function. */
 typedef struct {
     long sent_at;        /* pass the IDENTIFY was delivered after, -1 none yet */
@@ -295,6 +324,7 @@ int main(void)
         cmocka_unit_test(test_identify_broadcast),
         cmocka_unit_test(test_identify_malformed_refused),
         cmocka_unit_test(test_node_key),
+        cmocka_unit_test(test_save_answer_echoes_hash),
         cmocka_unit_test(test_host_sim_answers),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
