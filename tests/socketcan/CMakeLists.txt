@@ -42,6 +42,15 @@ set_tests_properties(socketcan/bus PROPERTIES
   LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 900
   ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/bus;SMA_SOCKETCAN_TIMING=${sma_sc_timing}")
 
+# Boards on one bus (docs/protocol.md "Boards on a bus"): three virtual
+# boards, smactl scan, each addressed and streaming; a node id set over CAN
+# surviving a restart on the same flash image (test_boards.py).
+add_test(NAME socketcan/boards
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_boards.py)
+set_tests_properties(socketcan/boards PROPERTIES
+  LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 600
+  ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/boards")
+
 # smactl's decode rate on one core (prints frames/s; checks the decode, not
 # the time: a shared CI machine's speed is not a pass criterion).
 add_test(NAME smactl/decode_bench
