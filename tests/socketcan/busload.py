@@ -99,7 +99,7 @@ def stream_frames(proto, canfd, rate_hz=5000.0, classic_div=5):
 
 
 # Parts of a keyframe (replay_blob, 60 bytes each): its 20-byte header,
-# ctl_core_t 304, ctl_params_t 220 and ctl_cmd_t 16 bytes = 560 bytes, 10
+# ctl_core_t 304, ctl_params_t 224 and ctl_cmd_t 16 bytes = 564 bytes, 10
 # parts; tests/host_sim/test_replay.c asserts the count the C build makes.
 RAW_KEY_PARTS = 10
 
@@ -109,7 +109,7 @@ def raw_stream_frames(proto, rate_hz=5000.0, key_hz=1.0, cmd_hz=10.0):
     heartbeat and status, tlm_raw every tick (3 ticks per frame), a keyframe
     of RAW_KEY_PARTS parts key_hz times a second and a replay_cmd per
     command change (cmd_hz: a budget for mode changes, arming, clearing;
-    keepalives and setpoints ride in the samples). A new parameter set (6
+    keepalives and setpoints ride in the samples). A new parameter set (5
     parts) is a one-off per change, not a rate."""
     hb, st = proto.by_name["heartbeat"], proto.by_name["status"]
     raw, blob, cmd = (proto.by_name[n] for n in ("tlm_raw", "replay_blob", "replay_cmd"))
@@ -117,6 +117,69 @@ def raw_stream_frames(proto, rate_hz=5000.0, key_hz=1.0, cmd_hz=10.0):
             (rate_hz / len(raw.samples), raw.dlc, True),
             (key_hz * RAW_KEY_PARTS, blob.dlc, True),
             (cmd_hz, cmd.dlc, True)]
+
+
+# Boards on one bus (docs/protocol.md "Boards on a bus"): each board sends
+# its own streams with its own ids, so N boards take N times one board's
+# bus time. Limits as in "Bus load": 60 % of a classic bus, 30 % of FD.
+BOARD_COUNTS = (1, 2, 3, 4, 8)
+LIMITS = {"classic": 0.60, "fd": 0.30}
+BUS_BPS = {"classic": (1e6, None), "fd": (1e6, 5e6)}   # the board's bit rates
+
+
+def board_configs(proto, rate_hz=5000.0):
+    """(label, bus, frames of one board per second) for each stream rate a
+    board runs: heartbeat 10 Hz and status 1 Hz in every one."""
+    hb, st = proto.by_name["heartbeat"], proto.by_name["status"]
+    base = [(float(hb.rate_hz), hb.dlc, False), (float(st.rate_hz), st.dlc, False)]
+    out = [("heartbeat + status only (streams off)", "classic", base)]
+    force = proto.by_name["tlm_force"]
+    out.append(("tlm_force alone at 100 Hz (div 50)", "classic",
+                base + [(rate_hz / 50, force.dlc, False)]))
+    for div in (50, 10, 5):
+        cl = [(rate_hz / div, proto.by_name[n].dlc, False)
+              for n in ("tlm_force", "tlm_power", "tlm_pos")]
+        out.append(("tlm_force + tlm_power + tlm_pos at %g Hz (div %d%s)" % (
+            rate_hz / div, div, ", the classic default" if div == 5 else ""), "classic",
+                    base + cl))
+    out.append(("heartbeat + status only (streams off)", "fd", base))
+    fdm = proto.by_name["tlm_fd"]
+    for div in (10, 1):
+        out.append(("TLM_FD at %g Hz (div %d%s)" % (rate_hz / div, div,
+                                                    ", the FD default" if div == 1 else ""),
+                    "fd", base + [(rate_hz / div / len(fdm.samples), fdm.dlc, True)]))
+    out.append(("TLM_RAW, the replay stream (keyframe 1 Hz, 10 command changes/s)", "fd",
+                raw_stream_frames(proto, rate_hz)))
+    return out
+
+
+def boards_table(proto, rate_hz=5000.0):
+    """docs/protocol.md's table of N boards at each stream rate (markdown
+    lines): the load of N boards, a cell over the bus's limit marked, and
+    how many boards fit within it (at most 32, the node ids)."""
+    lines = ["| each board streams | bus | %s | boards within the limit |" % " | ".join(
+        "%d board%s" % (n, "s" if n > 1 else "") for n in BOARD_COUNTS),
+        "|---|---|%s---|" % ("---|" * len(BOARD_COUNTS))]
+    for label, bus, frames in board_configs(proto, rate_hz):
+        one = load(frames, *BUS_BPS[bus])
+        lim = LIMITS[bus]
+        cells = []
+        for n in BOARD_COUNTS:
+            x = n * one
+            cells.append("%.2f %%%s" % (100.0 * x, " (over)" if x > lim else ""))
+        fit = min(int(lim / one + 1e-12), 1 << proto.node_bits)
+        lines.append("| %s | %s | %s | %d |" % (
+            label, "classic 1 Mbit/s" if bus == "classic" else "FD 1/5 Mbit/s",
+            " | ".join(cells), fit))
+    return lines
+
+
+def identify_burst_s(proto, n_boards, bps=1e6):
+    """Bus time of the answer of n boards to a broadcast IDENTIFY: three
+    classic frames each (identify, uid_lo, uid_hi)."""
+    per = sum(classic_frame_time_s(proto.by_name[m].dlc, bps)
+              for m in ("identify", "uid_lo", "uid_hi"))
+    return n_boards * per
 
 
 def fd_sample_capacity_bits(limit, tick_hz, nominal_bps, data_bps, header_bits,

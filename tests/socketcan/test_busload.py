@@ -200,5 +200,37 @@ class FdcanDataRates(unittest.TestCase):
                          [(1, 34), (2, 17)])
 
 
+
+class BoardsOnABus(unittest.TestCase):
+    """docs/protocol.md "Boards on a bus": N boards take N times one
+    board's bus time; the table there is what boards_table computes."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.p = protocol.Protocol()
+
+    def test_table_in_the_docs(self):
+        with open(os.path.join(REPO, "docs", "protocol.md")) as f:
+            text = f.read()
+        begin, end = "<!-- busload-boards begin -->\n", "\n<!-- busload-boards end -->"
+        self.assertIn(begin, text)
+        doc = text.split(begin, 1)[1].split(end, 1)[0].splitlines()
+        self.assertEqual(doc, busload.boards_table(self.p))
+
+    def test_figures(self):
+        rows = {(label, bus): busload.load(fr, *busload.BUS_BPS[bus])
+                for label, bus, fr in busload.board_configs(self.p)}
+        idle = rows[("heartbeat + status only (streams off)", "classic")]
+        self.assertAlmostEqual(idle, 11 * 135 / 1e6, places=12)   # 11 frames of 135 bits
+        cl1k = [v for (l, b), v in rows.items() if "1000 Hz" in l][0]
+        # the classic default: 3 x 1000 frames + heartbeat + status, 135 bits each
+        self.assertAlmostEqual(cl1k, 3011 * 135 / 1e6, places=12)
+        self.assertGreater(2 * cl1k, busload.LIMITS["classic"])  # two boards do not fit
+        lines = busload.boards_table(self.p)
+        self.assertEqual(len(lines), 2 + len(rows))
+        # 3 x (8 + 8 + 4 bytes) classic frames: 135 + 135 + 95 bits per board
+        self.assertAlmostEqual(busload.identify_burst_s(self.p, 8), 8 * 365e-6, places=12)
+
+
 if __name__ == "__main__":
     unittest.main()
