@@ -3,11 +3,20 @@
 
 #include "stm32g4_regs.h"
 
-/* The build-id note, placed in flash by stm32g474re.ld between these two
- * symbols: an ELF note is namesz, descsz, type (3 words), the name "GNU\0",
- * then descsz bytes of the id (20 for ld's default sha1). */
-extern const uint8_t _sbuild_id[];
-extern const uint8_t _ebuild_id[];
+/* ld --build-id=sha1's note as stm32g474re.ld places it in flash (its size
+ * asserted there): an ELF note header (name size, descriptor size, type),
+ * the name "GNU\0", the 20-byte sha1 of the linked image. */
+typedef struct {
+    uint32_t namesz;
+    uint32_t descsz;
+    uint32_t type;
+    uint8_t name[4];
+    uint8_t desc[20];
+} s_build_note_t;
+
+#define S_NT_GNU_BUILD_ID 3U
+
+extern const s_build_note_t _sbuild_id;
 
 void hal_uid(uint32_t out[3])
 {
@@ -19,19 +28,13 @@ void hal_uid(uint32_t out[3])
 
 uint32_t hal_build_id(void)
 {
-    const uint8_t *const n = _sbuild_id;
-    const uint32_t size = (uint32_t)(_ebuild_id - _sbuild_id);
-    if (size < 16U + 4U) {
-        return 0U; /* linked without --build-id */
+    const s_build_note_t *const n = &_sbuild_id;
+    uint32_t id = 0U;
+    if ((n->namesz == 4U) && (n->descsz == 20U) && (n->type == S_NT_GNU_BUILD_ID) &&
+        (n->name[0] == (uint8_t)'G') && (n->name[1] == (uint8_t)'N') &&
+        (n->name[2] == (uint8_t)'U') && (n->name[3] == 0U)) {
+        id = ((uint32_t)n->desc[0] << 24U) | ((uint32_t)n->desc[1] << 16U) |
+             ((uint32_t)n->desc[2] << 8U) | (uint32_t)n->desc[3];
     }
-    const uint32_t namesz = (uint32_t)n[0] | ((uint32_t)n[1] << 8) | ((uint32_t)n[2] << 16) |
-                            ((uint32_t)n[3] << 24);
-    const uint32_t descsz = (uint32_t)n[4] | ((uint32_t)n[5] << 8) | ((uint32_t)n[6] << 16) |
-                            ((uint32_t)n[7] << 24);
-    const uint32_t desc = 12U + ((namesz + 3U) & ~3U);
-    if (descsz < 4U || desc + 4U > size) {
-        return 0U;
-    }
-    return ((uint32_t)n[desc] << 24) | ((uint32_t)n[desc + 1U] << 16) |
-           ((uint32_t)n[desc + 2U] << 8) | (uint32_t)n[desc + 3U];
+    return id;
 }

@@ -69,14 +69,15 @@ SECTIONS
         . = ALIGN(4);
     } > FLASH
     .ARM.exidx : { *(.ARM.exidx* .gnu.linkonce.armexidx.*) } > FLASH
-    /* ld --build-id's note (a hash of the linked image), kept in flash for
-     * the answer to IDENTIFY (hal_id.c reads it between these symbols). */
+    /* ld --build-id=sha1's note (a hash of the linked image), kept in
+     * flash for the answer to IDENTIFY: hal_id.c reads it at _sbuild_id as
+     * a 16-byte note header and a 20-byte sha1. */
     .note.gnu.build-id : {
         . = ALIGN(4);
         _sbuild_id = .;
         KEEP(*(.note.gnu.build-id))
-        _ebuild_id = .;
     } > FLASH
+    ASSERT(SIZEOF(.note.gnu.build-id) == 36, "link with -Wl,--build-id=sha1: hal_id.c reads a 36-byte note")
 
     .ccm_bss (NOLOAD) : {
         . = ALIGN(4);
