@@ -48,7 +48,7 @@ static const cmd_usage_t s_cmds[] = {
     {"run",
      "sma_sim run --scenario NAME [--plant thesis|thermal] [--set key=value]... [--duration S]\n"
      "               [--seed N] [--csv FILE] [--every N] [--fault NAME@S[:ARG]]... [--quiet]\n"
-     "               [--candump FILE [--candump-start EPOCH]] [--can IFACE] [--node N]\n"
+     "               [--candump FILE [--candump-start EPOCH]] [--can IFACE] [--node N] [--serial N]\n"
      "               [--can-mode fd|classic]\n"
      "               [--stream NAME=DIV[,NAME=DIV...]]\n"
      "               [--flash FILE]   (a FILE that does not exist is an erased board:\n"
