@@ -22,9 +22,11 @@ def complete(line):
 
 class Completion(unittest.TestCase):
     def test_subcommand(self):
-        rc, c = complete("smactl.py sc")
+        rc, c = complete("smactl.py sco")
         self.assertEqual(rc, 0)
         self.assertEqual(c, ["scope"])
+        rc, c = complete("smactl.py s")
+        self.assertEqual(sorted(c), ["scan", "scope", "sysid"])
 
     def test_cmd_verbs(self):
         sys.path.insert(0, os.path.join(REPO, "tools", "smactl"))
