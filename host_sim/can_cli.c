@@ -81,8 +81,8 @@ static int s_parse_streams(can_cli_t *c)
 {
     static const char *const names[SMA_STREAM__COUNT] = {
         "tlm_force", "tlm_power", "tlm_pos", "tlm_fd", "heartbeat", "status", "tlm_raw"};
-    sma_streamer_t probe;
-    sma_streamer_init(&probe, 0U, c->classic ? 0U : 1U, 5000U);
+    svc_streamer_t probe;
+    svc_streamer_init(&probe, 0U, c->classic ? 0U : 1U, 5000U);
     char buf[256];
     if (strlen(c->streams) >= sizeof buf) {
         fprintf(stderr, "error: --stream '%s': too long\n", c->streams);
@@ -109,7 +109,7 @@ static int s_parse_streams(can_cli_t *c)
                     "and DIV in [0, 65535]\n", c->streams);
             return -1;
         }
-        const sma_proto_err_t e = sma_streamer_set_div(&probe, (uint8_t)k, (uint16_t)d);
+        const sma_proto_err_t e = svc_streamer_set_div(&probe, (uint8_t)k, (uint16_t)d);
         if (e != SMA_PROTO_ERR_OK) {
             fprintf(stderr, "error: --stream %s=%ld: %s\n", names[k], d,
                     e == SMA_PROTO_ERR_ENUM ? "not on a classic CAN bus (--can-mode fd)"
@@ -193,7 +193,7 @@ void can_cli_sink(void *ctx, const sim_tick_t *tk)
     if (!c->streams_applied) {
         for (unsigned k = 0U; k < (unsigned)SMA_STREAM__COUNT; ++k) {
             if (c->stream_given[k]) {
-                (void)sma_streamer_set_div(&b->st, (uint8_t)k, c->stream_div[k]); /* checked by can_cli_open */
+                (void)svc_streamer_set_div(&b->st, (uint8_t)k, c->stream_div[k]); /* checked by can_cli_open */
             }
         }
         c->streams_applied = 1;
@@ -202,7 +202,7 @@ void can_cli_sink(void *ctx, const sim_tick_t *tk)
         return;
     }
     /* Every waiting frame into the controller, for the pass after this tick. */
-    sma_frame_t in;
+    svc_frame_t in;
     while (can_sock_recv(&c->sock, &in) == 1) {
         hal_can_frame_t h;
         svc_frame_to_hal(&in, (uint8_t)!c->classic, &h);
@@ -215,7 +215,7 @@ void can_cli_after_pass(void *ctx, const sim_tick_t *tk)
     can_cli_t *c = ctx;
     hal_can_frame_t h;
     while (hal_can_sim_take(&h) == 1) {
-        sma_frame_t f;
+        svc_frame_t f;
         svc_frame_from_hal(&h, &f);
         if (c->dump_open) {
             can_dump_write(&c->dump, tk->t_s, &f, 1);

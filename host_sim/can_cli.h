@@ -16,7 +16,7 @@
  *                    (decimated 8-byte streams, up to 1 kHz)
  *   --stream NAME=DIV[,NAME=DIV...]   stream dividers from the first tick
  *                    (as stream_rate frames would set them; 0 = off), e.g.
- *                    tlm_fd=0,tlm_raw=1 for the replay stream (sma_rawtx.h)
+ *                    tlm_fd=0,tlm_raw=1 for the replay stream (svc_rawtx.h)
  */
 #ifndef CAN_CLI_H
 #define CAN_CLI_H

@@ -6,7 +6,7 @@
 #include <time.h>
 
 int can_dump_format(char *buf, size_t n, int64_t t_us, const char *iface,
-                    const sma_frame_t *f)
+                    const svc_frame_t *f)
 {
     static const char hex[] = "0123456789ABCDEF";
     if (f->len > 64U || (!f->fd && f->len > 8U) || t_us < 0) {
@@ -79,7 +79,7 @@ int can_dump_open(can_dump_t *d, const char *path, const char *iface, int64_t st
     return d->f != NULL ? 0 : -1;
 }
 
-void can_dump_write(can_dump_t *d, double t_s, const sma_frame_t *fr, int n)
+void can_dump_write(can_dump_t *d, double t_s, const svc_frame_t *fr, int n)
 {
     char line[256];
     /* Whole microseconds, added as integers: a double holds epoch seconds
@@ -124,7 +124,7 @@ static int s_hex(char c)
     return -1;
 }
 
-int can_dump_parse(const char *line, double *t_s, sma_frame_t *f)
+int can_dump_parse(const char *line, double *t_s, svc_frame_t *f)
 {
     char iface[32];
     char body[300];

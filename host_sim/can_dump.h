@@ -9,7 +9,7 @@
 #include <stdio.h>
 
 #include "sim.h"
-#include "sma_stream.h"
+#include "svc_stream.h"
 
 /* One frame as a candump log line without the newline, as candump -l
  * writes it: "(SSSSSSSSSS.UUUUUU) iface ID#DATA" (classic) or
@@ -17,7 +17,7 @@
  * t_us is the time stamp in microseconds (epoch time in a log). Returns
  * the length, or -1. */
 int can_dump_format(char *buf, size_t n, int64_t t_us, const char *iface,
-                    const sma_frame_t *f);
+                    const svc_frame_t *f);
 
 /* Time stamps are epoch seconds, as candump -l's: tools that read candump
  * logs (log2asc, python-can, smactl) take the first stamp for the date of
@@ -45,7 +45,7 @@ int64_t can_dump_now_us(void);
 int can_dump_open(can_dump_t *d, const char *path, const char *iface, int64_t start_us);
 
 /* Append n frames sent at simulated time t_s (stamped start_us + t_s). */
-void can_dump_write(can_dump_t *d, double t_s, const sma_frame_t *fr, int n);
+void can_dump_write(can_dump_t *d, double t_s, const svc_frame_t *fr, int n);
 
 /* Flush and close; 0, or -1 if any write failed. */
 int can_dump_close(can_dump_t *d);
@@ -54,6 +54,6 @@ int can_dump_close(can_dump_t *d);
  * candump -L prints it) back into a frame: 1, 0 for a line that holds no
  * data frame (empty, a remote or error frame, an extended id), -1 for a
  * malformed line. *t_s gets the time stamp. */
-int can_dump_parse(const char *line, double *t_s, sma_frame_t *f);
+int can_dump_parse(const char *line, double *t_s, svc_frame_t *f);
 
 #endif

@@ -65,7 +65,7 @@ int can_sock_open(can_sock_t *c, const char *iface, unsigned node, int fd,
     return 0;
 }
 
-int can_sock_send(can_sock_t *c, const sma_frame_t *f)
+int can_sock_send(can_sock_t *c, const svc_frame_t *f)
 {
     struct canfd_frame fr;
     memset(&fr, 0, sizeof fr);
@@ -89,7 +89,7 @@ int can_sock_send(can_sock_t *c, const sma_frame_t *f)
     return 0;
 }
 
-int can_sock_recv(can_sock_t *c, sma_frame_t *f)
+int can_sock_recv(can_sock_t *c, svc_frame_t *f)
 {
     struct canfd_frame fr;
     const ssize_t r = read(c->fd, &fr, sizeof fr);

@@ -8,7 +8,7 @@
 #include <stddef.h>
 
 #include "sim.h"
-#include "sma_stream.h"
+#include "svc_stream.h"
 
 typedef struct {
     int fd;                /* socket, -1 = closed */
@@ -25,10 +25,10 @@ int can_sock_open(can_sock_t *c, const char *iface, unsigned node, int fd,
                   char *err, size_t errlen);
 
 /* Send one frame (non-blocking); 0, or -1 if the socket refused it. */
-int can_sock_send(can_sock_t *c, const sma_frame_t *f);
+int can_sock_send(can_sock_t *c, const svc_frame_t *f);
 
 /* Receive one frame if any is waiting: 1 got one, 0 none, -1 error. */
-int can_sock_recv(can_sock_t *c, sma_frame_t *f);
+int can_sock_recv(can_sock_t *c, svc_frame_t *f);
 
 /* Wait until simulated time t_s is due in real time (the first call sets
  * the origin). */

@@ -665,7 +665,7 @@ int main(int argc, char **argv)
     }
     if (strcmp(cmd, "--version") == 0) {
         printf("sma_sim %s (configuration layout %u, replay stream %u)\n", SMA_VERSION,
-               (unsigned)CFG_LAYOUT_VERSION, (unsigned)SMA_RAWTX_VERSION);
+               (unsigned)CFG_LAYOUT_VERSION, (unsigned)SVC_RAWTX_VERSION);
         return 0;
     }
     fprintf(stderr, "error: unknown command '%s' (run, calibrate, config, sysid, replay, list, "

@@ -140,7 +140,7 @@ int replay_cmd_main(int argc, char **argv)
     while (fgets(line, sizeof line, in) != NULL) {
         ++lineno;
         double t = 0.0;
-        sma_frame_t f;
+        svc_frame_t f;
         const int p = can_dump_parse(line, &t, &f);
         if (p < 0) {
             fprintf(stderr, "error: replay: %s:%ld: not a candump log line: %.60s\n", in_path,

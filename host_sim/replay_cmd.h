@@ -1,5 +1,5 @@
 /* sma_sim replay: a candump log of a board's replay stream (stream TLM_RAW,
- * firmware/service/sma_rawtx.h) in, the board's snapshot of every tick out,
+ * firmware/service/svc_rawtx.h) in, the board's snapshot of every tick out,
  * computed by rerunning the core (replay_rx.h). smactl log calls it for
  * logs that hold the replay stream. */
 #ifndef REPLAY_CMD_H

@@ -102,11 +102,11 @@ static int s_compile(rrx_t *r, const uint8_t *params, uint32_t hash, uint8_t gen
         r->stats.sets_refused++;
         return 0;
     }
-    if (sma_rawtx_cfg_hash(cfg) != hash) {
+    if (svc_rawtx_cfg_hash(cfg) != hash) {
         snprintf(r->err, sizeof r->err,
                  "the board compiled parameter set %u differently (hash %08lx, here %08lx): "
                  "replay with the host build of the board's tree",
-                 (unsigned)gen, (unsigned long)hash, (unsigned long)sma_rawtx_cfg_hash(cfg));
+                 (unsigned)gen, (unsigned long)hash, (unsigned long)svc_rawtx_cfg_hash(cfg));
         return -1;
     }
     return 1;
@@ -119,7 +119,7 @@ static int s_blob_done(rrx_t *r)
     const uint32_t kind = h[3];
     const uint32_t want_board = kind == SMA_BLOB_KIND_KEYFRAME ? (uint32_t)sizeof(ctl_core_t) : 0U;
     const uint32_t want_cmd = kind == SMA_BLOB_KIND_KEYFRAME ? (uint32_t)sizeof(ctl_cmd_t) : 0U;
-    if (s_get16(h) != SMA_RAWTX_MAGIC || h[2] != SMA_RAWTX_VERSION || kind != r->kind) {
+    if (s_get16(h) != SVC_RAWTX_MAGIC || h[2] != SVC_RAWTX_VERSION || kind != r->kind) {
         r->stats.bad++;
         return 0;
     }
@@ -134,12 +134,12 @@ static int s_blob_done(rrx_t *r)
     }
     /* The parts the length the header implies takes (every byte of the
      * payload came in this blob, none is left from an earlier one). */
-    const uint32_t len = SMA_RAWTX_HDR + want_board + (uint32_t)sizeof(ctl_params_t) + want_cmd;
+    const uint32_t len = SVC_RAWTX_HDR + want_board + (uint32_t)sizeof(ctl_params_t) + want_cmd;
     if (r->nparts != (len + SMA_REPLAY_BLOB_NSAMPLES - 1U) / SMA_REPLAY_BLOB_NSAMPLES) {
         r->stats.bad++;
         return 0;
     }
-    const uint8_t *p = h + SMA_RAWTX_HDR;
+    const uint8_t *p = h + SVC_RAWTX_HDR;
     const uint32_t hash = s_get32(h + 16);
     if (kind == SMA_BLOB_KIND_CONFIG) {
         static ctl_cfg_t cfg;
@@ -382,7 +382,7 @@ static int s_part(rrx_t *r, const sma_replay_blob_msg_t *m)
     return s_blob_done(r);
 }
 
-int rrx_frame(rrx_t *r, const sma_frame_t *f)
+int rrx_frame(rrx_t *r, const svc_frame_t *f)
 {
     if (r->err[0] != '\0') {
         return -1;

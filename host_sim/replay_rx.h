@@ -1,4 +1,4 @@
-/* The replay stream, laptop side (sma_rawtx.h is the board's): frames of
+/* The replay stream, laptop side (svc_rawtx.h is the board's): frames of
  * stream TLM_RAW in, the board's tick snapshots out, computed by rerunning
  * the board's own core (isr_ctl_tick) on the inputs the frames carry.
  *
@@ -16,13 +16,13 @@
 
 #include <stdint.h>
 
-#include "sma_rawtx.h"
+#include "svc_rawtx.h"
 
 /* 1.6 s at 5 kHz: longer than the 1 s between keyframes. */
 #define RRX_QUEUE 8192U
 /* The replay's state before each of its last ticks, for the keyframes
  * that arrive after the replay has passed their tick (a keyframe takes
- * 11 parts x SMA_RAWTX_PART_PACE ticks to arrive). */
+ * 11 parts x SVC_RAWTX_PART_PACE ticks to arrive). */
 #define RRX_HIST 64U
 #define RRX_KEYS 4U
 #define RRX_CFGS 4U
@@ -66,7 +66,7 @@ typedef struct {
     rrx_emit_fn emit;
     void *ctx;
     /* blob being reassembled */
-    uint8_t blob[SMA_RAWTX_BLOB_MAX + SMA_REPLAY_BLOB_NSAMPLES];
+    uint8_t blob[SVC_RAWTX_BLOB_MAX + SMA_REPLAY_BLOB_NSAMPLES];
     int assembling;
     uint8_t blob_id, next_part, nparts, kind;
     /* tick unwrapping: the last tick seen, in the unwrapped count */
@@ -110,7 +110,7 @@ void rrx_init(rrx_t *r, uint8_t node, rrx_emit_fn emit, void *ctx);
 
 /* One received frame (any id: others are ignored). Returns 0, or -1 on a
  * fatal error (r->err says why; nothing more is replayed). */
-int rrx_frame(rrx_t *r, const sma_frame_t *f);
+int rrx_frame(rrx_t *r, const svc_frame_t *f);
 
 /* End of input: replay what still can be, drop the rest (counted). */
 void rrx_finish(rrx_t *r);

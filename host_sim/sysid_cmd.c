@@ -9,7 +9,7 @@
  * frequency f, amplitude b, cycles = duration x f; the split into settle and
  * record cycles is the analysis's business (tools/sysid/sma_sysid.py
  * settle_time), so every cycle is played as recorded. The frames go through
- * the generated pack/unpack and sma_sweep_rx at t = 0; from then on the
+ * the generated pack/unpack and svc_sweep_rx at t = 0; from then on the
  * sweep, not the scenario, is the reference (the board plays it a tick
  * later than the scenario would: 0.2 ms at 5 kHz). The CSV is sma_sim
  * run's, for tools/sysid/sma_sysid.py.
@@ -27,7 +27,7 @@
 #include "model_opts.h"
 #include "sim.h"
 #include "sma_proto.h"
-#include "sma_sweep_rx.h"
+#include "svc_sweep_rx.h"
 
 #define EXIT_BAD_INPUT 2
 
@@ -56,7 +56,7 @@ static int s_feed(ctl_sweep_t *sw, const sma_sweep_msg_t *msg, int nmsg, uint32_
         (void)sma_pack_sweep(&msg[i], buf);
         sma_proto_err_t e = sma_unpack_sweep(&m, buf, SMA_LEN_SWEEP, detail);
         if (e == SMA_PROTO_ERR_OK) {
-            e = sma_sweep_rx(sw, &m, rate_hz, off_q22, &pub, detail);
+            e = svc_sweep_rx(sw, &m, rate_hz, off_q22, &pub, detail);
         }
         if (e != SMA_PROTO_ERR_OK) {
             *bad = i;
@@ -234,7 +234,7 @@ int sysid_cmd_main(int argc, char **argv)
     uint16_t detail = 0U;
     const int e = s_feed(&check, msg, n + 1, ctx.rate_hz, ctx.off_q22, &bad, &detail);
     if (e != 0) {
-        const char *why = (e == (int)SMA_PROTO_ERR_RANGE && detail == SMA_SWEEP_SIG_FREQ)
+        const char *why = (e == (int)SMA_PROTO_ERR_RANGE && detail == SVC_SWEEP_SIG_FREQ)
                               ? "above a quarter of the control rate"
                           : (e == (int)SMA_PROTO_ERR_RANGE) ? "longer than 2^32 ticks"
                                                             : "out of sequence";

@@ -1,7 +1,7 @@
 /* sma_sim sysid: a scenario's open-loop sine sweep played by the board's
  * own sweep generator (firmware/core/ctl_sweep.c) instead of the scenario's
  * reference, the program handed over as `sweep` frames through the board's
- * handler (firmware/service/sma_sweep_rx.c), no CAN bus needed. */
+ * handler (firmware/service/svc_sweep_rx.c), no CAN bus needed. */
 #ifndef SYSID_CMD_H
 #define SYSID_CMD_H
 

@@ -21,7 +21,7 @@ typedef struct {
     uint32_t cfg_generation;  /* parameter sets published so far */
     uint32_t dropped;         /* records dropped because the ring was full */
     /* The tick's inputs: TARE averages the load-cell codes; the replay
-     * stream (sma_rawtx.h) sends the samples and the command. */
+     * stream (svc_rawtx.h) sends the samples and the command. */
     ctl_raw_t raw;
     ctl_cmd_t cmd;            /* as the tick ran it (the generator's reference in) */
 } app_tlm_t;

@@ -47,7 +47,7 @@ static inline const ctl_cfg_t *isr_ctl_cfgbuf_current(ctl_cfgbuf_t *b)
 
 /* The same, with the generation of that very set (one load of the index:
  * a publish between two separate reads would pair a set with another's
- * generation; the replay stream relies on the pair, sma_rawtx.h). */
+ * generation; the replay stream relies on the pair, svc_rawtx.h). */
 static inline const ctl_cfg_t *isr_ctl_cfgbuf_current_gen(ctl_cfgbuf_t *b, uint32_t *gen)
 {
     const unsigned i = ctl_sync_load_acquire(&b->active);

@@ -544,7 +544,7 @@ sma_proto_err_t sma_unpack_waveform(sma_waveform_msg_t *m, const uint8_t *buf, u
 typedef struct {
     uint8_t key; /* u8 bit; index in the ctl_params table */
     uint8_t op; /* u8 bit, sma_param_op_t */
-    uint16_t key_hash; /* u16 bit; FNV-1a of the key name xor-folded to 16 bits (sma_key_hash16): the board answers UNKNOWN_KEY when it is not the hash of its own key at that index (a laptop with another firmware's table) */
+    uint16_t key_hash; /* u16 bit; FNV-1a of the key name xor-folded to 16 bits (svc_key_hash16): the board answers UNKNOWN_KEY when it is not the hash of its own key at that index (a laptop with another firmware's table) */
     float value; /* float32 */
 } sma_param_req_msg_t;
 uint8_t sma_pack_param_req(const sma_param_req_msg_t *m, uint8_t *buf);

@@ -4,7 +4,7 @@
 #include <string.h>
 
 #include "q.h"
-#include "sma_sweep_rx.h"
+#include "svc_sweep_rx.h"
 #include "sup_supervisor.h"
 
 void svc_cmd_init(svc_cmd_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
@@ -17,7 +17,7 @@ void svc_cmd_init(svc_cmd_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
     b->cfgbuf = cb;
     ctl_wave_init(&b->wave);
     ctl_sweep_init(&b->sweep);
-    sma_streamer_init(&b->st, node, fd, rate_hz);
+    svc_streamer_init(&b->st, node, fd, rate_hz);
 }
 
 sma_proto_err_t svc_cmd_request(svc_cmd_t *b, uint8_t req)
@@ -64,9 +64,9 @@ static sma_proto_err_t s_command(svc_cmd_t *b, uint8_t cmd)
         b->pending |= SVC_CMD_PEND_TARE;
         return SMA_PROTO_ERR_OK;
     case SMA_COMMAND_CAPTURE_ARM:
-        return b->cap != NULL ? sma_capture_arm(b->cap) : SMA_PROTO_ERR_STATE;
+        return b->cap != NULL ? svc_capture_arm(b->cap) : SMA_PROTO_ERR_STATE;
     case SMA_COMMAND_CAPTURE_READ:
-        return b->cap != NULL ? sma_capture_read(b->cap) : SMA_PROTO_ERR_STATE;
+        return b->cap != NULL ? svc_capture_read(b->cap) : SMA_PROTO_ERR_STATE;
     case SMA_COMMAND_IDENTIFY:
         /* Answered by the application (three frames, svc_loop.c); a
          * second request before the answer goes out gets the same one. */
@@ -102,18 +102,18 @@ static sma_proto_err_t s_waveform(svc_cmd_t *b, const sma_waveform_msg_t *w)
     return SMA_PROTO_ERR_OK;
 }
 
-int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
+int svc_cmd_rx(svc_cmd_t *b, const svc_frame_t *in, svc_frame_t *out)
 {
-    sma_rx_t rx;
+    svc_rx_t rx;
     sma_ack_msg_t ack;
-    const sma_rx_result_t r = sma_rx_decode(b->node, in, &rx, &ack);
-    if (r == SMA_RX_IGNORE) {
+    const svc_rx_result_t r = svc_rx_decode(b->node, in, &rx, &ack);
+    if (r == SVC_RX_IGNORE) {
         b->rx_ignored++;
         return 0;
     }
-    if (r == SMA_RX_REFUSED) {
+    if (r == SVC_RX_REFUSED) {
         b->rx_refused++;
-        sma_frame_ack(b->node, &ack, out);
+        svc_frame_ack(b->node, &ack, out);
         return 1;
     }
     sma_proto_err_t e = SMA_PROTO_ERR_OK;
@@ -157,7 +157,7 @@ int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
         /* Plays around the setpoint in force (4.2.2's a); a published
          * sweep replaces the waveform generator's program. */
         uint8_t pub = 0U;
-        e = sma_sweep_rx(&b->sweep, &rx.u.sweep, b->rate_hz, b->cmd.ref_q22, &pub, &ack.detail);
+        e = svc_sweep_rx(&b->sweep, &rx.u.sweep, b->rate_hz, b->cmd.ref_q22, &pub, &ack.detail);
         if (pub != 0U) {
             ctl_wave_stop(&b->wave);
             b->ref_set = 1U;
@@ -165,10 +165,10 @@ int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
         break;
     }
     case SMA_MSG_CAPTURE_CFG:
-        e = b->cap != NULL ? sma_capture_config(b->cap, &rx.u.capture_cfg) : SMA_PROTO_ERR_STATE;
+        e = b->cap != NULL ? svc_capture_config(b->cap, &rx.u.capture_cfg) : SMA_PROTO_ERR_STATE;
         break;
     case SMA_MSG_STREAM_RATE:
-        e = sma_streamer_set_div(&b->st, rx.u.stream_rate.stream, rx.u.stream_rate.div);
+        e = svc_streamer_set_div(&b->st, rx.u.stream_rate.stream, rx.u.stream_rate.div);
         break;
     case SMA_MSG_CONFIG_REQ:
         b->pending |= SVC_CMD_PEND_CONFIG;
@@ -184,13 +184,13 @@ int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
             return 0;
         }
         sma_param_rsp_msg_t rsp;
-        sma_param_handle(&rx.u.param_req, &b->live, b->cfgbuf, &rsp);
+        svc_param_handle(&rx.u.param_req, &b->live, b->cfgbuf, &rsp);
         if (rsp.err == (uint8_t)PRM_OK) {
             b->rx_ok++;
         } else {
             b->rx_refused++;
         }
-        sma_frame_param_rsp(b->node, &rsp, out);
+        svc_frame_param_rsp(b->node, &rsp, out);
         return 1;
     }
     default:
@@ -203,7 +203,7 @@ int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out)
     } else {
         b->rx_refused++;
     }
-    sma_frame_ack(b->node, &ack, out);
+    svc_frame_ack(b->node, &ack, out);
     return 1;
 }
 
@@ -218,7 +218,7 @@ void svc_cmd_pre_tick(svc_cmd_t *b)
     memmove(&b->req_q[0], &b->req_q[1], b->req_n);
 }
 
-void svc_cmd_answer_save(svc_cmd_t *b, uint8_t err, sma_frame_t *out)
+void svc_cmd_answer_save(svc_cmd_t *b, uint8_t err, svc_frame_t *out)
 {
     sma_param_rsp_msg_t rsp;
     rsp.key = b->pend_key;
@@ -231,24 +231,24 @@ void svc_cmd_answer_save(svc_cmd_t *b, uint8_t err, sma_frame_t *out)
     rsp.key_hash8 = b->pend_hash8;
     rsp.value = 0.0f;
     b->pending &= (uint8_t)~SVC_CMD_PEND_SAVE;
-    sma_frame_param_rsp(b->node, &rsp, out);
+    svc_frame_param_rsp(b->node, &rsp, out);
 }
 
-int svc_cmd_tare_feed(svc_cmd_t *b, sma_tare_buf_t *buf, const uint16_t lc[2])
+int svc_cmd_tare_feed(svc_cmd_t *b, svc_tare_buf_t *buf, const uint16_t lc[2])
 {
     if ((b->pending & SVC_CMD_PEND_TARE) == 0U) {
         buf->n = 0U;
         return 0;
     }
-    if (buf->n < SMA_TARE_TICKS) {
+    if (buf->n < SVC_TARE_TICKS) {
         buf->code[0][buf->n] = lc[0];
         buf->code[1][buf->n] = lc[1];
         buf->n++;
     }
-    return buf->n >= SMA_TARE_TICKS ? 1 : 0;
+    return buf->n >= SVC_TARE_TICKS ? 1 : 0;
 }
 
-void svc_cmd_answer_tare(svc_cmd_t *b, uint8_t err, uint16_t detail, sma_frame_t *out)
+void svc_cmd_answer_tare(svc_cmd_t *b, uint8_t err, uint16_t detail, svc_frame_t *out)
 {
     sma_ack_msg_t a;
     a.req_func = (uint8_t)SMA_FUNC_COMMAND;
@@ -259,10 +259,10 @@ void svc_cmd_answer_tare(svc_cmd_t *b, uint8_t err, uint16_t detail, sma_frame_t
         b->rx_ok--;      /* counted as obeyed when it was taken on */
         b->rx_refused++;
     }
-    sma_frame_ack(b->node, &a, out);
+    svc_frame_ack(b->node, &a, out);
 }
 
-void svc_cmd_answer_config(svc_cmd_t *b, const sma_config_rsp_msg_t *rsp, sma_frame_t *out)
+void svc_cmd_answer_config(svc_cmd_t *b, const sma_config_rsp_msg_t *rsp, svc_frame_t *out)
 {
     b->pending &= (uint8_t)~SVC_CMD_PEND_CONFIG;
     memset(out, 0, sizeof *out);
@@ -277,7 +277,7 @@ void svc_cmd_link(const svc_cmd_t *b, ctl_cmd_t *cmd)
     }
 }
 
-int svc_cmd_answer_identify(svc_cmd_t *b, const svc_ident_t *id, sma_frame_t *out)
+int svc_cmd_answer_identify(svc_cmd_t *b, const svc_ident_t *id, svc_frame_t *out)
 {
     sma_identify_msg_t v;
     v.ver_major = id->ver[0];

@@ -1,5 +1,5 @@
 /* The board's command path, main-loop side: every frame that passed
- * sma_rx_decode becomes a change of what the next control tick gets (mode,
+ * svc_rx_decode becomes a change of what the next control tick gets (mode,
  * reference, supervisor requests, keepalives, parameters, the waveform
  * program, stream rates). The firmware's main loop and host_sim's virtual
  * board run this same code. Pure C11, no heap, no I/O.
@@ -12,14 +12,14 @@
  *                         order (ESTOP jumps the queue and is never
  *                         dropped); a full queue answers BUSY
  *   command KEEPALIVE     the next tick (sup.keepalive_s)
- *   param_req             validated and compiled (sma_param_handle), then
+ *   param_req             validated and compiled (svc_param_handle), then
  *                         published through the configuration double buffer
  *   stream_rate           the streamer's divider
  *   TARE, param SAVE, config_req
  *                         flagged for the application (they need sensors
  *                         over many ticks or storage); answered by it when
  *                         done (TARE: svc_cmd_tare_feed collects the
- *                         load-cell codes of SMA_TARE_TICKS ticks, the
+ *                         load-cell codes of SVC_TARE_TICKS ticks, the
  *                         application runs cal_tare and publishes the
  *                         result, then svc_cmd_answer_tare)
  *   command IDENTIFY (node-addressed or broadcast)
@@ -27,7 +27,7 @@
  *                         svc_cmd_answer_identify's three frames (no ACK:
  *                         they are the answer)
  *   capture_cfg, CAPTURE_ARM, CAPTURE_READ
- *                         the capture buffer (sma_capture.h) the
+ *                         the capture buffer (svc_capture.h) the
  *                         application attached (b->cap); refused (STATE)
  *                         without one
  * A refused frame (wrong length, unknown id, out-of-range value, wrong
@@ -44,8 +44,8 @@
 #include "ctl_step.h"
 #include "ctl_sweep.h"
 #include "ctl_wave.h"
-#include "sma_capture.h"
-#include "sma_stream.h"
+#include "svc_capture.h"
+#include "svc_stream.h"
 
 #define SVC_CMD_REQ_QUEUE 4U
 
@@ -70,13 +70,13 @@ typedef struct {
 /* Ticks of load-cell codes a tare averages: 0.1 s at 5 kHz, twice
  * cal_proc.h's CAL_MIN_SAMPLES many times over (the mean of 500 codes with
  * 10 codes of noise is good to 0.45 code = 0.12 mN). */
-#define SMA_TARE_TICKS 500U
+#define SVC_TARE_TICKS 500U
 
 /* TARE's sample buffer (main loop; 2 kB). */
 typedef struct {
-    uint16_t code[2][SMA_TARE_TICKS];
+    uint16_t code[2][SVC_TARE_TICKS];
     uint16_t n;
-} sma_tare_buf_t;
+} svc_tare_buf_t;
 
 typedef struct {
     uint8_t node;
@@ -86,7 +86,7 @@ typedef struct {
     ctl_cfgbuf_t *cfgbuf;      /* the only way parameters reach the tick */
     ctl_wave_t wave;           /* the generator's program (tick plays it) */
     ctl_sweep_t sweep;         /* the frequency-response sweep (tick plays it) */
-    sma_streamer_t st;
+    svc_streamer_t st;
     uint8_t mode_set;          /* the bus has set the mode */
     uint8_t ref_set;           /* the bus has set the reference */
     uint8_t req_q[SVC_CMD_REQ_QUEUE];
@@ -96,7 +96,7 @@ typedef struct {
     uint8_t pend_hash8;        /* its key_hash's low byte, echoed (param_rsp key_hash8) */
     uint8_t pend_cfg_op;       /* the config_req's op (sma_cfg_op_t) */
     uint8_t uncal;             /* no stored calibration: SUP_LINK_UNCAL */
-    sma_capture_t *cap;        /* the capture buffer, NULL = none (CAPTURE_* refused) */
+    svc_capture_t *cap;        /* the capture buffer, NULL = none (CAPTURE_* refused) */
     uint32_t rx_ok;            /* frames obeyed */
     uint32_t rx_refused;       /* frames refused (answered with the reason) */
     uint32_t rx_ignored;       /* frames not for this board */
@@ -110,7 +110,7 @@ void svc_cmd_init(svc_cmd_t *b, uint8_t node, uint8_t fd, uint32_t rate_hz,
 /* One received frame. Writes the answer (ACK or PARAM_RSP) to *out and
  * returns 1, or returns 0 when nothing is to be sent (not for us, a
  * broadcast, or a request the application answers). */
-int svc_cmd_rx(svc_cmd_t *b, const sma_frame_t *in, sma_frame_t *out);
+int svc_cmd_rx(svc_cmd_t *b, const svc_frame_t *in, svc_frame_t *out);
 
 /* Queue a supervisor request (sup_req_t), as a command frame would: 0
  * (SMA_PROTO_ERR_OK) queued, or BUSY. An e-stop goes first and, with the
@@ -149,26 +149,26 @@ static inline uint8_t isr_svc_cmd_ref_q22(svc_cmd_t *b, int32_t *ref_q22)
 
 /* The application's answer to a pending SAVE (err: prm_err_t; PRM_OK when
  * the request was carried out; its result is in config_rsp's status). */
-void svc_cmd_answer_save(svc_cmd_t *b, uint8_t err, sma_frame_t *out);
+void svc_cmd_answer_save(svc_cmd_t *b, uint8_t err, svc_frame_t *out);
 
 /* TARE pending: one tick's load-cell codes (lc[0] left, lc[1] right).
- * Returns 1 when SMA_TARE_TICKS ticks are in buf (the application then
+ * Returns 1 when SVC_TARE_TICKS ticks are in buf (the application then
  * runs cal_tare on them and answers), else 0. */
-int svc_cmd_tare_feed(svc_cmd_t *b, sma_tare_buf_t *buf, const uint16_t lc[2]);
+int svc_cmd_tare_feed(svc_cmd_t *b, svc_tare_buf_t *buf, const uint16_t lc[2]);
 
 /* The application's answer to a pending TARE: an ACK for the command
  * frame with err (sma_proto_err_t: OK, STATE when the board is armed or
  * running, RANGE when cal_tare refused the samples) and detail (RANGE:
  * cal_err_t << 8 | load-cell channel). Clears the pending flag. */
-void svc_cmd_answer_tare(svc_cmd_t *b, uint8_t err, uint16_t detail, sma_frame_t *out);
+void svc_cmd_answer_tare(svc_cmd_t *b, uint8_t err, uint16_t detail, svc_frame_t *out);
 
 /* The application's answer to a pending config_req. */
-void svc_cmd_answer_config(svc_cmd_t *b, const sma_config_rsp_msg_t *rsp, sma_frame_t *out);
+void svc_cmd_answer_config(svc_cmd_t *b, const sma_config_rsp_msg_t *rsp, svc_frame_t *out);
 
 /* The answer to a pending IDENTIFY: the frames identify (version, protocol
  * version, build id), uid_lo and uid_hi into out[0..2], in the order they
  * are to be sent. Clears the pending flag; returns SVC_CMD_IDENT_FRAMES. */
-int svc_cmd_answer_identify(svc_cmd_t *b, const svc_ident_t *id, sma_frame_t *out);
+int svc_cmd_answer_identify(svc_cmd_t *b, const svc_ident_t *id, svc_frame_t *out);
 
 /* What the tick is handed, link flags included (SUP_LINK_UNCAL). */
 void svc_cmd_link(const svc_cmd_t *b, ctl_cmd_t *cmd);

@@ -32,9 +32,9 @@ void svc_init(svc_t *s, const svc_boot_t *b)
                  b->params, &g_app.cfg);
     s->cmd.uncal = b->uncal;
     s->cmd.cmd.mode = CTL_MODE_OFF;
-    sma_capture_init(&s->cap);
+    svc_capture_init(&s->cap);
     s->cmd.cap = &s->cap;
-    sma_rawtx_init(&s->rtx, b->node);
+    svc_rawtx_init(&s->rtx, b->node);
     app_attach_bus(&s->cmd);
     s->pub = s->cmd.cmd;
     svc_cmd_link(&s->cmd, &s->pub);
@@ -66,7 +66,7 @@ static int s_is_tlm(uint32_t id)
            func == SMA_FUNC_REPLAY_BLOB || func == SMA_FUNC_CAPTURE_DATA;
 }
 
-void svc_frame_to_hal(const sma_frame_t *f, uint8_t brs, hal_can_frame_t *h)
+void svc_frame_to_hal(const svc_frame_t *f, uint8_t brs, hal_can_frame_t *h)
 {
     h->id = f->id;
     h->len = f->len;
@@ -75,7 +75,7 @@ void svc_frame_to_hal(const sma_frame_t *f, uint8_t brs, hal_can_frame_t *h)
     memcpy(h->data, f->data, sizeof h->data);
 }
 
-void svc_frame_from_hal(const hal_can_frame_t *h, sma_frame_t *f)
+void svc_frame_from_hal(const hal_can_frame_t *h, svc_frame_t *f)
 {
     f->id = h->id;
     f->len = h->len;
@@ -83,7 +83,7 @@ void svc_frame_from_hal(const hal_can_frame_t *h, sma_frame_t *f)
     memcpy(f->data, h->data, sizeof f->data);
 }
 
-int svc_send(svc_t *s, const sma_frame_t *f)
+int svc_send(svc_t *s, const svc_frame_t *f)
 {
     s_tx_pump(s);
     const uint32_t cap = s_is_tlm(f->id) ? SVC_TXQ_LEN - SVC_TXQ_RESERVE : SVC_TXQ_LEN;
@@ -100,13 +100,13 @@ int svc_send(svc_t *s, const sma_frame_t *f)
 /* Field by field (struct padding is not part of a command). */
 static int s_cmd_differs(const ctl_cmd_t *a, const ctl_cmd_t *b)
 {
-    return a->ref_q22 != b->ref_q22 || sma_rawtx_cmd_same(a, b) == 0;
+    return a->ref_q22 != b->ref_q22 || svc_rawtx_cmd_same(a, b) == 0;
 }
 
 /* The heartbeat's and status stream's fields for one record. ISR load in
  * half percent: cycles of the last ISR / cycles per tick. Uptime in
  * centiseconds from the tick count (the tick is the board's clock). */
-static void s_status(const svc_t *s, const app_tlm_t *r, sma_status_t *bs)
+static void s_status(const svc_t *s, const app_tlm_t *r, svc_status_t *bs)
 {
     bs->state = r->tlm.sup_state;
     bs->fault = r->tlm.fault;
@@ -200,7 +200,7 @@ static void s_store_work(svc_t *s)
  * would be wasted) and once a tick has run. */
 static void s_keyframe(svc_t *s)
 {
-    if (!sma_rawtx_idle(&s->rtx) || g_app.last_rec == NULL) {
+    if (!svc_rawtx_idle(&s->rtx) || g_app.last_rec == NULL) {
         return;
     }
     const uint32_t m = hal_irq_off();
@@ -209,7 +209,7 @@ static void s_keyframe(svc_t *s)
     const ctl_cfg_t *cfg = ctl_cfgbuf_current_gen(&g_app.cfg, &gen);
     const ctl_cmd_t cmd = g_app.last_rec->cmd;
     hal_irq_restore(m);
-    (void)sma_rawtx_keyframe(&s->rtx, &s->key_state, cfg, &s->cmd.live, gen, &cmd); /* idle: taken */
+    (void)svc_rawtx_keyframe(&s->rtx, &s->key_state, cfg, &s->cmd.live, gen, &cmd); /* idle: taken */
 }
 
 /* The replay stream's frames for one drained record, and a keyframe when
@@ -218,7 +218,7 @@ static void s_raw_stream(svc_t *s, const app_tlm_t *r)
 {
     const uint8_t on = (uint8_t)(s->cmd.st.div[SMA_STREAM_TLM_RAW] != 0U);
     if (on != 0U && s->raw_on == 0U) {
-        sma_rawtx_restart(&s->rtx); /* and a keyframe as soon as it can */
+        svc_rawtx_restart(&s->rtx); /* and a keyframe as soon as it can */
     }
     s->raw_on = on;
     if (on == 0U) {
@@ -226,17 +226,17 @@ static void s_raw_stream(svc_t *s, const app_tlm_t *r)
     }
     uint32_t gen;
     const ctl_cfg_t *cfg = ctl_cfgbuf_current_gen(&g_app.cfg, &gen);
-    const sma_rawtx_tick_t in = {r->tlm.tick, &r->raw, &r->cmd, r->cfg_generation, cfg,
+    const svc_rawtx_tick_t in = {r->tlm.tick, &r->raw, &r->cmd, r->cfg_generation, cfg,
                                  &s->cmd.live, gen};
-    const int n = sma_rawtx_tick(&s->rtx, &in, s->raw_fr);
+    const int n = svc_rawtx_tick(&s->rtx, &in, s->raw_fr);
     int lost = 0;
     for (int i = 0; i < n; ++i) {
         lost |= (svc_send(s, &s->raw_fr[i]) != 0);
     }
     if (lost != 0) {
-        sma_rawtx_lost(&s->rtx); /* the laptop sees a gap and waits for a keyframe */
+        svc_rawtx_lost(&s->rtx); /* the laptop sees a gap and waits for a keyframe */
     }
-    if (sma_rawtx_key_due(&s->rtx, r->tlm.tick, s->cmd.rate_hz) != 0) {
+    if (svc_rawtx_key_due(&s->rtx, r->tlm.tick, s->cmd.rate_hz) != 0) {
         s_keyframe(s);
     }
 }
@@ -273,7 +273,7 @@ static void s_tick_watch(svc_t *s)
         hb.state = (uint8_t)SUP_FAULT;
         hb.mode = s->pub.mode;
         hb.fault = (uint8_t)SUP_F_ADC_STALE;
-        sma_frame_t *const f = &s->out;
+        svc_frame_t *const f = &s->out;
         f->id = SMA_CAN_ID(SMA_FUNC_HEARTBEAT, s->cmd.node);
         f->fd = 0U;
         f->len = sma_pack_heartbeat(&hb, f->data);
@@ -285,16 +285,16 @@ static void s_tick_watch(svc_t *s)
  * pending TARE's codes. */
 static void s_record(svc_t *s, const app_tlm_t *r)
 {
-    sma_status_t bs;
+    svc_status_t bs;
     s_status(s, r, &bs);
-    const int n = sma_stream_tick(&s->cmd.st, &r->tlm, &bs, s->fr);
+    const int n = svc_stream_tick(&s->cmd.st, &r->tlm, &bs, s->fr);
     for (int i = 0; i < n; ++i) {
         (void)svc_send(s, &s->fr[i]);
     }
     s_raw_stream(s, r);
     /* The capture buffer records every tick here, not in the ISR. */
-    sma_capture_tick(&s->cap, &r->tlm);
-    if (sma_capture_poll(&s->cap, s->cmd.node, &s->fr[0]) == 1) {
+    svc_capture_tick(&s->cap, &r->tlm);
+    if (svc_capture_poll(&s->cap, s->cmd.node, &s->fr[0]) == 1) {
         (void)svc_send(s, &s->fr[0]);
     }
     s->sup_state = r->tlm.sup_state;

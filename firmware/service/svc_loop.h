@@ -9,7 +9,7 @@
  *     - the tick's watch (docs/safety.md "Tick stall");
  *     - every telemetry record the tick posted: the streamer's frames for
  *       that tick (heartbeat, status, tlm_fd or the classic streams), the
- *       replay stream and its keyframes (sma_rawtx.h), the capture
+ *       replay stream and its keyframes (svc_rawtx.h), the capture
  *       buffer's sample and its paced readout, a TARE's load-cell codes;
  *     - every received frame through svc_cmd_rx, its answer sent;
  *     - a pending IDENTIFY's three frames (svc_cmd_answer_identify);
@@ -30,8 +30,8 @@
 #include "app_tick.h"
 #include "cfg_store.h"
 #include "hal_can.h"
-#include "sma_capture.h"
-#include "sma_rawtx.h"
+#include "svc_capture.h"
+#include "svc_rawtx.h"
 #include "svc_cmd.h"
 #include "svc_tare.h"
 
@@ -68,13 +68,13 @@ typedef struct {
 
 typedef struct {
     svc_cmd_t cmd;           /* the command path (svc_cmd.h) */
-    sma_capture_t cap;       /* 64 kB (sma_capture.h) */
-    sma_tare_buf_t tare;
+    svc_capture_t cap;       /* 64 kB (svc_capture.h) */
+    svc_tare_buf_t tare;
     svc_ident_t ident;       /* what IDENTIFY answers (read at svc_init) */
     cal_tare_refusal_t tare_why; /* the last refused TARE, for a host's log */
     uint32_t tare_refused;   /* TAREs refused by cal_tare so far */
     /* The replay stream and its keyframe copy of the core's state. */
-    sma_rawtx_t rtx;
+    svc_rawtx_t rtx;
     ctl_core_t key_state;
     uint8_t raw_on;
     /* Configuration store and what it holds. */
@@ -90,9 +90,9 @@ typedef struct {
     /* Frame buffers, here rather than on the main loop's stack: the stack
      * budget (fw_report: main + exception frame + ISR <= 4 kB) has no room
      * for eight 72-byte frames. */
-    sma_frame_t fr[SMA_STREAM_MAX_FRAMES];
-    sma_frame_t raw_fr[SMA_RAWTX_MAX_FRAMES];
-    sma_frame_t in, out;
+    svc_frame_t fr[SVC_STREAM_MAX_FRAMES];
+    svc_frame_t raw_fr[SVC_RAWTX_MAX_FRAMES];
+    svc_frame_t in, out;
     hal_can_frame_t hw;
     app_tlm_t rec;           /* the record being handled */
     /* Publication: the command the tick runs, records drained since. */
@@ -131,11 +131,11 @@ static inline void svc_poll(svc_t *s)
 
 /* A protocol frame as the controller's (brs: bit-rate switch, FD only),
  * and back. */
-void svc_frame_to_hal(const sma_frame_t *f, uint8_t brs, hal_can_frame_t *h);
-void svc_frame_from_hal(const hal_can_frame_t *h, sma_frame_t *f);
+void svc_frame_to_hal(const svc_frame_t *f, uint8_t brs, hal_can_frame_t *h);
+void svc_frame_from_hal(const hal_can_frame_t *h, svc_frame_t *f);
 
 /* Queue one frame: 0, or -1 when the queue (for telemetry: its share) is
  * full (dropped and counted). */
-int svc_send(svc_t *s, const sma_frame_t *f);
+int svc_send(svc_t *s, const svc_frame_t *f);
 
 #endif

@@ -5,8 +5,8 @@
 #include "sma_proto.h"
 #include "sup_supervisor.h"
 
-int svc_tare_step(svc_cmd_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
-                      const uint16_t lc[2], sma_frame_t *out, cal_tare_refusal_t *why)
+int svc_tare_step(svc_cmd_t *b, svc_tare_buf_t *buf, uint8_t sup_state,
+                      const uint16_t lc[2], svc_frame_t *out, cal_tare_refusal_t *why)
 {
     if (why != NULL) {
         why->valid = 0U;
@@ -24,7 +24,7 @@ int svc_tare_step(svc_cmd_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
     uint16_t detail = 0U;
     for (unsigned ch = 0U; (ch < 2U) && (err == (uint8_t)SMA_PROTO_ERR_OK); ++ch) {
         cal_stats_t st;
-        const cal_err_t e = cal_tare(&p, ch, buf->code[ch], SMA_TARE_TICKS,
+        const cal_err_t e = cal_tare(&p, ch, buf->code[ch], SVC_TARE_TICKS,
                                      CAL_TARE_STD_CODES, &st);
         if (e != CAL_OK) {
             err = (uint8_t)SMA_PROTO_ERR_RANGE;

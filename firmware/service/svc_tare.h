@@ -22,11 +22,11 @@ typedef struct {
 
 /* Refused (STATE) while armed or running: the wires may pull. Else the
  * record's load-cell codes are collected (svc_cmd_tare_feed) until
- * SMA_TARE_TICKS are in, cal_tare runs on each cell, the new offsets are
+ * SVC_TARE_TICKS are in, cal_tare runs on each cell, the new offsets are
  * published through b->cfgbuf and only then become b->live. Returns 1
  * with the ACK in *out (err OK, STATE or RANGE with the detail of
  * svc_cmd_answer_tare), 0 while still collecting. why may be NULL. */
-int svc_tare_step(svc_cmd_t *b, sma_tare_buf_t *buf, uint8_t sup_state,
-                      const uint16_t lc[2], sma_frame_t *out, cal_tare_refusal_t *why);
+int svc_tare_step(svc_cmd_t *b, svc_tare_buf_t *buf, uint8_t sup_state,
+                      const uint16_t lc[2], svc_frame_t *out, cal_tare_refusal_t *why);
 
 #endif

@@ -27,7 +27,7 @@
 #include "emu_elf.h"
 #include "hal_flash.h"
 #include "sma_proto.h"
-#include "sma_stream.h"
+#include "svc_stream.h"
 
 #define S_NODE 1U
 #define S_CFG_ADDR 0x0807F000UL
@@ -35,7 +35,7 @@
 #define S_NEW 80.0f
 
 typedef struct {
-    sma_frame_t f[64];
+    svc_frame_t f[64];
     uint32_t n;
     uint32_t hb[SMA_NODE_MAX + 1U]; /* heartbeats per node (not kept: 10 Hz) */
 } rx_t;
@@ -54,7 +54,7 @@ static void s_tx(void *ctx, uint64_t cycle, uint32_t id, uint8_t len, uint8_t fd
          m != (int)SMA_MSG_UID_LO && m != (int)SMA_MSG_UID_HI) || r->n >= 64U) {
         return;
     }
-    sma_frame_t *f = &r->f[r->n++];
+    svc_frame_t *f = &r->f[r->n++];
     f->id = id;
     f->len = len;
     f->fd = fd;
@@ -73,7 +73,7 @@ static void s_send_to(emu_t *e, uint8_t node, uint8_t func, const uint8_t *data,
 }
 
 /* Runs until a frame of message m arrives (or ms pass); 0 and the frame. */
-static int s_await(emu_t *e, rx_t *rx, int m, double ms, sma_frame_t *out)
+static int s_await(emu_t *e, rx_t *rx, int m, double ms, svc_frame_t *out)
 {
     const uint64_t end = e->cycles + (uint64_t)(ms * 1e-3 * (double)EMU_SYSCLK_HZ);
     while (e->stop != EMU_STOP_FAIL && e->cycles < end) {
@@ -100,10 +100,10 @@ static int s_param_at(emu_t *e, rx_t *rx, uint8_t node, const char *key, uint8_t
                       float *now)
 {
     const int k = prm_find(ctl_param_defs, CTL_P_COUNT, key);
-    sma_param_req_msg_t q = {(uint8_t)k, op, sma_key_hash16(key), value};
+    sma_param_req_msg_t q = {(uint8_t)k, op, svc_key_hash16(key), value};
     uint8_t b[8];
     s_send_to(e, node, SMA_FUNC_PARAM_REQ, b, sma_pack_param_req(&q, b));
-    sma_frame_t f;
+    svc_frame_t f;
     sma_param_rsp_msg_t r;
     uint16_t detail = 0U;
     /* A SAVE answers after its flash work: up to about 45 ms. */
@@ -128,7 +128,7 @@ static int s_identify(emu_t *e, rx_t *rx, uint8_t node, sma_identify_msg_t *v, u
     const sma_command_msg_t q = {SMA_COMMAND_IDENTIFY};
     uint8_t b[8];
     s_send_to(e, node, SMA_FUNC_COMMAND, b, sma_pack_command(&q, b));
-    sma_frame_t f[3];
+    svc_frame_t f[3];
     uint16_t d = 0U;
     sma_uid_lo_msg_t lo;
     sma_uid_hi_msg_t hi;
@@ -176,7 +176,7 @@ static int s_info(emu_t *e, rx_t *rx, sma_config_rsp_msg_t *ci)
     sma_config_req_msg_t q = {SMA_CFG_OP_INFO};
     uint8_t b[8];
     s_send(e, SMA_FUNC_CONFIG_REQ, b, sma_pack_config_req(&q, b));
-    sma_frame_t f;
+    svc_frame_t f;
     uint16_t detail = 0U;
     if (s_await(e, rx, (int)SMA_MSG_CONFIG_RSP, 50.0, &f) != 0) {
         return -1;
@@ -303,7 +303,7 @@ int emu_cfgtest(const char *elf, const char *bin, const uint8_t *img, int quiet)
         }
         int done = s_param(e, rx, SMA_PARAM_OP_SET, S_NEW, NULL) != 0;
         const int kk = prm_find(ctl_param_defs, CTL_P_COUNT, S_KEY);
-        sma_param_req_msg_t q = {(uint8_t)kk, SMA_PARAM_OP_SAVE, sma_key_hash16(S_KEY), 0.0f};
+        sma_param_req_msg_t q = {(uint8_t)kk, SMA_PARAM_OP_SAVE, svc_key_hash16(S_KEY), 0.0f};
         uint8_t b[8];
         s_send(e, SMA_FUNC_PARAM_REQ, b, sma_pack_param_req(&q, b));
         /* Run until the k-th operation (0: the erase) is in flight, then

@@ -213,7 +213,7 @@ static void s_convert(void *ctx, uint64_t cycle, uint16_t lc[2], uint16_t v[2], 
     if (x->sock_open) {
         /* A live bus: paced to real time, its frames arrive now. */
         can_sock_pace(&x->sock, (double)(cycle - x->first_at) / (double)EMU_SYSCLK_HZ);
-        sma_frame_t in;
+        svc_frame_t in;
         while (can_sock_recv(&x->sock, &in) == 1) {
             emu_can_frame_t fr;
             memset(&fr, 0, sizeof fr);
@@ -270,7 +270,7 @@ static void s_can_tx(void *ctx, uint64_t cycle, uint32_t id, uint8_t len, uint8_
 {
     (void)brs;
     emu_run_t *x = ctx;
-    sma_frame_t f;
+    svc_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = id;
     f.len = len;

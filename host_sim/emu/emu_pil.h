@@ -16,7 +16,7 @@
  * on it from the next tick). */
 typedef struct {
     uint32_t after;
-    sma_frame_t f;
+    svc_frame_t f;
 } pil_frame_t;
 
 typedef struct {

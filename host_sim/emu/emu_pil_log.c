@@ -27,7 +27,7 @@ int pil_read_candump(const char *path, double rate_hz, pil_frame_t **out, uint32
     while (rc == 0 && fgets(line, sizeof line, f) != NULL) {
         ++lineno;
         double t = 0.0;
-        sma_frame_t fr;
+        svc_frame_t fr;
         const int k = can_dump_parse(line, &t, &fr);
         if (k < 0) {
             snprintf(err, errlen, "--rx %s:%ld: not a candump log line (record one with candump -l)", path, lineno);
@@ -77,7 +77,7 @@ pil_tlm_t *pil_read_tlm(const char *path, uint32_t nticks, uint64_t *frames, uin
     uint32_t base = 0U, k = 0U; /* k: frames since the first, the 16-bit sequence unwrapped */
     while (t != NULL && fgets(line, sizeof line, f) != NULL) {
         double ts;
-        sma_frame_t fr;
+        svc_frame_t fr;
         uint8_t node = 0U;
         if (can_dump_parse(line, &ts, &fr) != 1 || sma_msg_lookup(fr.id, &node) != (int)SMA_MSG_TLM_FD) {
             continue;

@@ -2,7 +2,7 @@
  * frequencies, amplitudes and durations played against the schedule, the
  * phase continuity at point changes, the settle/record states, the
  * double-buffered hand-over, and refused schedules changing nothing; the
- * `sweep` frame's handler (firmware/service/sma_sweep_rx.c) from packed
+ * `sweep` frame's handler (firmware/service/svc_sweep_rx.c) from packed
  * frames; the tick bit-identical to the one that programmed a waveform
  * generator at each point change, over random schedules. */
 #include <math.h>
@@ -16,7 +16,7 @@
 
 #include "core_test_util.h"
 #include "ctl_sweep.h"
-#include "sma_sweep_rx.h"
+#include "svc_sweep_rx.h"
 
 #define Q22(x) ((int32_t)lround((x) * 4194304.0))
 #define TO_D(q) ((double)(q) / 4194304.0)
@@ -208,7 +208,7 @@ static sma_proto_err_t s_frame(ctl_sweep_t *s, uint8_t point, uint16_t settle, d
     assert_int_equal(sma_pack_sweep(&m, buf), SMA_LEN_SWEEP);
     sma_sweep_msg_t back;
     assert_int_equal(sma_unpack_sweep(&back, buf, SMA_LEN_SWEEP, &d), SMA_PROTO_ERR_OK);
-    return sma_sweep_rx(s, &back, s_rx_rate, off_q22, pub, detail);
+    return svc_sweep_rx(s, &back, s_rx_rate, off_q22, pub, detail);
 }
 
 /* Bus units to the core (0.01 Hz, Q12 amplitude), the end frame publishing
@@ -228,17 +228,17 @@ static void test_rx_frames(void **state)
      * control rate 500.01 Hz is above rate / 4 and refused, 500 Hz is not. */
     s_rx_rate = 2000U;
     assert_int_equal(s_frame(&s, 1, 0, 500.01, 0.1, 3, 0, &pub, &det), SMA_PROTO_ERR_RANGE);
-    assert_int_equal(det, SMA_SWEEP_SIG_FREQ);
+    assert_int_equal(det, SVC_SWEEP_SIG_FREQ);
     assert_int_equal(s.edit.npt, 1U);
     assert_int_equal(s_frame(&s, 0, 0, 500.0, 0.1, 3, 0, &pub, &det), SMA_PROTO_ERR_OK);
     assert_int_equal(s.edit.pt[0].period_ticks, 4U);
     s_rx_rate = RATE;
     assert_int_equal(s_frame(&s, 0, 2, 10.0, 0.25, 3, 0, &pub, &det), SMA_PROTO_ERR_OK);
     assert_int_equal(s_frame(&s, 1, 0, 0.0, 0.1, 3, 0, &pub, &det), SMA_PROTO_ERR_RANGE);
-    assert_int_equal(det, SMA_SWEEP_SIG_FREQ);
+    assert_int_equal(det, SVC_SWEEP_SIG_FREQ);
     /* 0.01 Hz x 65535 cycles = 3.3e10 ticks > 2^32 */
     assert_int_equal(s_frame(&s, 1, 0, 0.01, 0.1, 65535, 0, &pub, &det), SMA_PROTO_ERR_RANGE);
-    assert_int_equal(det, SMA_SWEEP_SIG_RECORD);
+    assert_int_equal(det, SVC_SWEEP_SIG_RECORD);
     assert_int_equal(s_frame(&s, 3, 0, 1.0, 0.1, 3, 0, &pub, &det), SMA_PROTO_ERR_STATE);
     /* an end frame that is not at the end of what was received */
     assert_int_equal(s_frame(&s, 2, 0, 0.0, 0.0, 0, Q22(0.6), &pub, &det), SMA_PROTO_ERR_STATE);

@@ -1,6 +1,6 @@
 /* The supervised tick (ctl_tick.c): the snapshot's state and mode agree on
  * the ticks where the supervisor changes its mind. A heartbeat pairs the
- * two (sma_stream.c), so a snapshot saying RUNNING with mode OFF would tell
+ * two (svc_stream.c), so a snapshot saying RUNNING with mode OFF would tell
  * the laptop the board runs nothing; the socketcan test saw exactly that on
  * the arming tick once (1 heartbeat in 500 ticks falls on it). */
 #include <stdarg.h>

@@ -1,5 +1,5 @@
 /* libFuzzer target: the board's CAN command path (docs/fuzzing.md):
- * sma_rx_decode and the dispatch after it, svc_cmd_rx, which the
+ * svc_rx_decode and the dispatch after it, svc_cmd_rx, which the
  * firmware's main loop and host_sim's virtual board both run.
  *
  * Input: [node][bus][frame]...; each frame is [id lo][id hi + flags][len]
@@ -32,7 +32,7 @@
 #include "fuzz_oracle.h"
 #include "fz_common.h"
 #include "svc_cmd.h"
-#include "sma_stream.h"
+#include "svc_stream.h"
 #include "sup_supervisor.h"
 
 #define FZ_MAX_FRAMES 64     /* per input */
@@ -50,7 +50,7 @@ static fz_params_t s_defaults; /* compiled once: every input starts here */
 static int s_modeled(int msg);
 
 typedef struct {
-    sma_rx_result_t r;
+    svc_rx_result_t r;
     int msg;        /* sma_msg_t, or -1 */
     uint8_t func;   /* function field of the identifier, as the ack names it */
     uint8_t err;    /* sma_proto_err_t */
@@ -96,20 +96,20 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
         if (!fz_msgs[k].to_board) {
             continue;
         }
-        sma_frame_t f;
+        svc_frame_t f;
         memset(&f, 0, sizeof f);
         f.id = fz_msgs[k].broadcast ? FZ_BCAST_ID : SMA_CAN_ID(fz_msgs[k].func, 0U);
         f.len = fz_msgs[k].dlc;
-        sma_rx_t rx;
+        svc_rx_t rx;
         sma_ack_msg_t ack;
         memset(&ack, 0, sizeof ack);
-        if (sma_rx_decode(0U, &f, &rx, &ack) == SMA_RX_REFUSED &&
+        if (svc_rx_decode(0U, &f, &rx, &ack) == SVC_RX_REFUSED &&
             ack.err == (uint8_t)SMA_PROTO_ERR_UNKNOWN_ID) {
-            FZ_CHECK(!FZ_STRICT, "%s is in protocol.yaml but sma_rx_decode refuses it as an unknown id",
+            FZ_CHECK(!FZ_STRICT, "%s is in protocol.yaml but svc_rx_decode refuses it as an unknown id",
                      fz_msgs[k].name);
             /* Known finding, reported (docs/fuzzing.md): tolerated as an
              * unknown identifier unless FZ_STRICT. */
-            fprintf(stderr, "fuzz_can_rx: KNOWN ISSUE: %s is in protocol.yaml but sma_rx_decode "
+            fprintf(stderr, "fuzz_can_rx: KNOWN ISSUE: %s is in protocol.yaml but svc_rx_decode "
                             "refuses it as an unknown id (SMA_FUZZ_STRICT=1 fails on it)\n",
                     fz_msgs[k].name);
             s_undecoded[k] = 1;
@@ -126,9 +126,9 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 }
 
 /* What protocol.yaml says a board (node) must do with frame f. */
-static fz_expect_t s_expect(uint8_t node, const sma_frame_t *f)
+static fz_expect_t s_expect(uint8_t node, const svc_frame_t *f)
 {
-    fz_expect_t e = {SMA_RX_IGNORE, -1, (uint8_t)((f->id >> FZ_NODE_BITS) & 0x3fU), 0U, 0U};
+    fz_expect_t e = {SVC_RX_IGNORE, -1, (uint8_t)((f->id >> FZ_NODE_BITS) & 0x3fU), 0U, 0U};
     if (f->id > 0x7ffU) {
         return e; /* not an 11-bit identifier */
     }
@@ -149,7 +149,7 @@ static fz_expect_t s_expect(uint8_t node, const sma_frame_t *f)
     if (m == NULL) {
         /* unknown identifier: answered only when addressed to this node */
         if (to == node) {
-            e.r = SMA_RX_REFUSED;
+            e.r = SVC_RX_REFUSED;
             e.err = SMA_PROTO_ERR_UNKNOWN_ID;
             e.detail = (uint16_t)f->id;
         }
@@ -158,7 +158,7 @@ static fz_expect_t s_expect(uint8_t node, const sma_frame_t *f)
     if (!m->to_board || (!m->broadcast && to != node)) {
         return e;
     }
-    e.r = SMA_RX_REFUSED;
+    e.r = SVC_RX_REFUSED;
     if (f->len != m->dlc) {
         e.err = SMA_PROTO_ERR_DLC;
         e.detail = f->len;
@@ -195,7 +195,7 @@ static fz_expect_t s_expect(uint8_t node, const sma_frame_t *f)
             return e;
         }
     }
-    e.r = SMA_RX_OK;
+    e.r = SVC_RX_OK;
     return e;
 }
 
@@ -224,7 +224,7 @@ static int s_modeled(int msg)
 
 /* Pack what was decoded: the bytes it came from, if decoding lost nothing
  * (0 for a message not modeled here). */
-static uint8_t s_repack(const sma_rx_t *rx, uint8_t *buf)
+static uint8_t s_repack(const svc_rx_t *rx, uint8_t *buf)
 {
     switch (rx->msg) {
     case SMA_MSG_BCAST:
@@ -302,7 +302,7 @@ static sma_proto_err_t s_want_command(svc_cmd_t *w, uint8_t cmd)
     return SMA_PROTO_ERR_OK;
 }
 
-static void s_check_ack(uint8_t node, const sma_frame_t *out, uint8_t func, uint8_t err,
+static void s_check_ack(uint8_t node, const svc_frame_t *out, uint8_t func, uint8_t err,
                         uint16_t detail)
 {
     sma_ack_msg_t back;
@@ -339,7 +339,7 @@ static void s_tick(svc_cmd_t *b)
 }
 
 /* One frame through decode and svc_cmd_rx, every invariant checked. */
-static void s_one_frame(svc_cmd_t *b, const sma_frame_t *f)
+static void s_one_frame(svc_cmd_t *b, const svc_frame_t *f)
 {
     static svc_cmd_t before, want;
     static fz_params_t pbefore;
@@ -352,24 +352,24 @@ static void s_one_frame(svc_cmd_t *b, const sma_frame_t *f)
     const fz_expect_t ex = s_expect(node, f);
 
     /* The decoder alone. */
-    sma_rx_t rx, rx_canary;
+    svc_rx_t rx, rx_canary;
     sma_ack_msg_t ack;
     memset(&rx, 0x5A, sizeof rx);
     memcpy(&rx_canary, &rx, sizeof rx);
     memset(&ack, 0, sizeof ack);
-    const sma_rx_result_t r = sma_rx_decode(node, f, &rx, &ack);
+    const svc_rx_result_t r = svc_rx_decode(node, f, &rx, &ack);
     FZ_CHECK(r == ex.r, "id 0x%x len %u node %u: result %d, protocol.yaml says %d", (unsigned)f->id,
              f->len, node, (int)r, (int)ex.r);
-    if (r != SMA_RX_OK) {
+    if (r != SVC_RX_OK) {
         FZ_CHECK(memcmp(&rx, &rx_canary, sizeof rx) == 0, "a frame not accepted wrote *rx");
     }
-    if (r == SMA_RX_REFUSED) {
+    if (r == SVC_RX_REFUSED) {
         FZ_CHECK(ack.err == ex.err && ack.detail == ex.detail && ack.req_func == ex.func,
                  "id 0x%x len %u: ack err %u detail %u func 0x%x, expected %u %u 0x%x",
                  (unsigned)f->id, f->len, ack.err, ack.detail, ack.req_func, ex.err, ex.detail,
                  ex.func);
     }
-    if (r == SMA_RX_OK) {
+    if (r == SVC_RX_OK) {
         FZ_CHECK((int)rx.msg == ex.msg, "decoded as message %d, id says %d", (int)rx.msg, ex.msg);
         FZ_CHECK(ack.err == SMA_PROTO_ERR_OK && ack.detail == 0U && ack.req_func == ex.func,
                  "OK ack err %u detail %u func 0x%x", ack.err, ack.detail, ack.req_func);
@@ -388,10 +388,10 @@ static void s_one_frame(svc_cmd_t *b, const sma_frame_t *f)
     int param = 0;
     int tolerate = 0;  /* a known bug's effect, accepted unless FZ_STRICT */
     int unmodeled = 0; /* an accepted message this harness has no model of */
-    if (r == SMA_RX_IGNORE) {
+    if (r == SVC_RX_IGNORE) {
         want.rx_ignored++;
         want_ret = 0;
-    } else if (r == SMA_RX_REFUSED) {
+    } else if (r == SVC_RX_REFUSED) {
         e = (sma_proto_err_t)ex.err;
     } else if (!s_modeled((int)rx.msg)) {
         unmodeled = 1;
@@ -445,7 +445,7 @@ static void s_one_frame(svc_cmd_t *b, const sma_frame_t *f)
                 !before.st.fd && sr->div != 0U) {
                 e = SMA_PROTO_ERR_ENUM; /* FD telemetry cannot go on a classic bus */
             } else if (sr->stream == SMA_STREAM_TLM_RAW && sr->div > 1U) {
-                e = SMA_PROTO_ERR_RANGE; /* the replay needs every tick: on or off (sma_stream.h) */
+                e = SMA_PROTO_ERR_RANGE; /* the replay needs every tick: on or off (svc_stream.h) */
             } else {
                 want.st.div[sr->stream] = sr->div;
                 want.st.cnt[sr->stream] = 0U;
@@ -488,7 +488,7 @@ static void s_one_frame(svc_cmd_t *b, const sma_frame_t *f)
             want.rx_ignored = ign;
         }
     }
-    if (r != SMA_RX_IGNORE) {
+    if (r != SVC_RX_IGNORE) {
         if (e == SMA_PROTO_ERR_OK || tolerate) {
             want.rx_ok++;
         } else {
@@ -496,7 +496,7 @@ static void s_one_frame(svc_cmd_t *b, const sma_frame_t *f)
         }
     }
 
-    sma_frame_t out, out_canary;
+    svc_frame_t out, out_canary;
     memset(&out, 0xC3, sizeof out);
     memcpy(&out_canary, &out, sizeof out);
     const int ret = svc_cmd_rx(b, f, &out);
@@ -521,12 +521,12 @@ static void s_one_frame(svc_cmd_t *b, const sma_frame_t *f)
                  "param_req answered by a frame that is not a param_rsp");
         fz_param_verify(&pwant, &rx.u.param_req, &pbefore, &b->live, b->cfgbuf, &rsp);
     } else {
-        s_check_ack(node, &out, ex.func, (uint8_t)e, r == SMA_RX_REFUSED ? ex.detail : 0U);
+        s_check_ack(node, &out, ex.func, (uint8_t)e, r == SVC_RX_REFUSED ? ex.detail : 0U);
     }
     FZ_CHECK(memcmp(b, &want, sizeof want) == 0,
              "id 0x%x (%s, err %d): board state is not what the frame commands (counters ok %u "
              "refused %u ignored %u, expected %u %u %u)",
-             (unsigned)f->id, r == SMA_RX_OK ? "accepted" : r == SMA_RX_REFUSED ? "refused" : "ignored",
+             (unsigned)f->id, r == SVC_RX_OK ? "accepted" : r == SVC_RX_REFUSED ? "refused" : "ignored",
              (int)e, b->rx_ok, b->rx_refused, b->rx_ignored, want.rx_ok, want.rx_refused,
              want.rx_ignored);
     if (!param) {
@@ -558,7 +558,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         /* The frame as a buffer of exactly its own size, so that a read
          * past data[63] is a heap overflow ASan reports. */
-        sma_frame_t *f = malloc(sizeof *f);
+        svc_frame_t *f = malloc(sizeof *f);
         FZ_CHECK(f != NULL, "out of memory");
         memset(f, 0, sizeof *f);
         const size_t n = len < 64U ? len : 64U;

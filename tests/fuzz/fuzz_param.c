@@ -1,4 +1,4 @@
-/* libFuzzer target: the parameter setter (sma_param_handle, which
+/* libFuzzer target: the parameter setter (svc_param_handle, which
  * validates like host_sim's --set: ctl_params_set per value, then the whole
  * set compiled by ctl_config_compile and published through ctl_cfgbuf).
  *

@@ -8,7 +8,7 @@
  * kind bits 0..1: 0 tlm_raw, 1 replay_cmd, 2 replay_blob, 3 the function
  * in bits 2..6; bit 7: another node. len is the frame's length as given
  * (up to 64), also where the input ends before it. The seeds (gen_seeds)
- * are a whole valid stream made by the board's encoder (sma_rawtx):
+ * are a whole valid stream made by the board's encoder (svc_rawtx):
  * parameter set, keyframe, samples.
  *
  * Invariants, besides no crash and no undefined behaviour (ASan, UBSan):
@@ -52,7 +52,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         const uint8_t kind = data[i];
         const uint8_t len = data[i + 1U] > 64U ? 64U : data[i + 1U];
         i += 2U;
-        sma_frame_t f;
+        svc_frame_t f;
         memset(&f, 0, sizeof f);
         const uint8_t n = (size - i) < len ? (uint8_t)(size - i) : len;
         memcpy(f.data, data + i, n);

@@ -27,7 +27,7 @@
     } while (0)
 
 /* Board-side parameter state: the live set and the published compiled
- * configuration, as sma_param_handle sees them. */
+ * configuration, as svc_param_handle sees them. */
 typedef struct {
     ctl_params_t live;
     ctl_cfgbuf_t cb;
@@ -35,7 +35,7 @@ typedef struct {
 
 /* The key identity a param_req carries: FNV-1a of the key name, xor-folded
  * to 16 bits (protocol.yaml, param_req.key_hash), computed here on its own
- * to check sma_key_hash16 against. */
+ * to check svc_key_hash16 against. */
 uint16_t fz_key_hash16(const char *key);
 
 /* Defaults, compiled and published (aborts if the defaults do not compile:
@@ -73,7 +73,7 @@ void fz_param_verify(const fz_param_want_t *w, const sma_param_req_msg_t *req,
                      const fz_params_t *before, const ctl_params_t *live,
                      const ctl_cfgbuf_t *cb, const sma_param_rsp_msg_t *rsp);
 
-/* fz_param_expect, sma_param_handle, fz_param_verify on s. */
+/* fz_param_expect, svc_param_handle, fz_param_verify on s. */
 prm_err_t fz_param_request(fz_params_t *s, const sma_param_req_msg_t *req);
 
 #endif

@@ -3,7 +3,7 @@
 
 #include "ctl_config.h"
 #include "fz_common.h"
-#include "sma_stream.h"
+#include "svc_stream.h"
 
 static uint32_t s_bits(float f)
 {
@@ -25,8 +25,8 @@ uint16_t fz_key_hash16(const char *key)
 void fz_params_init(fz_params_t *s)
 {
     for (int i = 0; i < (int)CTL_P_COUNT; ++i) {
-        FZ_CHECK(sma_key_hash16(ctl_param_defs[i].key) == fz_key_hash16(ctl_param_defs[i].key),
-                 "sma_key_hash16(%s) is not folded FNV-1a", ctl_param_defs[i].key);
+        FZ_CHECK(svc_key_hash16(ctl_param_defs[i].key) == fz_key_hash16(ctl_param_defs[i].key),
+                 "svc_key_hash16(%s) is not folded FNV-1a", ctl_param_defs[i].key);
     }
     memset(s, 0, sizeof *s);
     ctl_params_defaults(&s->live);
@@ -144,7 +144,7 @@ prm_err_t fz_param_request(fz_params_t *s, const sma_param_req_msg_t *req)
     fz_param_expect(&s->live, s->cb.slot[atomic_load(&s->cb.active)].rate_hz, req, &want);
     sma_param_rsp_msg_t rsp;
     memset(&rsp, 0xA5, sizeof rsp);
-    sma_param_handle(req, &s->live, &s->cb, &rsp);
+    svc_param_handle(req, &s->live, &s->cb, &rsp);
     fz_param_verify(&want, req, &before, &s->live, &s->cb, &rsp);
     return want.err;
 }

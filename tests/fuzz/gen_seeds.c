@@ -15,8 +15,8 @@
 #include "fake_flash.h"
 #include "svc_cmd.h"
 #include "sma_proto.h"
-#include "sma_rawtx.h"
-#include "sma_stream.h"
+#include "svc_rawtx.h"
+#include "svc_stream.h"
 
 #define SEED_NODE 3U
 
@@ -91,7 +91,7 @@ static void s_can_seeds(void)
         }
         for (uint8_t op = 0U; op < SMA_PARAM_OP__COUNT; ++op) {
             const sma_param_req_msg_t pr = {(uint8_t)CTL_P_FORCE_KP, op,
-                                            sma_key_hash16(ctl_param_defs[CTL_P_FORCE_KP].key),
+                                            svc_key_hash16(ctl_param_defs[CTL_P_FORCE_KP].key),
                                             135.0f};
             s_frame(&all, SMA_CAN_ID(SMA_FUNC_PARAM_REQ, SEED_NODE), sma_pack_param_req(&pr, d), d);
         }
@@ -122,7 +122,7 @@ static void s_can_seeds(void)
  * float bits and the key's own hash. */
 static void s_param_rec(uint8_t *b, uint8_t key, uint8_t op, float v)
 {
-    const uint16_t h = key < CTL_P_COUNT ? sma_key_hash16(ctl_param_defs[key].key) : 0U;
+    const uint16_t h = key < CTL_P_COUNT ? svc_key_hash16(ctl_param_defs[key].key) : 0U;
     b[0] = key;
     b[1] = (uint8_t)(0x20U | op);
     b[2] = (uint8_t)h;
@@ -236,9 +236,9 @@ static void s_replay_seeds(void)
         exit(1);
     }
     ctl_core_init(&b, 0U);
-    static sma_rawtx_t tx;
-    sma_rawtx_init(&tx, 1U);
-    sma_rawtx_restart(&tx); /* the stream turned on: a keyframe is wanted */
+    static svc_rawtx_t tx;
+    svc_rawtx_init(&tx, 1U);
+    svc_rawtx_restart(&tx); /* the stream turned on: a keyframe is wanted */
     ctl_cmd_t cmd;
     memset(&cmd, 0, sizeof cmd);
     ctl_raw_t raw;
@@ -252,9 +252,9 @@ static void s_replay_seeds(void)
         if (t == 40U) {
             cmd.mode = 2U;
         }
-        const sma_rawtx_tick_t in = {t, &raw, &cmd, 1U, &cfg, &p, 1U};
-        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
-        const int k = sma_rawtx_tick(&tx, &in, fr);
+        const svc_rawtx_tick_t in = {t, &raw, &cmd, 1U, &cfg, &p, 1U};
+        svc_frame_t fr[SVC_RAWTX_MAX_FRAMES];
+        const int k = svc_rawtx_tick(&tx, &in, fr);
         for (int i = 0; i < k && n + 66U <= sizeof out; ++i) {
             const uint32_t func = (fr[i].id >> SMA_NODE_BITS) & 0x3fU;
             out[n++] = func == SMA_FUNC_TLM_RAW ? 0U : (func == SMA_FUNC_REPLAY_CMD ? 1U : 2U);
@@ -267,8 +267,8 @@ static void s_replay_seeds(void)
         ctl_cmd_t c = cmd;
         isr_ctl_tick(&b, &cfg, &c, &raw, &o, &tlm);
         /* the state before the next tick, with this tick's command */
-        if (sma_rawtx_wants_key(&tx) && sma_rawtx_idle(&tx)) {
-            (void)sma_rawtx_keyframe(&tx, &b, &cfg, &p, 1U, &cmd);
+        if (svc_rawtx_wants_key(&tx) && svc_rawtx_idle(&tx)) {
+            (void)svc_rawtx_keyframe(&tx, &b, &cfg, &p, 1U, &cmd);
         }
     }
     s_write("replay_rx", "stream_60_ticks", out, n);

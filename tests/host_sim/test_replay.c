@@ -1,5 +1,5 @@
 /* The replay stream end to end, without a bus: host_sim's CAN sink with
- * stream TLM_RAW on (can_cli, firmware/service/sma_rawtx.c) writes a candump
+ * stream TLM_RAW on (can_cli, firmware/service/svc_rawtx.c) writes a candump
  * log; the log is read back line by line (can_dump_parse) into the laptop's
  * replay (replay_rx.c), whose snapshots are compared byte for byte with
  * the ones the run itself produced. The claim is exactness (the same core
@@ -115,7 +115,7 @@ static int s_delay_raw;
 /* Replay the log, dropping tlm_raw frame number drop_raw (-1: none). */
 static rrx_stats_t s_replay(const char *log, long drop_raw, cmp_t *cmp)
 {
-    static sma_frame_t held[64];
+    static svc_frame_t held[64];
     int nheld = 0;
     FILE *f = fopen(log, "r");
     assert_non_null(f);
@@ -127,7 +127,7 @@ static rrx_stats_t s_replay(const char *log, long drop_raw, cmp_t *cmp)
     s_cmd_frames = 0;
     while (fgets(line, sizeof line, f) != NULL) {
         double t;
-        sma_frame_t fr;
+        svc_frame_t fr;
         assert_int_equal(can_dump_parse(line, &t, &fr), 1);
         s_cmd_frames += ((fr.id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_CMD;
         if (((fr.id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_TLM_RAW && raw_seen++ == drop_raw) {
@@ -378,8 +378,8 @@ typedef void (*s_poke_fn)(uint8_t *blob_part0);
 
 static int s_poked_stream(rrx_t *r, s_poke_fn poke)
 {
-    sma_rawtx_t tx;
-    sma_rawtx_init(&tx, 1U);
+    svc_rawtx_t tx;
+    svc_rawtx_init(&tx, 1U);
     static ctl_cfg_t cfg;
     static ctl_params_t params;
     ctl_params_defaults(&params);
@@ -389,13 +389,13 @@ static int s_poked_stream(rrx_t *r, s_poke_fn poke)
     memset(&cmd, 0, sizeof cmd);
     ctl_raw_t raw;
     memset(&raw, 0, sizeof raw);
-    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
+    svc_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
     rrx_init(r, 1U, NULL, NULL);
     int rc = 0;
     for (int t = 0; t < 20 && rc == 0; ++t) {
-        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        svc_frame_t fr[SVC_RAWTX_MAX_FRAMES];
         in.tick = (uint32_t)t; /* consecutive ticks: a jump would count as lost records */
-        const int n = sma_rawtx_tick(&tx, &in, fr);
+        const int n = svc_rawtx_tick(&tx, &in, fr);
         for (int i = 0; i < n && rc == 0; ++i) {
             if (((fr[i].id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_BLOB && fr[i].data[1] == 0U) {
                 poke(&fr[i].data[4]);
@@ -419,7 +419,7 @@ static void s_poke_hash(uint8_t *b)
 static void s_poke_kp(uint8_t *b)
 {
     const float v = 1e9f; /* force.kp: far outside its row */
-    memcpy(&b[SMA_RAWTX_HDR + 4U * (unsigned)CTL_P_FORCE_KP], &v, sizeof v);
+    memcpy(&b[SVC_RAWTX_HDR + 4U * (unsigned)CTL_P_FORCE_KP], &v, sizeof v);
 }
 
 /* What the laptop refuses: another build's layout (fatal), a set the
@@ -438,7 +438,7 @@ static void test_bad_blobs_refused(void **state)
     printf("refused: %s\n", r->err);
     assert_non_null(strstr(r->err, "compiled parameter set 1 differently"));
     assert_int_equal(r->stats.cfgs, 0U);
-    assert_true(CTL_P_FORCE_KP < (60U - SMA_RAWTX_HDR) / 4U); /* in part 0 */
+    assert_true(CTL_P_FORCE_KP < (60U - SVC_RAWTX_HDR) / 4U); /* in part 0 */
     assert_int_equal(s_poked_stream(r, s_poke_kp), 0);
     assert_int_equal(r->stats.sets_refused, 1U);
     assert_int_equal(r->stats.cfgs, 0U);
@@ -453,9 +453,9 @@ static void test_bad_blobs_refused(void **state)
 static void test_impossible_state_refused(void **state)
 {
     (void)state;
-    sma_rawtx_t tx;
-    sma_rawtx_init(&tx, 1U);
-    sma_rawtx_restart(&tx);
+    svc_rawtx_t tx;
+    svc_rawtx_init(&tx, 1U);
+    svc_rawtx_restart(&tx);
     static ctl_core_t good, bad;
     static ctl_cfg_t cfg;
     static ctl_params_t params;
@@ -471,23 +471,23 @@ static void test_impossible_state_refused(void **state)
     memset(&cmd, 0, sizeof cmd);
     ctl_raw_t raw;
     memset(&raw, 0, sizeof raw);
-    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
+    svc_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
     rrx_t *r = malloc(sizeof *r);
     assert_non_null(r);
     rrx_init(r, 1U, NULL, NULL);
     int keys = 0;
     for (uint32_t t = 0U; t < 200U; ++t) {
-        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        svc_frame_t fr[SVC_RAWTX_MAX_FRAMES];
         in.tick = t;
-        const int n = sma_rawtx_tick(&tx, &in, fr);
+        const int n = svc_rawtx_tick(&tx, &in, fr);
         for (int i = 0; i < n; ++i) {
             assert_int_equal(rrx_frame(r, &fr[i]), 0);
         }
-        if (sma_rawtx_idle(&tx) && keys < 2 && t >= 10U) {
+        if (svc_rawtx_idle(&tx) && keys < 2 && t >= 10U) {
             ctl_core_t *k = (keys == 0) ? &bad : &good;
             k->ctl.tick = t + 1U; /* the state before the next tick */
             k->sup.state = SUP_BOOT;
-            assert_int_equal(sma_rawtx_keyframe(&tx, k, &cfg, &params, 1U, &cmd), 0);
+            assert_int_equal(svc_rawtx_keyframe(&tx, k, &cfg, &params, 1U, &cmd), 0);
             keys++;
         }
     }
@@ -508,8 +508,8 @@ static void test_impossible_state_refused(void **state)
 static void test_blob_parts(void **state)
 {
     (void)state;
-    sma_rawtx_t tx;
-    sma_rawtx_init(&tx, 1U);
+    svc_rawtx_t tx;
+    svc_rawtx_init(&tx, 1U);
     static ctl_core_t b;
     static ctl_cfg_t cfg;
     static ctl_params_t params;
@@ -521,17 +521,17 @@ static void test_blob_parts(void **state)
     ctl_core_init(&b, 0U);
     ctl_raw_t raw;
     memset(&raw, 0, sizeof raw);
-    sma_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
+    svc_rawtx_tick_t in = {0U, &raw, &cmd, 1U, &cfg, &params, 1U};
     int parts[2] = {0, 0};
     int nparts[2] = {0, 0};
     for (int t = 0; t < 60; ++t) {
         if (t == 20) {
-            assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, &params, 1U, &cmd), 0);
-            assert_int_equal(sma_rawtx_keyframe(&tx, &b, &cfg, &params, 1U, &cmd), -1); /* busy */
+            assert_int_equal(svc_rawtx_keyframe(&tx, &b, &cfg, &params, 1U, &cmd), 0);
+            assert_int_equal(svc_rawtx_keyframe(&tx, &b, &cfg, &params, 1U, &cmd), -1); /* busy */
         }
-        sma_frame_t fr[SMA_RAWTX_MAX_FRAMES];
+        svc_frame_t fr[SVC_RAWTX_MAX_FRAMES];
         in.tick = (uint32_t)t;
-        const int n = sma_rawtx_tick(&tx, &in, fr);
+        const int n = svc_rawtx_tick(&tx, &in, fr);
         for (int i = 0; i < n; ++i) {
             if (((fr[i].id >> SMA_NODE_BITS) & 0x3fU) == SMA_FUNC_REPLAY_BLOB) {
                 const int kind = fr[i].data[3];
@@ -542,7 +542,7 @@ static void test_blob_parts(void **state)
         }
     }
     printf("parameter set %d parts, keyframe %d parts (%u bytes)\n", nparts[SMA_BLOB_KIND_CONFIG],
-           nparts[SMA_BLOB_KIND_KEYFRAME], (unsigned)SMA_RAWTX_BLOB_MAX);
+           nparts[SMA_BLOB_KIND_KEYFRAME], (unsigned)SVC_RAWTX_BLOB_MAX);
     assert_int_equal(nparts[SMA_BLOB_KIND_CONFIG], 5);
     assert_int_equal(parts[SMA_BLOB_KIND_CONFIG], 5);
     assert_int_equal(nparts[SMA_BLOB_KIND_KEYFRAME], 10);

@@ -18,7 +18,7 @@
 #include "sim.h"
 #include "svc_cmd.h"
 #include "sma_proto.h"
-#include "sma_stream.h"
+#include "svc_stream.h"
 #include "sup_supervisor.h"
 
 /* The protocol's value tables are the firmware's codes. */
@@ -171,50 +171,50 @@ static void test_malformed_unpack_changes_nothing(void **state)
     assert_int_equal(w.period, 1000);
 }
 
-static sma_rx_result_t s_rx(uint32_t id, const uint8_t *data, uint8_t len, sma_rx_t *rx,
+static svc_rx_result_t s_rx(uint32_t id, const uint8_t *data, uint8_t len, svc_rx_t *rx,
                             sma_ack_msg_t *ack)
 {
-    sma_frame_t f;
+    svc_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = id;
     f.len = len;
     memcpy(f.data, data, len);
-    return sma_rx_decode(3, &f, rx, ack);
+    return svc_rx_decode(3, &f, rx, ack);
 }
 
 static void test_rx_decode(void **state)
 {
     (void)state;
-    sma_rx_t rx;
+    svc_rx_t rx;
     sma_ack_msg_t ack;
     const uint8_t arm[1] = {SMA_COMMAND_ARM};
-    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_COMMAND, 3), arm, 1, &rx, &ack), SMA_RX_OK);
+    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_COMMAND, 3), arm, 1, &rx, &ack), SVC_RX_OK);
     assert_int_equal(rx.msg, SMA_MSG_COMMAND);
     assert_int_equal(rx.u.command.cmd, SMA_COMMAND_ARM);
     /* another node's command, and board -> laptop frames: ignored */
-    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_COMMAND, 4), arm, 1, &rx, &ack), SMA_RX_IGNORE);
+    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_COMMAND, 4), arm, 1, &rx, &ack), SVC_RX_IGNORE);
     const uint8_t hb[8] = {0};
-    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_HEARTBEAT, 3), hb, 8, &rx, &ack), SMA_RX_IGNORE);
+    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_HEARTBEAT, 3), hb, 8, &rx, &ack), SVC_RX_IGNORE);
     /* unknown id addressed to us */
-    assert_int_equal(s_rx(SMA_CAN_ID(0x3f, 3), arm, 1, &rx, &ack), SMA_RX_REFUSED);
+    assert_int_equal(s_rx(SMA_CAN_ID(0x3f, 3), arm, 1, &rx, &ack), SVC_RX_REFUSED);
     assert_int_equal(ack.err, SMA_PROTO_ERR_UNKNOWN_ID);
     assert_int_equal(ack.req_func, 0x3f);
     /* wrong DLC, bad enum */
-    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_COMMAND, 3), hb, 8, &rx, &ack), SMA_RX_REFUSED);
+    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_COMMAND, 3), hb, 8, &rx, &ack), SVC_RX_REFUSED);
     assert_int_equal(ack.err, SMA_PROTO_ERR_DLC);
     assert_int_equal(ack.detail, 8);
     const uint8_t bad[1] = {200};
-    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_COMMAND, 3), bad, 1, &rx, &ack), SMA_RX_REFUSED);
+    assert_int_equal(s_rx(SMA_CAN_ID(SMA_FUNC_COMMAND, 3), bad, 1, &rx, &ack), SVC_RX_REFUSED);
     assert_int_equal(ack.err, SMA_PROTO_ERR_ENUM);
     /* broadcast: e-stop yes, arm no */
     const uint8_t es[1] = {SMA_COMMAND_ESTOP};
-    assert_int_equal(s_rx(SMA_BCAST_ID, es, 1, &rx, &ack), SMA_RX_OK);
+    assert_int_equal(s_rx(SMA_BCAST_ID, es, 1, &rx, &ack), SVC_RX_OK);
     assert_int_equal(rx.msg, SMA_MSG_BCAST);
-    assert_int_equal(s_rx(SMA_BCAST_ID, arm, 1, &rx, &ack), SMA_RX_REFUSED);
+    assert_int_equal(s_rx(SMA_BCAST_ID, arm, 1, &rx, &ack), SVC_RX_REFUSED);
     assert_int_equal(ack.err, SMA_PROTO_ERR_ENUM);
     /* the ack frame */
-    sma_frame_t f;
-    sma_frame_ack(3, &ack, &f);
+    svc_frame_t f;
+    svc_frame_ack(3, &ack, &f);
     assert_int_equal(f.id, SMA_CAN_ID(SMA_FUNC_ACK, 3));
     assert_int_equal(f.len, 4);
 }
@@ -248,19 +248,19 @@ static prm_err_t s_can_set(ctl_params_t *live, ctl_cfgbuf_t *cb, const char *key
     const int i = prm_find(ctl_param_defs, CTL_P_COUNT, key);
     assert_true(i >= 0);
     req.key = (uint8_t)i;
-    req.key_hash = sma_key_hash16(key);
+    req.key_hash = svc_key_hash16(key);
     /* through the wire: pack, check, unpack */
-    sma_frame_t f;
+    svc_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = SMA_CAN_ID(SMA_FUNC_PARAM_REQ, 3);
     f.len = sma_pack_param_req(&req, f.data);
-    sma_rx_t rx;
+    svc_rx_t rx;
     sma_ack_msg_t ack;
-    assert_int_equal(sma_rx_decode(3, &f, &rx, &ack), SMA_RX_OK);
+    assert_int_equal(svc_rx_decode(3, &f, &rx, &ack), SVC_RX_OK);
     sma_param_rsp_msg_t rsp;
     const ctl_params_t before = *live;
     const unsigned gen = cb->generation;
-    sma_param_handle(&rx.u.param_req, live, cb, &rsp);
+    svc_param_handle(&rx.u.param_req, live, cb, &rsp);
     assert_int_equal(rsp.key, i);
     assert_int_equal(rsp.key_hash8, req.key_hash & 0xffU); /* the echo */
     if (rsp.err != PRM_OK) {
@@ -269,8 +269,8 @@ static prm_err_t s_can_set(ctl_params_t *live, ctl_cfgbuf_t *cb, const char *key
     } else {
         assert_int_equal(cb->generation, gen + 1U);
     }
-    sma_frame_t out;
-    sma_frame_param_rsp(3, &rsp, &out);
+    svc_frame_t out;
+    svc_frame_param_rsp(3, &rsp, &out);
     sma_param_rsp_msg_t back;
     uint16_t d;
     assert_int_equal(sma_unpack_param_rsp(&back, out.data, out.len, &d), SMA_PROTO_ERR_OK);
@@ -323,12 +323,12 @@ static void test_param_set_like_cli(void **state)
     /* unknown key index, get */
     sma_param_req_msg_t req = {250, SMA_PARAM_OP_SET, 0, 1.0f};
     sma_param_rsp_msg_t rsp;
-    sma_param_handle(&req, &live, &cb, &rsp);
+    svc_param_handle(&req, &live, &cb, &rsp);
     assert_int_equal(rsp.err, PRM_E_UNKNOWN_KEY);
     req.key = (uint8_t)CTL_P_FORCE_KP;
     req.op = SMA_PARAM_OP_GET;
-    req.key_hash = sma_key_hash16("force.kp");
-    sma_param_handle(&req, &live, &cb, &rsp);
+    req.key_hash = svc_key_hash16("force.kp");
+    svc_param_handle(&req, &live, &cb, &rsp);
     assert_int_equal(rsp.err, PRM_OK);
     assert_true(rsp.value == 135.0f);
     /* A laptop whose table has another key at this index (another
@@ -342,16 +342,16 @@ static void test_param_set_like_cli(void **state)
         if (k == (int)CTL_P_FORCE_KP) {
             continue;
         }
-        req.key_hash = sma_key_hash16(ctl_param_defs[k].key);
-        assert_true(req.key_hash != sma_key_hash16("force.kp")); /* no collision in the table */
-        sma_param_handle(&req, &live, &cb, &rsp);
+        req.key_hash = svc_key_hash16(ctl_param_defs[k].key);
+        assert_true(req.key_hash != svc_key_hash16("force.kp")); /* no collision in the table */
+        svc_param_handle(&req, &live, &cb, &rsp);
         assert_int_equal(rsp.err, PRM_E_UNKNOWN_KEY);
     }
     assert_memory_equal(&before, &live, sizeof before);
     assert_int_equal(cb.generation, gen);
     /* FNV-1a of "a" is 0xe40c292c (the published test vector), folded
      * 0xe40c ^ 0x292c = 0xcd20. */
-    assert_int_equal(sma_key_hash16("a"), 0xcd20);
+    assert_int_equal(svc_key_hash16("a"), 0xcd20);
 }
 
 static void s_snap(tlm_snapshot_t *t, uint32_t tick)
@@ -373,14 +373,14 @@ static void s_snap(tlm_snapshot_t *t, uint32_t tick)
 static void test_streamer_fd(void **state)
 {
     (void)state;
-    sma_streamer_t st;
-    sma_streamer_init(&st, 2, 1, 5000);
-    sma_frame_t fr[SMA_STREAM_MAX_FRAMES];
+    svc_streamer_t st;
+    svc_streamer_init(&st, 2, 1, 5000);
+    svc_frame_t fr[SVC_STREAM_MAX_FRAMES];
     tlm_snapshot_t t;
     int fd_frames = 0, hb = 0, status = 0;
     for (uint32_t k = 0; k < 5000; ++k) {
         s_snap(&t, k);
-        const int n = sma_stream_tick(&st, &t, NULL, fr);
+        const int n = svc_stream_tick(&st, &t, NULL, fr);
         for (int i = 0; i < n; ++i) {
             if (fr[i].id == SMA_CAN_ID(SMA_FUNC_TLM_FD, 2)) {
                 assert_int_equal(fr[i].len, 64);
@@ -418,16 +418,16 @@ static void test_streamer_fd(void **state)
 static void test_streamer_classic(void **state)
 {
     (void)state;
-    sma_streamer_t st;
-    sma_streamer_init(&st, 2, 0, 5000);
-    assert_int_equal(sma_streamer_set_div(&st, SMA_STREAM_TLM_FD, 1), SMA_PROTO_ERR_ENUM);
-    assert_int_equal(sma_streamer_set_div(&st, 9, 1), SMA_PROTO_ERR_ENUM);
-    sma_frame_t fr[SMA_STREAM_MAX_FRAMES];
+    svc_streamer_t st;
+    svc_streamer_init(&st, 2, 0, 5000);
+    assert_int_equal(svc_streamer_set_div(&st, SMA_STREAM_TLM_FD, 1), SMA_PROTO_ERR_ENUM);
+    assert_int_equal(svc_streamer_set_div(&st, 9, 1), SMA_PROTO_ERR_ENUM);
+    svc_frame_t fr[SVC_STREAM_MAX_FRAMES];
     tlm_snapshot_t t;
     int count[64] = {0};
     for (uint32_t k = 0; k < 5000; ++k) {
         s_snap(&t, k);
-        const int n = sma_stream_tick(&st, &t, NULL, fr);
+        const int n = svc_stream_tick(&st, &t, NULL, fr);
         for (int i = 0; i < n; ++i) {
             assert_false(fr[i].fd);
             assert_true(fr[i].len <= 8);
@@ -440,12 +440,12 @@ static void test_streamer_classic(void **state)
     assert_int_equal(count[SMA_FUNC_HEARTBEAT], 10);
     assert_int_equal(count[SMA_FUNC_TLM_FD], 0);
     /* a rate set over CAN: force stream at 100 Hz, power off */
-    assert_int_equal(sma_streamer_set_div(&st, SMA_STREAM_TLM_FORCE, 50), SMA_PROTO_ERR_OK);
-    assert_int_equal(sma_streamer_set_div(&st, SMA_STREAM_TLM_POWER, 0), SMA_PROTO_ERR_OK);
+    assert_int_equal(svc_streamer_set_div(&st, SMA_STREAM_TLM_FORCE, 50), SMA_PROTO_ERR_OK);
+    assert_int_equal(svc_streamer_set_div(&st, SMA_STREAM_TLM_POWER, 0), SMA_PROTO_ERR_OK);
     memset(count, 0, sizeof count);
     for (uint32_t k = 0; k < 5000; ++k) {
         s_snap(&t, k);
-        const int n = sma_stream_tick(&st, &t, NULL, fr);
+        const int n = svc_stream_tick(&st, &t, NULL, fr);
         for (int i = 0; i < n; ++i) {
             count[fr[i].id >> SMA_NODE_BITS]++;
         }
@@ -457,7 +457,7 @@ static void test_streamer_classic(void **state)
 static void test_candump_format(void **state)
 {
     (void)state;
-    sma_frame_t f;
+    svc_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = 0x021;
     f.len = 3;
@@ -499,7 +499,7 @@ static void test_candump_start(void **state)
     const char *path = "test_proto_candump_start.log"; /* in the test's directory */
     can_dump_t d;
     assert_int_equal(can_dump_open(&d, path, "can0", 1700000000999900LL), 0);
-    sma_frame_t f;
+    svc_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = 0x021;
     f.len = 1;
@@ -537,8 +537,8 @@ static void test_virtual_board_answers(void **state)
     int bad = -1;
     assert_int_equal(ctl_cfgbuf_init(&cb, &p, &bad), PRM_OK);
     svc_cmd_init(&b, 4, 0, 5000, &p, &cb);
-    sma_streamer_t *st = &b.st;
-    sma_frame_t in, out;
+    svc_streamer_t *st = &b.st;
+    svc_frame_t in, out;
     memset(&in, 0, sizeof in);
     sma_stream_rate_msg_t sr = {SMA_STREAM_TLM_FORCE, 0, 10};
     in.id = SMA_CAN_ID(SMA_FUNC_STREAM_RATE, 4);

@@ -1,4 +1,4 @@
-/* The capture buffer (firmware/service/sma_capture.c): trigger kinds,
+/* The capture buffer (firmware/service/svc_capture.c): trigger kinds,
  * pre-trigger placement, the ring wrapping many times before the trigger,
  * decimation, readout order and pacing, sequence numbers that expose a
  * lost frame, and setups refused without changing anything. The signal is
@@ -13,7 +13,7 @@
 
 #include <cmocka.h>
 
-#include "sma_capture.h"
+#include "svc_capture.h"
 
 #define NODE 2U
 
@@ -29,26 +29,26 @@ static void s_snap(tlm_snapshot_t *t, uint32_t k, uint32_t fault_at)
     t->r_q16[0] = -1;
 }
 
-static sma_capture_t *s_cap(uint8_t s0, uint8_t s1, uint8_t trig, int16_t level,
+static svc_capture_t *s_cap(uint8_t s0, uint8_t s1, uint8_t trig, int16_t level,
                             uint8_t pre_pct, uint8_t div)
 {
-    sma_capture_t *c = calloc(1, sizeof *c);
+    svc_capture_t *c = calloc(1, sizeof *c);
     assert_non_null(c);
-    sma_capture_init(c);
+    svc_capture_init(c);
     sma_capture_cfg_msg_t m = {s0, s1, SMA_CAP_SIG_NONE, trig, level, pre_pct, div, 1U};
-    assert_int_equal(sma_capture_config(c, &m), SMA_PROTO_ERR_OK);
-    assert_int_equal(sma_capture_arm(c), SMA_PROTO_ERR_OK);
+    assert_int_equal(svc_capture_config(c, &m), SMA_PROTO_ERR_OK);
+    assert_int_equal(svc_capture_arm(c), SMA_PROTO_ERR_OK);
     return c;
 }
 
 /* Run ticks from k0 until DONE; returns the tick after the last. */
-static uint32_t s_run(sma_capture_t *c, uint32_t k0, uint32_t fault_at, uint32_t max)
+static uint32_t s_run(svc_capture_t *c, uint32_t k0, uint32_t fault_at, uint32_t max)
 {
     tlm_snapshot_t t;
     uint32_t k = k0;
     while (c->state != SMA_CAP_STATE_DONE && k < k0 + max) {
         s_snap(&t, k, fault_at);
-        sma_capture_tick(c, &t);
+        svc_capture_tick(c, &t);
         ++k;
     }
     assert_int_equal(c->state, SMA_CAP_STATE_DONE);
@@ -57,15 +57,15 @@ static uint32_t s_run(sma_capture_t *c, uint32_t k0, uint32_t fault_at, uint32_t
 
 /* Read everything out: words[] in stream order; returns frames received,
  * optionally dropping frame `drop` (a lost frame on the bus). */
-static uint32_t s_read(sma_capture_t *c, int16_t *words, int drop, int *gap_at)
+static uint32_t s_read(svc_capture_t *c, int16_t *words, int drop, int *gap_at)
 {
-    assert_int_equal(sma_capture_read(c), SMA_PROTO_ERR_OK);
-    sma_frame_t f;
+    assert_int_equal(svc_capture_read(c), SMA_PROTO_ERR_OK);
+    svc_frame_t f;
     uint32_t got = 0U;
     long expect = 0;
     *gap_at = -1;
     for (uint32_t i = 0; i < 200000U && c->state == SMA_CAP_STATE_READING; ++i) {
-        if (sma_capture_poll(c, NODE, &f) == 0) {
+        if (svc_capture_poll(c, NODE, &f) == 0) {
             continue;
         }
         if (f.id == SMA_CAN_ID(SMA_FUNC_CAPTURE_INFO, NODE)) {
@@ -96,17 +96,17 @@ static void test_fault_trigger_pre_and_wrap(void **state)
     (void)state;
     /* Two signals: depth 16384 samples; 25 % before the trigger. The fault
      * comes at tick 100000: the ring has wrapped 6 times by then. */
-    sma_capture_t *c = s_cap(SMA_CAP_SIG_FM_L, SMA_CAP_SIG_THETA, SMA_CAP_TRIG_FAULT, 0, 25U, 1U);
-    assert_int_equal(c->depth, SMA_CAP_WORDS / 2U);
+    svc_capture_t *c = s_cap(SMA_CAP_SIG_FM_L, SMA_CAP_SIG_THETA, SMA_CAP_TRIG_FAULT, 0, 25U, 1U);
+    assert_int_equal(c->depth, SVC_CAP_WORDS / 2U);
     assert_int_equal(c->pre, 4096U);
     const uint32_t end = s_run(c, 0U, 100000U, 200000U);
     assert_int_equal(end, 100000U + (16384U - 4096U));
     assert_int_equal(c->tick0, 100000U - 4096U);
-    int16_t *w = calloc(SMA_CAP_WORDS + 3U, sizeof *w);
+    int16_t *w = calloc(SVC_CAP_WORDS + 3U, sizeof *w);
     assert_non_null(w);
     int gap = 0;
     const uint32_t frames = s_read(c, w, -1, &gap);
-    assert_int_equal(frames, (SMA_CAP_WORDS + 2U) / 3U);
+    assert_int_equal(frames, (SVC_CAP_WORDS + 2U) / 3U);
     assert_int_equal(gap, -1);
     for (uint32_t s = 0; s < c->depth; ++s) {
         const uint32_t k = c->tick0 + s;
@@ -127,10 +127,10 @@ static void test_level_triggers_and_decimation(void **state)
 {
     (void)state;
     /* Rising through 5000 (= 4.88 N) on fm_l, every 4th tick, 10 % pre. */
-    sma_capture_t *c = s_cap(SMA_CAP_SIG_FM_L, SMA_CAP_SIG_NONE, SMA_CAP_TRIG_RISING, 5000, 10U, 4U);
+    svc_capture_t *c = s_cap(SMA_CAP_SIG_FM_L, SMA_CAP_SIG_NONE, SMA_CAP_TRIG_RISING, 5000, 10U, 4U);
     assert_int_equal(c->nch, 1);
     (void)s_run(c, 0U, UINT32_MAX, 400000U);
-    int16_t *w = calloc(SMA_CAP_WORDS + 3U, sizeof *w);
+    int16_t *w = calloc(SVC_CAP_WORDS + 3U, sizeof *w);
     assert_non_null(w);
     int gap = 0;
     (void)s_read(c, w, -1, &gap);
@@ -157,39 +157,39 @@ static void test_level_triggers_and_decimation(void **state)
 static void test_immediate_pacing_and_refusals(void **state)
 {
     (void)state;
-    sma_capture_t *c = calloc(1, sizeof *c);
+    svc_capture_t *c = calloc(1, sizeof *c);
     assert_non_null(c);
-    sma_capture_init(c);
-    assert_int_equal(sma_capture_read(c), SMA_PROTO_ERR_STATE); /* nothing captured */
+    svc_capture_init(c);
+    assert_int_equal(svc_capture_read(c), SMA_PROTO_ERR_STATE); /* nothing captured */
     /* Malformed setups change nothing. */
     const sma_capture_cfg_msg_t before = c->cfg;
     sma_capture_cfg_msg_t m = {SMA_CAP_SIG_NONE, SMA_CAP_SIG_FM_L, SMA_CAP_SIG_NONE,
                                SMA_CAP_TRIG_IMMEDIATE, 0, 0, 1, 1};
-    assert_int_equal(sma_capture_config(c, &m), SMA_PROTO_ERR_ENUM); /* hole in the list */
+    assert_int_equal(svc_capture_config(c, &m), SMA_PROTO_ERR_ENUM); /* hole in the list */
     m.sig1 = SMA_CAP_SIG_NONE;
-    assert_int_equal(sma_capture_config(c, &m), SMA_PROTO_ERR_ENUM); /* no signal at all */
+    assert_int_equal(svc_capture_config(c, &m), SMA_PROTO_ERR_ENUM); /* no signal at all */
     m.sig0 = SMA_CAP_SIG_FM_R;
     m.div = 0; /* the decoder refuses it first; the module too */
-    assert_int_equal(sma_capture_config(c, &m), SMA_PROTO_ERR_RANGE);
+    assert_int_equal(svc_capture_config(c, &m), SMA_PROTO_ERR_RANGE);
     assert_memory_equal(&before, &c->cfg, sizeof before);
     /* The default setup: 3 signals, immediate, pace 2. */
-    assert_int_equal(sma_capture_arm(c), SMA_PROTO_ERR_OK);
-    sma_frame_t f;
-    assert_int_equal(sma_capture_poll(c, NODE, &f), 1); /* info: ARMED */
+    assert_int_equal(svc_capture_arm(c), SMA_PROTO_ERR_OK);
+    svc_frame_t f;
+    assert_int_equal(svc_capture_poll(c, NODE, &f), 1); /* info: ARMED */
     sma_capture_info_msg_t info;
     uint16_t d;
     assert_int_equal(sma_unpack_capture_info(&info, f.data, f.len, &d), SMA_PROTO_ERR_OK);
     assert_int_equal(info.state, SMA_CAP_STATE_ARMED);
     assert_int_equal(info.nch, 3);
-    assert_int_equal(sma_capture_config(c, &m), SMA_PROTO_ERR_STATE); /* while armed */
+    assert_int_equal(svc_capture_config(c, &m), SMA_PROTO_ERR_STATE); /* while armed */
     (void)s_run(c, 7U, UINT32_MAX, 20000U);
     assert_int_equal(c->tick0, 7U); /* immediate: the first tick after ARM */
-    assert_int_equal(sma_capture_read(c), SMA_PROTO_ERR_OK);
-    assert_int_equal(sma_capture_arm(c), SMA_PROTO_ERR_STATE); /* while reading */
+    assert_int_equal(svc_capture_read(c), SMA_PROTO_ERR_OK);
+    assert_int_equal(svc_capture_arm(c), SMA_PROTO_ERR_STATE); /* while reading */
     /* Paced: one data frame every 2 polls (after the info frame). */
     int data = 0;
     for (int i = 0; i < 21; ++i) {
-        if (sma_capture_poll(c, NODE, &f) == 1 && f.id == SMA_CAN_ID(SMA_FUNC_CAPTURE_DATA, NODE)) {
+        if (svc_capture_poll(c, NODE, &f) == 1 && f.id == SMA_CAN_ID(SMA_FUNC_CAPTURE_DATA, NODE)) {
             ++data;
         }
     }

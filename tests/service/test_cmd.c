@@ -23,35 +23,35 @@
 
 #define NODE 3U
 
-static sma_frame_t s_frame(uint32_t func, uint8_t len)
+static svc_frame_t s_frame(uint32_t func, uint8_t len)
 {
-    sma_frame_t f;
+    svc_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = (func << SMA_NODE_BITS) | NODE;
     f.len = len;
     return f;
 }
 
-static sma_frame_t s_cmd(uint8_t c)
+static svc_frame_t s_cmd(uint8_t c)
 {
-    sma_frame_t f = s_frame(SMA_FUNC_COMMAND, SMA_LEN_COMMAND);
+    svc_frame_t f = s_frame(SMA_FUNC_COMMAND, SMA_LEN_COMMAND);
     sma_command_msg_t m = {c};
     f.len = sma_pack_command(&m, f.data);
     return f;
 }
 
-static sma_frame_t s_mode(uint8_t mode)
+static svc_frame_t s_mode(uint8_t mode)
 {
-    sma_frame_t f = s_frame(SMA_FUNC_SET_MODE, SMA_LEN_SET_MODE);
+    svc_frame_t f = s_frame(SMA_FUNC_SET_MODE, SMA_LEN_SET_MODE);
     sma_set_mode_msg_t m = {mode};
     f.len = sma_pack_set_mode(&m, f.data);
     return f;
 }
 
-static sma_frame_t s_wave(uint8_t shape, uint8_t seg, double amp, double off, double dur_s,
+static svc_frame_t s_wave(uint8_t shape, uint8_t seg, double amp, double off, double dur_s,
                           uint8_t repeat)
 {
-    sma_frame_t f = s_frame(SMA_FUNC_WAVEFORM, SMA_LEN_WAVEFORM);
+    svc_frame_t f = s_frame(SMA_FUNC_WAVEFORM, SMA_LEN_WAVEFORM);
     sma_waveform_msg_t m = {shape, seg, (int16_t)lround(amp * 256.0),
                             (int16_t)lround(off * 256.0), (uint16_t)lround(dur_s * 1000.0),
                             repeat};
@@ -76,7 +76,7 @@ static rig_t *s_rig(void)
     return r;
 }
 
-static sma_ack_msg_t s_ack(const sma_frame_t *out)
+static sma_ack_msg_t s_ack(const svc_frame_t *out)
 {
     assert_int_equal(out->id, (SMA_FUNC_ACK << SMA_NODE_BITS) | NODE);
     sma_ack_msg_t a;
@@ -90,8 +90,8 @@ static void test_mode_setpoint_requests(void **state)
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_frame_t out;
-    sma_frame_t f = s_mode(SMA_MODE_DIFF);
+    svc_frame_t out;
+    svc_frame_t f = s_mode(SMA_MODE_DIFF);
     assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     assert_int_equal(b->cmd.mode, CTL_MODE_DIFF);
@@ -151,7 +151,7 @@ static void test_refused_change_nothing(void **state)
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_frame_t bad[6];
+    svc_frame_t bad[6];
     bad[0] = s_mode(SMA_MODE_DIFF);
     bad[0].len = 2; /* wrong DLC */
     bad[1] = s_mode(9); /* not a mode */
@@ -164,7 +164,7 @@ static void test_refused_change_nothing(void **state)
                            SMA_PROTO_ERR_UNKNOWN_ID, SMA_PROTO_ERR_RANGE, SMA_PROTO_ERR_STATE};
     for (unsigned i = 0; i < 6; ++i) {
         svc_cmd_t before = *b;
-        sma_frame_t out;
+        svc_frame_t out;
         assert_int_equal(svc_cmd_rx(b, &bad[i], &out), 1);
         assert_int_equal(s_ack(&out).err, why[i]);
         assert_int_equal(b->rx_refused, before.rx_refused + 1U);
@@ -172,9 +172,9 @@ static void test_refused_change_nothing(void **state)
         assert_memory_equal(&before, b, sizeof before);
     }
     /* Another node's frame is not ours: ignored, counted, not answered. */
-    sma_frame_t other = s_mode(SMA_MODE_DIFF);
+    svc_frame_t other = s_mode(SMA_MODE_DIFF);
     other.id = (SMA_FUNC_SET_MODE << SMA_NODE_BITS) | (NODE + 1U);
-    sma_frame_t out;
+    svc_frame_t out;
     assert_int_equal(svc_cmd_rx(b, &other, &out), 0);
     assert_int_equal(b->rx_ignored, 1U);
     assert_int_equal(b->mode_set, 0);
@@ -186,10 +186,10 @@ static void test_waveform_program(void **state)
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_frame_t out;
+    svc_frame_t out;
     /* 0.5 N step for 1 ms (5 ticks at 5 kHz), a ramp of +1 N over 2 ms,
      * played twice. */
-    sma_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, 0, 0.5, 0.0, 0.001, 0);
+    svc_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, 0, 0.5, 0.0, 0.001, 0);
     assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     f = s_wave(SMA_WAVE_SHAPE_RAMP, 1, 1.0, 0.5, 0.002, 0);
     assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
@@ -224,15 +224,15 @@ static void test_waveform_longest_program(void **state)
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_frame_t out;
+    svc_frame_t out;
     for (uint8_t g = 0; g < 15U; ++g) {
         /* values g / 8 N, exact in Q8 and Q22 */
-        sma_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, g, 0.125 * g, 0.0, 0.001, 0);
+        svc_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, g, 0.125 * g, 0.0, 0.001, 0);
         assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
         assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     }
     assert_int_equal(b->ref_set, 0);
-    sma_frame_t f = s_wave(SMA_WAVE_SHAPE_OFF, 15, 0.0, 0.0, 0.001, 1);
+    svc_frame_t f = s_wave(SMA_WAVE_SHAPE_OFF, 15, 0.0, 0.0, 0.001, 1);
     assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_OK);
     assert_int_equal(b->ref_set, 1);
@@ -258,7 +258,7 @@ typedef struct {
 
 /* A frame from the laptop into the simulated controller: the board
  * service's pass after this tick takes it (hal_can_sim.h). */
-static void s_deliver(const sma_frame_t *f)
+static void s_deliver(const svc_frame_t *f)
 {
     hal_can_frame_t h;
     svc_frame_to_hal(f, 1U, &h);
@@ -272,19 +272,19 @@ static void s_laptop(void *ctx, const sim_tick_t *tk)
     const int ms = (int)(ms10 / 10);
     const int on_ms = (ms10 % 10) == 0;
     if (on_ms && ms <= l->keepalive_until_ms && ms % 10 == 0) {
-        sma_frame_t f = s_cmd(SMA_COMMAND_KEEPALIVE);
+        svc_frame_t f = s_cmd(SMA_COMMAND_KEEPALIVE);
         s_deliver(&f);
     }
     if (on_ms && ms == l->arm_ms) {
         l->state_at_arm = tk->tlm->sup_state;
-        sma_frame_t f = s_cmd(SMA_COMMAND_ARM);
+        svc_frame_t f = s_cmd(SMA_COMMAND_ARM);
         s_deliver(&f);
     }
     if (l->running_tick < 0 && tk->tlm->sup_state == SUP_RUNNING) {
         l->running_tick = l->tick;
     }
     if (on_ms && ms == l->mode_off_ms) {
-        sma_frame_t f = s_mode(SMA_MODE_OFF);
+        svc_frame_t f = s_mode(SMA_MODE_OFF);
         s_deliver(&f);
         l->mode_off_tick = l->tick;
     }
@@ -330,22 +330,22 @@ static void s_wave_laptop(void *ctx, const sim_tick_t *tk)
     wave_laptop_t *l = ctx;
     const long t01 = lround(tk->t_s * 1e4); /* 0.1 ms units */
     if (t01 == 500) {
-        sma_frame_t f = s_cmd(SMA_COMMAND_ARM); /* f_ref is reported while running */
+        svc_frame_t f = s_cmd(SMA_COMMAND_ARM); /* f_ref is reported while running */
         s_deliver(&f);
     } else if (t01 == 1000) {
-        sma_frame_t f = s_frame(SMA_FUNC_SETPOINT, SMA_LEN_SETPOINT);
+        svc_frame_t f = s_frame(SMA_FUNC_SETPOINT, SMA_LEN_SETPOINT);
         sma_setpoint_msg_t sp = {(int32_t)(1.25 * 65536.0)};
         f.len = sma_pack_setpoint(&sp, f.data);
         s_deliver(&f);
     } else if (t01 == 2000) {
-        sma_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, 0, 0.5, 1.0, 0.01, 0);
+        svc_frame_t f = s_wave(SMA_WAVE_SHAPE_STEP, 0, 0.5, 1.0, 0.01, 0);
         s_deliver(&f);
         f = s_wave(SMA_WAVE_SHAPE_OFF, 1, 0.0, 0.0, 0.001, 0);
         s_deliver(&f);
     } else if (t01 == 3000) {
         l->ref_playing = (double)tk->tlm->f_ref_q22 / 4194304.0;
     } else if (t01 == 4000) {
-        sma_frame_t f = s_wave(SMA_WAVE_SHAPE_OFF, 0, 0.0, 0.0, 0.001, 0);
+        svc_frame_t f = s_wave(SMA_WAVE_SHAPE_OFF, 0, 0.0, 0.0, 0.001, 0);
         s_deliver(&f);
     } else if (t01 == 5000) {
         l->ref_after_stop = (double)tk->tlm->f_ref_q22 / 4194304.0;
@@ -408,29 +408,29 @@ static void test_host_sim_on_a_bus(void **state)
 }
 
 /* TARE: taken on without an answer, a second one BUSY while the first
- * collects, SMA_TARE_TICKS ticks of codes gathered, then one ACK with the
+ * collects, SVC_TARE_TICKS ticks of codes gathered, then one ACK with the
  * application's verdict (a refusal counts as refused, not obeyed). */
 static void test_tare_deferred(void **state)
 {
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_tare_buf_t *buf = calloc(1, sizeof *buf);
+    svc_tare_buf_t *buf = calloc(1, sizeof *buf);
     assert_non_null(buf);
-    sma_frame_t out;
+    svc_frame_t out;
     const uint16_t lc[2] = {32800U, 32700U};
     assert_int_equal(svc_cmd_tare_feed(b, buf, lc), 0); /* none pending: nothing kept */
     assert_int_equal(buf->n, 0);
-    sma_frame_t f = s_cmd(SMA_COMMAND_TARE);
+    svc_frame_t f = s_cmd(SMA_COMMAND_TARE);
     assert_int_equal(svc_cmd_rx(b, &f, &out), 0);       /* answered when done */
     assert_true((b->pending & SVC_CMD_PEND_TARE) != 0U);
     assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     assert_int_equal(s_ack(&out).err, SMA_PROTO_ERR_BUSY);
-    for (unsigned k = 1; k < SMA_TARE_TICKS; ++k) {
+    for (unsigned k = 1; k < SVC_TARE_TICKS; ++k) {
         assert_int_equal(svc_cmd_tare_feed(b, buf, lc), 0);
     }
     assert_int_equal(svc_cmd_tare_feed(b, buf, lc), 1);
-    assert_int_equal(buf->code[0][SMA_TARE_TICKS - 1U], 32800U);
+    assert_int_equal(buf->code[0][SVC_TARE_TICKS - 1U], 32800U);
     assert_int_equal(buf->code[1][0], 32700U);
     const uint32_t ok = b->rx_ok, refused = b->rx_refused;
     svc_cmd_answer_tare(b, SMA_PROTO_ERR_RANGE, (2U << 8) | 1U, &out);
@@ -460,12 +460,12 @@ static void test_bcast_disarm_queue_full(void **state)
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_frame_t out;
+    svc_frame_t out;
     for (unsigned k = 0; k < SVC_CMD_REQ_QUEUE; ++k) {
-        sma_frame_t f = s_cmd(SMA_COMMAND_ARM);
+        svc_frame_t f = s_cmd(SMA_COMMAND_ARM);
         assert_int_equal(svc_cmd_rx(b, &f, &out), 1);
     }
-    sma_frame_t f = s_frame(SMA_FUNC_BCAST, SMA_LEN_BCAST);
+    svc_frame_t f = s_frame(SMA_FUNC_BCAST, SMA_LEN_BCAST);
     f.id = 0x000;
     const sma_bcast_msg_t bc = {SMA_COMMAND_DISARM};
     f.len = sma_pack_bcast(&bc, f.data);

@@ -43,9 +43,9 @@ static rig_t *s_rig(void)
     return r;
 }
 
-static sma_frame_t s_cmd(uint32_t id, uint8_t c)
+static svc_frame_t s_cmd(uint32_t id, uint8_t c)
 {
-    sma_frame_t f;
+    svc_frame_t f;
     memset(&f, 0, sizeof f);
     f.id = id;
     const sma_command_msg_t m = {c};
@@ -63,7 +63,7 @@ static void s_tree_version(unsigned v[3])
 }
 
 /* The three frames of an answer, for node. */
-static void s_check_answer(const sma_frame_t *out, uint8_t node, const svc_ident_t *id)
+static void s_check_answer(const svc_frame_t *out, uint8_t node, const svc_ident_t *id)
 {
     uint16_t d = 0U;
     sma_identify_msg_t v;
@@ -95,8 +95,8 @@ static void test_identify_addressed(void **state)
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_frame_t in = s_cmd(SMA_CAN_ID(SMA_FUNC_COMMAND, NODE), SMA_COMMAND_IDENTIFY);
-    sma_frame_t out[SVC_CMD_IDENT_FRAMES];
+    svc_frame_t in = s_cmd(SMA_CAN_ID(SMA_FUNC_COMMAND, NODE), SMA_COMMAND_IDENTIFY);
+    svc_frame_t out[SVC_CMD_IDENT_FRAMES];
     assert_int_equal(svc_cmd_rx(b, &in, &out[0]), 0);
     assert_int_equal(b->rx_ok, 1U);
     assert_int_equal(b->rx_refused, 0U);
@@ -123,12 +123,12 @@ static void test_identify_broadcast(void **state)
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_frame_t in;
+    svc_frame_t in;
     memset(&in, 0, sizeof in);
     in.id = SMA_BCAST_ID;
     const sma_bcast_msg_t m = {SMA_COMMAND_IDENTIFY};
     in.len = sma_pack_bcast(&m, in.data);
-    sma_frame_t out;
+    svc_frame_t out;
     assert_int_equal(svc_cmd_rx(b, &in, &out), 0);
     assert_int_equal(b->rx_ok, 1U);
     assert_true((b->pending & SVC_CMD_PEND_IDENT) != 0U);
@@ -142,9 +142,9 @@ static void test_identify_malformed_refused(void **state)
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    sma_frame_t in = s_cmd(SMA_CAN_ID(SMA_FUNC_COMMAND, NODE), SMA_COMMAND_IDENTIFY);
+    svc_frame_t in = s_cmd(SMA_CAN_ID(SMA_FUNC_COMMAND, NODE), SMA_COMMAND_IDENTIFY);
     in.len = 2U;
-    sma_frame_t out;
+    svc_frame_t out;
     assert_int_equal(svc_cmd_rx(b, &in, &out), 1);
     sma_ack_msg_t a;
     uint16_t d = 0U;
@@ -187,12 +187,12 @@ static void test_node_key(void **state)
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
     sma_param_req_msg_t q = {(uint8_t)CTL_P_CAN_NODE, SMA_PARAM_OP_SET,
-                             sma_key_hash16("can.node"), 7.0f};
-    sma_frame_t in;
+                             svc_key_hash16("can.node"), 7.0f};
+    svc_frame_t in;
     memset(&in, 0, sizeof in);
     in.id = SMA_CAN_ID(SMA_FUNC_PARAM_REQ, NODE);
     in.len = sma_pack_param_req(&q, in.data);
-    sma_frame_t out;
+    svc_frame_t out;
     assert_int_equal(svc_cmd_rx(b, &in, &out), 1);
     sma_param_rsp_msg_t rsp;
     uint16_t d = 0U;
@@ -213,20 +213,20 @@ static void test_node_key(void **state)
 }
 
 /* The answer to a SAVE echoes the request's key and key-hash byte, as
- * every param_rsp does (sma_param_handle): smactl config save matches its
+ * every param_rsp does (svc_param_handle): smactl config save matches its
  * answer by both, so a SAVE with any other echo goes unanswered for it. */
 static void test_save_answer_echoes_hash(void **state)
 {
     (void)state;
     rig_t *r = s_rig();
     svc_cmd_t *b = &r->b;
-    const uint16_t h = sma_key_hash16(ctl_param_defs[0].key);
+    const uint16_t h = svc_key_hash16(ctl_param_defs[0].key);
     sma_param_req_msg_t q = {0U, SMA_PARAM_OP_SAVE, h, 0.0f};
-    sma_frame_t in;
+    svc_frame_t in;
     memset(&in, 0, sizeof in);
     in.id = SMA_CAN_ID(SMA_FUNC_PARAM_REQ, NODE);
     in.len = sma_pack_param_req(&q, in.data);
-    sma_frame_t out;
+    svc_frame_t out;
     assert_int_equal(svc_cmd_rx(b, &in, &out), 0);
     assert_true((b->pending & SVC_CMD_PEND_SAVE) != 0U);
     memset(&out, 0xA5, sizeof out);
@@ -245,7 +245,7 @@ static void test_save_answer_echoes_hash(void **state)
 typedef struct {
     long sent_at;        /* pass the IDENTIFY was delivered after, -1 none yet */
     long answered_at;    /* pass its answer came out of */
-    sma_frame_t got[SVC_CMD_IDENT_FRAMES];
+    svc_frame_t got[SVC_CMD_IDENT_FRAMES];
     int n;
     long pass;
 } s_bus_t;
@@ -264,7 +264,7 @@ static void s_after_pass(void *ctx, const sim_tick_t *tk)
         }
     }
     if (l->pass == 1000) { /* 0.2 s in: a broadcast IDENTIFY from the laptop */
-        sma_frame_t f;
+        svc_frame_t f;
         memset(&f, 0, sizeof f);
         f.id = SMA_BCAST_ID;
         const sma_bcast_msg_t m = {SMA_COMMAND_IDENTIFY};

@@ -83,7 +83,7 @@ def load(frames, nominal_bps, data_bps=None, worst_stuff=True):
 
 
 def stream_frames(proto, canfd, rate_hz=5000.0, classic_div=5):
-    """Frames per second of the default streams (sma_stream.c's dividers):
+    """Frames per second of the default streams (svc_stream.c's dividers):
     heartbeat at 10 Hz, and either tlm_fd every tick (2 ticks per frame) or
     the three classic frames every classic_div ticks."""
     hb = proto.by_name["heartbeat"]
@@ -105,7 +105,7 @@ RAW_KEY_PARTS = 10
 
 
 def raw_stream_frames(proto, rate_hz=5000.0, key_hz=1.0, cmd_hz=10.0):
-    """Frames per second of the replay stream (firmware/service/sma_rawtx.h):
+    """Frames per second of the replay stream (firmware/service/svc_rawtx.h):
     heartbeat and status, tlm_raw every tick (3 ticks per frame), a keyframe
     of RAW_KEY_PARTS parts key_hz times a second and a replay_cmd per
     command change (cmd_hz: a budget for mode changes, arming, clearing;

@@ -346,7 +346,7 @@ class ClassicStream(Stream, unittest.TestCase):
     name = "classic"
     mode = "classic"
     tlm = ["tlm_power", "tlm_pos", "tlm_force"]
-    ticks_per_frame = 5          # sma_stream.c's default divider: 1 kHz at 5 kHz
+    ticks_per_frame = 5          # svc_stream.c's default divider: 1 kHz at 5 kHz
     rows_per_frame = 1           # one row per sample, on tlm_force
     csv_stride = 5
     load_limit = test_busload.LIMIT_CLASSIC

@@ -30,7 +30,7 @@ DURATION_S = 2.0            # 10 000 ticks: 5 000 FD frames, 2 000 x 3 classic f
 # host_sim/scenarios/fig6.22.scn: settle = 3 (s before the log begins)
 FIG622_SETTLE_S = 3.0
 RATE_HZ = 5000              # ctl.rate_hz default
-CLASSIC_DIV = 5             # sma_stream.c's classic divider at 5 kHz: 1 kHz
+CLASSIC_DIV = 5             # svc_stream.c's classic divider at 5 kHz: 1 kHz
 
 # DBC signal -> sma_sim CSV column (sma_sim's column names, as `smactl log`
 # writes them: docs/protocol.md "smactl")

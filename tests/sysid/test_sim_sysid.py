@@ -1,6 +1,6 @@
 """`sma_sim sysid` (host_sim/sysid_cmd.c): the fig. 4.12 sweep played by the
 board's own sweep generator (firmware/core/ctl_sweep.c, programmed with
-`sweep` frames through firmware/service/sma_sweep_rx.c) instead of the
+`sweep` frames through firmware/service/svc_sweep_rx.c) instead of the
 scenario's reference, then fitted by tools/sysid (docs/sysid.md).
 
 Same tolerances as tests/sysid/test_sysid.py (docs/sysid.md's: K +-3 %, T +-5 %

@@ -418,7 +418,7 @@ class OverVirtualBus(unittest.TestCase):
                 err = 0
                 blamed = 255
                 if v["key_hash"] != protocol.key_hash16(r["key"]):
-                    err = 1   # UNKNOWN_KEY, as sma_param_handle
+                    err = 1   # UNKNOWN_KEY, as svc_param_handle
                 elif v["op"] == 1:
                     x = v["value"]
                     if not math.isfinite(x):

@@ -246,7 +246,7 @@ class Protocol:
 
 def key_hash16(key):
     """param_req's key_hash: FNV-1a (32-bit) of the key name, xor-folded to
-    16 bits (firmware/service/sma_stream.c sma_key_hash16)."""
+    16 bits (firmware/service/svc_stream.c svc_key_hash16)."""
     h = 2166136261
     for c in key.encode():
         h = ((h ^ c) * 16777619) & 0xFFFFFFFF

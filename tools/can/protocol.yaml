@@ -41,9 +41,9 @@ enums:
   wave_shape: {"OFF": 0, STEP: 1, RAMP: 2, SINE: 3, TRAPEZOID: 4}
   stream:     {TLM_FORCE: 0, TLM_POWER: 1, TLM_POS: 2, TLM_FD: 3, HEARTBEAT: 4, STATUS: 5,
                TLM_RAW: 6}
-  # replay stream (firmware/service/sma_rawtx.h): what a replay_blob carries
+  # replay stream (firmware/service/svc_rawtx.h): what a replay_blob carries
   blob_kind:  {KEYFRAME: 0, CONFIG: 1}
-  # capture buffer (firmware/service/sma_capture.h): the signals it can record,
+  # capture buffer (firmware/service/svc_capture.h): the signals it can record,
   # each as a 16-bit signed word in the unit and scale of its tlm_fd signal
   cap_sig:    {F_REF: 0, FM_L: 1, FM_R: 2, FRAW_L: 3, FRAW_R: 4, THETA: 5, THETA_REF: 6,
                P_L: 7, P_R: 8, P_DIFF: 9, I_L: 10, I_R: 11, R_L: 12, R_R: 13, NONE: 15}
@@ -363,7 +363,7 @@ messages:
     signals:
       - {name: key, bits: 8, doc: index in the ctl_params table}
       - {name: op, bits: 8, enum: param_op}
-      - {name: key_hash, bits: 16, doc: "FNV-1a of the key name xor-folded to 16 bits (sma_key_hash16): the board answers UNKNOWN_KEY when it is not the hash of its own key at that index (a laptop with another firmware's table)"}
+      - {name: key_hash, bits: 16, doc: "FNV-1a of the key name xor-folded to 16 bits (svc_key_hash16): the board answers UNKNOWN_KEY when it is not the hash of its own key at that index (a laptop with another firmware's table)"}
       - {name: value, float: true}
 
   - name: stream_rate

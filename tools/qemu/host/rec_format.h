@@ -26,7 +26,7 @@ typedef struct {
     /* sma_record --sweep: the board's sweep (ctl_sweep.h), as the `sweep`
      * frames that carried it (bus units: sma_sweep_msg_t, points
      * 0..sweep_n-1, then the end frame at sweep_n), handed to the board's
-     * handler sma_sweep_rx with the control rate sweep_rate_hz and the mean
+     * handler svc_sweep_rx with the control rate sweep_rate_hz and the mean
      * sweep_off_q22 just before recorded tick sweep_tick (the main loop's
      * part between two ticks), so the harness's tick plays it as the
      * host's did. sweep_n 0 = none. */

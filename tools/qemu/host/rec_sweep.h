@@ -9,7 +9,7 @@
 
 #include "ctl_sweep.h"
 #include "rec_format.h"
-#include "sma_sweep_rx.h"
+#include "svc_sweep_rx.h"
 
 _Static_assert(REC_SWEEP_POINTS == CTL_SWEEP_POINTS, "recording holds the sweep's points");
 
@@ -29,7 +29,7 @@ static inline int rec_sweep_load(const rec_header_t *h, ctl_sweep_t *s)
         }
         uint8_t pub = 0U;
         uint16_t detail = 0U;
-        if (sma_sweep_rx(s, &m, h->sweep_rate_hz, h->sweep_off_q22, &pub, &detail) !=
+        if (svc_sweep_rx(s, &m, h->sweep_rate_hz, h->sweep_off_q22, &pub, &detail) !=
             SMA_PROTO_ERR_OK) {
             r = -1;
         } else if ((i == h->sweep_n) && (pub == 0U)) {

@@ -12,8 +12,8 @@
  * index, 2 freq above rate / 4 or zero, 4 record cycles making the point
  * longer than 2^32 ticks) or STATE (point out of sequence).
  */
-#ifndef SMA_SWEEP_RX_H
-#define SMA_SWEEP_RX_H
+#ifndef SVC_SWEEP_RX_H
+#define SVC_SWEEP_RX_H
 
 #include <stdint.h>
 
@@ -22,14 +22,14 @@
 
 /* Signal indices of the sweep frame (order in protocol.yaml), for the
  * ACK's detail. */
-#define SMA_SWEEP_SIG_FREQ 2U
-#define SMA_SWEEP_SIG_AMPLITUDE 3U
-#define SMA_SWEEP_SIG_RECORD 4U
+#define SVC_SWEEP_SIG_FREQ 2U
+#define SVC_SWEEP_SIG_AMPLITUDE 3U
+#define SVC_SWEEP_SIG_RECORD 4U
 
 /* One decoded sweep frame at control rate rate_hz. *published is set to 1
  * when the frame started a schedule (else 0). Returns the ACK's error and
  * sets *detail. */
-sma_proto_err_t sma_sweep_rx(ctl_sweep_t *s, const sma_sweep_msg_t *m, uint32_t rate_hz,
+sma_proto_err_t svc_sweep_rx(ctl_sweep_t *s, const sma_sweep_msg_t *m, uint32_t rate_hz,
                              int32_t off_q22, uint8_t *published, uint16_t *detail);
 
 #endif

@@ -16,27 +16,27 @@
  *   replay_blob   a keyframe (the core's whole state before a tick, with
  *                 the parameter set and the command of that tick) or a
  *                 new parameter set, in 60-byte parts, one every
- *                 SMA_RAWTX_PART_PACE ticks
+ *                 SVC_RAWTX_PART_PACE ticks
  * The board's application takes a keyframe when the stream starts and
  * about once a second (a laptop joins, or resynchronises after a lost
  * frame, at the next one). Pure C11, no heap, no I/O; the main loop's side
  * (host_sim's CAN sink and firmware/app/main.c call it).
  */
-#ifndef SMA_RAWTX_H
-#define SMA_RAWTX_H
+#ifndef SVC_RAWTX_H
+#define SVC_RAWTX_H
 
 #include <stdint.h>
 
 #include "ctl_tick.h"
-#include "sma_stream.h"
+#include "svc_stream.h"
 
 /* Blob header (little-endian), then the payload:
- *   0  u16 magic SMA_RAWTX_MAGIC      2 u8 version     3 u8 kind (sma_blob_kind_t)
+ *   0  u16 magic SVC_RAWTX_MAGIC      2 u8 version     3 u8 kind (sma_blob_kind_t)
  *   4  u16 sizeof(ctl_core_t) (0 in CONFIG)   6 u16 sizeof(ctl_params_t)
  *   8  u16 sizeof(ctl_cmd_t) (0 in CONFIG)     10 u8 low 8 bits of the cfg generation
  *   11 u8 0                            12 u32 KEYFRAME: the tick the state
  *                                             precedes; CONFIG: the whole generation
- *   16 u32 FNV-1a of the compiled ctl_cfg_t the board runs (sma_rawtx_cfg_hash)
+ *   16 u32 FNV-1a of the compiled ctl_cfg_t the board runs (svc_rawtx_cfg_hash)
  * KEYFRAME payload: ctl_core_t, ctl_params_t, ctl_cmd_t (the previous
  * tick's) bytes; CONFIG: ctl_params_t.
  * The parameter set travels as its values, not compiled: the laptop
@@ -54,16 +54,16 @@
  * keepalive's stamp, the stuck check's count in one word) are such
  * layouts (version 5). Version 6: ctl_params_t has can.node (224 bytes; a
  * parameter set is 5 parts). */
-#define SMA_RAWTX_MAGIC 0x4b53U /* "SK" */
-#define SMA_RAWTX_VERSION 6U
-#define SMA_RAWTX_HDR 20U
-#define SMA_RAWTX_BLOB_MAX \
-    (SMA_RAWTX_HDR + sizeof(ctl_core_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))
+#define SVC_RAWTX_MAGIC 0x4b53U /* "SK" */
+#define SVC_RAWTX_VERSION 6U
+#define SVC_RAWTX_HDR 20U
+#define SVC_RAWTX_BLOB_MAX \
+    (SVC_RAWTX_HDR + sizeof(ctl_core_t) + sizeof(ctl_params_t) + sizeof(ctl_cmd_t))
 /* A part every other tick: with tlm_raw every third tick the FD bus stays
  * below one 64-byte frame (170 us at 1/5 Mbit/s) per 200 us tick while a
  * blob goes out, so the controller's three TX buffers never fill. */
-#define SMA_RAWTX_PART_PACE 2U
-#define SMA_RAWTX_MAX_FRAMES 3
+#define SVC_RAWTX_PART_PACE 2U
+#define SVC_RAWTX_MAX_FRAMES 3
 
 /* What one tick hands the stream. */
 typedef struct {
@@ -77,7 +77,7 @@ typedef struct {
     const ctl_cfg_t *cfg_new;
     const ctl_params_t *params_new;
     uint32_t cfg_new_gen;
-} sma_rawtx_tick_t;
+} svc_rawtx_tick_t;
 
 typedef struct {
     uint8_t node;
@@ -88,20 +88,20 @@ typedef struct {
     uint8_t cmd_valid;
     uint32_t cfg_sent_gen;
     uint8_t cfg_valid;
-    uint8_t blob[SMA_RAWTX_BLOB_MAX];
+    uint8_t blob[SVC_RAWTX_BLOB_MAX];
     uint16_t blob_len;    /* 0 = no blob being sent */
     uint8_t blob_id, part, nparts, kind, pace;
-    uint32_t last_tick;   /* the last tick handed to sma_rawtx_tick */
+    uint32_t last_tick;   /* the last tick handed to svc_rawtx_tick */
     uint8_t have_tick;
     uint8_t want_key;     /* the laptop needs a keyframe to go on */
     uint32_t key_tick;    /* the tick the last keyframe preceded */
-} sma_rawtx_t;
+} svc_rawtx_t;
 
-void sma_rawtx_init(sma_rawtx_t *t, uint8_t node);
+void svc_rawtx_init(svc_rawtx_t *t, uint8_t node);
 
 /* The stream (re)starts: forget what the laptop was told, so the command
  * and the parameter set go out again. */
-void sma_rawtx_restart(sma_rawtx_t *t);
+void svc_rawtx_restart(svc_rawtx_t *t);
 
 /* Take a keyframe: the core's state before tick pre->ctl.tick, the
  * parameter set that tick runs and the command the tick before it ran
@@ -109,45 +109,45 @@ void sma_rawtx_restart(sma_rawtx_t *t);
  * every tick). Copied now. Returns 0, or
  * -1 while another blob is still going out (the caller tries again on a
  * later tick). */
-int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_core_t *pre, const ctl_cfg_t *cfg,
+int svc_rawtx_keyframe(svc_rawtx_t *t, const ctl_core_t *pre, const ctl_cfg_t *cfg,
                        const ctl_params_t *params, uint32_t cfg_gen, const ctl_cmd_t *cmd);
 
 /* FNV-1a (32 bits) of a compiled set's bytes: the laptop's check that its
  * own compile of the values is the set the board runs. */
-uint32_t sma_rawtx_cfg_hash(const ctl_cfg_t *cfg);
+uint32_t svc_rawtx_cfg_hash(const ctl_cfg_t *cfg);
 
 /* The values as the board compiled them: the live set with ctl.rate_hz
  * the running rate (a new rate takes effect at boot, ctl_cfgbuf.h). */
-void sma_rawtx_params_as_run(const ctl_params_t *live, const ctl_cfg_t *cfg, ctl_params_t *out);
+void svc_rawtx_params_as_run(const ctl_params_t *live, const ctl_cfg_t *cfg, ctl_params_t *out);
 
 /* No blob is going out: a keyframe taken now would be accepted. */
-int sma_rawtx_idle(const sma_rawtx_t *t);
+int svc_rawtx_idle(const svc_rawtx_t *t);
 
-/* A keyframe is due at this tick: one is wanted (sma_rawtx_wants_key), or
+/* A keyframe is due at this tick: one is wanted (svc_rawtx_wants_key), or
  * rate_hz ticks (a second) have passed since the last one's tick. Signed:
  * on the board the record being drained may be older than that tick (the
  * main loop lags the ISR). */
-int sma_rawtx_key_due(const sma_rawtx_t *t, uint32_t tick, uint32_t rate_hz);
+int svc_rawtx_key_due(const svc_rawtx_t *t, uint32_t tick, uint32_t rate_hz);
 
 /* The laptop cannot go on without a keyframe: the stream has just
  * started, ticks were missing (records the main loop lost), a frame of the
  * stream was not sent, or a blob was abandoned. The application takes one
- * as soon as it can (sma_rawtx_keyframe clears it). */
-int sma_rawtx_wants_key(const sma_rawtx_t *t);
+ * as soon as it can (svc_rawtx_keyframe clears it). */
+int svc_rawtx_wants_key(const svc_rawtx_t *t);
 
-/* A frame sma_rawtx_tick returned could not be sent (TX queue full): the
+/* A frame svc_rawtx_tick returned could not be sent (TX queue full): the
  * stream skips a sequence number, so that the laptop sees a gap and
  * resynchronises at the next keyframe, and sends the command and the
  * parameter set again. */
-void sma_rawtx_lost(sma_rawtx_t *t);
+void svc_rawtx_lost(svc_rawtx_t *t);
 
-/* One tick: the frames to send now (at most SMA_RAWTX_MAX_FRAMES). A tick
+/* One tick: the frames to send now (at most SVC_RAWTX_MAX_FRAMES). A tick
  * that does not follow the last one (records lost between the ISR and the
- * main loop) ends the batch and counts as sma_rawtx_lost. */
-int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out);
+ * main loop) ends the batch and counts as svc_rawtx_lost. */
+int svc_rawtx_tick(svc_rawtx_t *t, const svc_rawtx_tick_t *in, svc_frame_t *out);
 
 /* The command fields a replay_cmd carries are equal (the reference is not
  * one of them). */
-int sma_rawtx_cmd_same(const ctl_cmd_t *a, const ctl_cmd_t *b);
+int svc_rawtx_cmd_same(const ctl_cmd_t *a, const ctl_cmd_t *b);
 
 #endif

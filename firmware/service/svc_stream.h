@@ -3,8 +3,8 @@
  * one) sends each control tick, and the checks every received frame goes
  * through before it may change anything. Pure C11, no heap, no I/O.
  */
-#ifndef SMA_STREAM_H
-#define SMA_STREAM_H
+#ifndef SVC_STREAM_H
+#define SVC_STREAM_H
 
 #include <stdint.h>
 
@@ -19,7 +19,7 @@ typedef struct {
     uint8_t len;     /* bytes */
     uint8_t fd;      /* FD format (BRS when the bus runs a fast data phase) */
     uint8_t data[64];
-} sma_frame_t;
+} svc_frame_t;
 
 /* Board-level status the heartbeat carries (not in the tick snapshot). */
 typedef struct {
@@ -30,9 +30,9 @@ typedef struct {
     /* For the STATUS stream (1 Hz): the board's receive counters
      * (svc_cmd_t) and telemetry records lost between tick and main loop. */
     uint32_t rx_ok, rx_refused, rx_ignored, tlm_dropped;
-} sma_status_t;
+} svc_status_t;
 
-#define SMA_STREAM_MAX_FRAMES 6
+#define SVC_STREAM_MAX_FRAMES 6
 
 typedef struct {
     uint8_t node;
@@ -42,32 +42,32 @@ typedef struct {
     uint16_t seq[SMA_STREAM__COUNT]; /* next sequence number */
     sma_tlm_fd_msg_t batch;          /* FD frame being filled */
     uint8_t nbatch;                  /* ticks in batch */
-} sma_streamer_t;
+} svc_streamer_t;
 
 /* FNV-1a (the configuration store's key hash, cfg_key_hash) of a key
  * name, xor-folded to 16 bits: param_req's key_hash. Kept here so the
  * protocol layer does not depend on the configuration store. */
-uint16_t sma_key_hash16(const char *key);
+uint16_t svc_key_hash16(const char *key);
 
 /* Defaults for a control rate: heartbeat at 10 Hz, status at 1 Hz; on FD every tick in
  * tlm_fd; on classic CAN the three 8-byte streams at up to 1 kHz. */
-void sma_streamer_init(sma_streamer_t *st, uint8_t node, uint8_t fd, uint32_t rate_hz);
+void svc_streamer_init(svc_streamer_t *st, uint8_t node, uint8_t fd, uint32_t rate_hz);
 
 /* Set one stream's divider (0 = off). Returns OK, or ENUM for a stream the
  * bus cannot carry (tlm_fd, tlm_raw on classic CAN), RANGE for a TLM_RAW
- * divider other than 0 or 1 (sma_rawtx.h), and then changes nothing.
- * TLM_RAW's frames come from sma_rawtx_tick, which the application calls
+ * divider other than 0 or 1 (svc_rawtx.h), and then changes nothing.
+ * TLM_RAW's frames come from svc_rawtx_tick, which the application calls
  * while div[SMA_STREAM_TLM_RAW] is 1. */
-sma_proto_err_t sma_streamer_set_div(sma_streamer_t *st, uint8_t stream, uint16_t div);
+sma_proto_err_t svc_streamer_set_div(svc_streamer_t *st, uint8_t stream, uint16_t div);
 
-/* One control tick: the frames to send now (at most SMA_STREAM_MAX_FRAMES).
+/* One control tick: the frames to send now (at most SVC_STREAM_MAX_FRAMES).
  * bs may be NULL (heartbeat then reports the snapshot's fault only, status
  * zero counters). */
-int sma_stream_tick(sma_streamer_t *st, const tlm_snapshot_t *t,
-                    const sma_status_t *bs, sma_frame_t *out);
+int svc_stream_tick(svc_streamer_t *st, const tlm_snapshot_t *t,
+                    const svc_status_t *bs, svc_frame_t *out);
 
 /* Snapshot -> one tlm_fd sample, with rounding and saturation. */
-void sma_tlm_fd_sample(const tlm_snapshot_t *t, sma_tlm_fd_sample_t *s);
+void svc_tlm_fd_sample(const tlm_snapshot_t *t, sma_tlm_fd_sample_t *s);
 
 /* A received frame, checked: every command the board obeys. */
 typedef struct {
@@ -84,33 +84,33 @@ typedef struct {
         sma_capture_cfg_msg_t capture_cfg;
         sma_sweep_msg_t sweep;
     } u;
-} sma_rx_t;
+} svc_rx_t;
 
 typedef enum {
-    SMA_RX_IGNORE = 0,   /* not for this node, or a board -> laptop frame */
-    SMA_RX_OK = 1,       /* *rx holds a valid command */
-    SMA_RX_REFUSED = 2   /* malformed: *ack says why; nothing may change */
-} sma_rx_result_t;
+    SVC_RX_IGNORE = 0,   /* not for this node, or a board -> laptop frame */
+    SVC_RX_OK = 1,       /* *rx holds a valid command */
+    SVC_RX_REFUSED = 2   /* malformed: *ack says why; nothing may change */
+} svc_rx_result_t;
 
-/* Classify and check a received frame for this node. On SMA_RX_REFUSED
- * *ack is filled (the board sends it); on SMA_RX_OK *ack is an OK answer. */
-sma_rx_result_t sma_rx_decode(uint8_t node, const sma_frame_t *f, sma_rx_t *rx,
+/* Classify and check a received frame for this node. On SVC_RX_REFUSED
+ * *ack is filled (the board sends it); on SVC_RX_OK *ack is an OK answer. */
+svc_rx_result_t svc_rx_decode(uint8_t node, const svc_frame_t *f, svc_rx_t *rx,
                               sma_ack_msg_t *ack);
 
 /* Frame builders. */
-void sma_frame_ack(uint8_t node, const sma_ack_msg_t *a, sma_frame_t *f);
+void svc_frame_ack(uint8_t node, const sma_ack_msg_t *a, svc_frame_t *f);
 
 /* A parameter request, validated exactly like host_sim's --set. First the
  * key: an index outside the table, or a key_hash that is not
- * sma_key_hash16 of the table's name at that index (the laptop holds another
+ * svc_key_hash16 of the table's name at that index (the laptop holds another
  * firmware's table), is UNKNOWN_KEY and changes nothing. Then the value
  * by the table row (ctl_params_set), then the whole set with it compiled
  * (ctl_cfgbuf_apply). On any error live and the published configuration
  * are unchanged and rsp->err is the prm_err_t code. SAVE and LOAD_DEFAULTS
  * are answered by the application (they need storage); here LOAD_DEFAULTS
  * applies the defaults and SAVE answers OK without storing. */
-void sma_param_handle(const sma_param_req_msg_t *req, ctl_params_t *live,
+void svc_param_handle(const sma_param_req_msg_t *req, ctl_params_t *live,
                       ctl_cfgbuf_t *cb, sma_param_rsp_msg_t *rsp);
-void sma_frame_param_rsp(uint8_t node, const sma_param_rsp_msg_t *r, sma_frame_t *f);
+void svc_frame_param_rsp(uint8_t node, const sma_param_rsp_msg_t *r, svc_frame_t *f);
 
 #endif

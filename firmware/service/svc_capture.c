@@ -1,5 +1,5 @@
-/* The capture buffer; see sma_capture.h. */
-#include "sma_capture.h"
+/* The capture buffer; see svc_capture.h. */
+#include "svc_capture.h"
 
 #include <string.h>
 
@@ -18,7 +18,7 @@ static int16_t s_w(int32_t q, unsigned sh)
     return (int16_t)x;
 }
 
-int16_t sma_capture_value(const tlm_snapshot_t *t, uint8_t sig)
+int16_t svc_capture_value(const tlm_snapshot_t *t, uint8_t sig)
 {
     /* Shifts from the core's Q formats to the tlm_fd scales (protocol.yaml):
      * N Q22 -> 2^-10 N (12), deg Q22 -> 2^-7 deg (15), W Q22 -> 2^-7 W (15),
@@ -42,7 +42,7 @@ int16_t sma_capture_value(const tlm_snapshot_t *t, uint8_t sig)
     }
 }
 
-void sma_capture_init(sma_capture_t *c)
+void svc_capture_init(svc_capture_t *c)
 {
     memset(c, 0, sizeof *c);
     c->cfg.sig0 = (uint8_t)SMA_CAP_SIG_FM_L;
@@ -55,11 +55,11 @@ void sma_capture_init(sma_capture_t *c)
 }
 
 /* The signal list of a setup: count, or 0 when malformed. */
-static uint8_t s_sigs(const sma_capture_cfg_msg_t *m, uint8_t sig[SMA_CAP_MAX_CH])
+static uint8_t s_sigs(const sma_capture_cfg_msg_t *m, uint8_t sig[SVC_CAP_MAX_CH])
 {
-    const uint8_t in[SMA_CAP_MAX_CH] = {m->sig0, m->sig1, m->sig2};
+    const uint8_t in[SVC_CAP_MAX_CH] = {m->sig0, m->sig1, m->sig2};
     uint8_t n = 0U;
-    for (unsigned k = 0U; k < SMA_CAP_MAX_CH; ++k) {
+    for (unsigned k = 0U; k < SVC_CAP_MAX_CH; ++k) {
         if (in[k] == (uint8_t)SMA_CAP_SIG_NONE) {
             continue;
         }
@@ -71,13 +71,13 @@ static uint8_t s_sigs(const sma_capture_cfg_msg_t *m, uint8_t sig[SMA_CAP_MAX_CH
     return n;
 }
 
-sma_proto_err_t sma_capture_config(sma_capture_t *c, const sma_capture_cfg_msg_t *m)
+sma_proto_err_t svc_capture_config(svc_capture_t *c, const sma_capture_cfg_msg_t *m)
 {
     if (c->state == (uint8_t)SMA_CAP_STATE_ARMED || c->state == (uint8_t)SMA_CAP_STATE_TRIGGERED ||
         c->state == (uint8_t)SMA_CAP_STATE_READING) {
         return SMA_PROTO_ERR_STATE;
     }
-    uint8_t sig[SMA_CAP_MAX_CH];
+    uint8_t sig[SVC_CAP_MAX_CH];
     if (s_sigs(m, sig) == 0U) {
         return SMA_PROTO_ERR_ENUM;
     }
@@ -88,13 +88,13 @@ sma_proto_err_t sma_capture_config(sma_capture_t *c, const sma_capture_cfg_msg_t
     return SMA_PROTO_ERR_OK;
 }
 
-sma_proto_err_t sma_capture_arm(sma_capture_t *c)
+sma_proto_err_t svc_capture_arm(svc_capture_t *c)
 {
     if (c->state == (uint8_t)SMA_CAP_STATE_READING) {
         return SMA_PROTO_ERR_STATE;
     }
     c->nch = s_sigs(&c->cfg, c->sig);
-    c->depth = SMA_CAP_WORDS / c->nch;
+    c->depth = SVC_CAP_WORDS / c->nch;
     if (c->depth > 65535U) {
         c->depth = 65535U; /* capture_info's n_samples is 16 bits */
     }
@@ -111,13 +111,13 @@ sma_proto_err_t sma_capture_arm(sma_capture_t *c)
     return SMA_PROTO_ERR_OK;
 }
 
-sma_proto_err_t sma_capture_read(sma_capture_t *c)
+sma_proto_err_t svc_capture_read(svc_capture_t *c)
 {
     if (c->state != (uint8_t)SMA_CAP_STATE_DONE) {
         return SMA_PROTO_ERR_STATE;
     }
     c->rd_frame = 0U;
-    c->rd_frames = (c->depth * c->nch + SMA_CAP_WORDS_PER_FRAME - 1U) / SMA_CAP_WORDS_PER_FRAME;
+    c->rd_frames = (c->depth * c->nch + SVC_CAP_WORDS_PER_FRAME - 1U) / SVC_CAP_WORDS_PER_FRAME;
     c->pace_cnt = 0U;
     c->state = (uint8_t)SMA_CAP_STATE_READING;
     c->info_due = 1U;
@@ -125,7 +125,7 @@ sma_proto_err_t sma_capture_read(sma_capture_t *c)
 }
 
 /* Whether this sample fires the trigger (prev/cur in the trigger signal). */
-static int s_fires(const sma_capture_t *c, const tlm_snapshot_t *t, int16_t cur)
+static int s_fires(const svc_capture_t *c, const tlm_snapshot_t *t, int16_t cur)
 {
     switch (c->cfg.trigger) {
     case SMA_CAP_TRIG_IMMEDIATE:
@@ -141,7 +141,7 @@ static int s_fires(const sma_capture_t *c, const tlm_snapshot_t *t, int16_t cur)
     }
 }
 
-void sma_capture_tick(sma_capture_t *c, const tlm_snapshot_t *t)
+void svc_capture_tick(svc_capture_t *c, const tlm_snapshot_t *t)
 {
     if (c->state != (uint8_t)SMA_CAP_STATE_ARMED && c->state != (uint8_t)SMA_CAP_STATE_TRIGGERED) {
         return;
@@ -153,7 +153,7 @@ void sma_capture_tick(sma_capture_t *c, const tlm_snapshot_t *t)
     c->div_cnt = (uint16_t)(c->cfg.div - 1U);
     int16_t *slot = &c->pool[(c->written % c->depth) * c->nch];
     for (unsigned k = 0U; k < c->nch; ++k) {
-        slot[k] = sma_capture_value(t, c->sig[k]);
+        slot[k] = svc_capture_value(t, c->sig[k]);
     }
     c->tick_last = t->tick;
     if (c->state == (uint8_t)SMA_CAP_STATE_ARMED) {
@@ -177,7 +177,7 @@ void sma_capture_tick(sma_capture_t *c, const tlm_snapshot_t *t)
     }
 }
 
-int sma_capture_poll(sma_capture_t *c, uint8_t node, sma_frame_t *out)
+int svc_capture_poll(svc_capture_t *c, uint8_t node, svc_frame_t *out)
 {
     memset(out, 0, sizeof *out);
     if (c->info_due != 0U) {
@@ -204,10 +204,10 @@ int sma_capture_poll(sma_capture_t *c, uint8_t node, sma_frame_t *out)
     /* Word w of the sample-major stream: sample w / nch (0 = oldest),
      * signal w % nch; the oldest sample sits at slot written % depth. */
     sma_capture_data_msg_t m;
-    int16_t w[SMA_CAP_WORDS_PER_FRAME] = {0, 0, 0};
+    int16_t w[SVC_CAP_WORDS_PER_FRAME] = {0, 0, 0};
     const uint32_t total = c->depth * c->nch;
-    for (unsigned k = 0U; k < SMA_CAP_WORDS_PER_FRAME; ++k) {
-        const uint32_t wi = c->rd_frame * SMA_CAP_WORDS_PER_FRAME + k;
+    for (unsigned k = 0U; k < SVC_CAP_WORDS_PER_FRAME; ++k) {
+        const uint32_t wi = c->rd_frame * SVC_CAP_WORDS_PER_FRAME + k;
         if (wi < total) {
             const uint32_t smp = (c->written + wi / c->nch) % c->depth;
             w[k] = c->pool[smp * c->nch + wi % c->nch];

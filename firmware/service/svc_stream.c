@@ -1,5 +1,5 @@
-/* Telemetry streaming and command checks; see sma_stream.h. */
-#include "sma_stream.h"
+/* Telemetry streaming and command checks; see svc_stream.h. */
+#include "svc_stream.h"
 
 #include <string.h>
 
@@ -24,7 +24,7 @@ static int16_t s_force15(int32_t q22)
     return (int16_t)s_rs(q22, 12u, -16384, 16383);
 }
 
-void sma_tlm_fd_sample(const tlm_snapshot_t *t, sma_tlm_fd_sample_t *s)
+void svc_tlm_fd_sample(const tlm_snapshot_t *t, sma_tlm_fd_sample_t *s)
 {
     s->f_ref = s_force15(t->f_ref_q22);
     s->fm_l = s_force15(t->fm_q22[0]);
@@ -49,7 +49,7 @@ void sma_tlm_fd_sample(const tlm_snapshot_t *t, sma_tlm_fd_sample_t *s)
     s->limits = (uint8_t)(t->limits & 0x3fU);
 }
 
-uint16_t sma_key_hash16(const char *key)
+uint16_t svc_key_hash16(const char *key)
 {
     uint32_t h = 2166136261U; /* FNV-1a 32-bit offset basis and prime */
     for (const unsigned char *c = (const unsigned char *)key; *c != '\0'; ++c) {
@@ -59,7 +59,7 @@ uint16_t sma_key_hash16(const char *key)
     return (uint16_t)((h >> 16) ^ (h & 0xffffU));
 }
 
-void sma_streamer_init(sma_streamer_t *st, uint8_t node, uint8_t fd, uint32_t rate_hz)
+void svc_streamer_init(svc_streamer_t *st, uint8_t node, uint8_t fd, uint32_t rate_hz)
 {
     memset(st, 0, sizeof *st);
     st->node = (uint8_t)(node & SMA_NODE_MAX);
@@ -87,7 +87,7 @@ void sma_streamer_init(sma_streamer_t *st, uint8_t node, uint8_t fd, uint32_t ra
     }
 }
 
-sma_proto_err_t sma_streamer_set_div(sma_streamer_t *st, uint8_t stream, uint16_t div)
+sma_proto_err_t svc_streamer_set_div(svc_streamer_t *st, uint8_t stream, uint16_t div)
 {
     if (stream >= SMA_STREAM__COUNT) {
         return SMA_PROTO_ERR_ENUM;
@@ -95,7 +95,7 @@ sma_proto_err_t sma_streamer_set_div(sma_streamer_t *st, uint8_t stream, uint16_
     if ((stream == SMA_STREAM_TLM_FD || stream == SMA_STREAM_TLM_RAW) && !st->fd && div != 0U) {
         return SMA_PROTO_ERR_ENUM;
     }
-    /* The replay needs every tick (sma_rawtx.h): on or off. */
+    /* The replay needs every tick (svc_rawtx.h): on or off. */
     if (stream == SMA_STREAM_TLM_RAW && div > 1U) {
         return SMA_PROTO_ERR_RANGE;
     }
@@ -108,7 +108,7 @@ sma_proto_err_t sma_streamer_set_div(sma_streamer_t *st, uint8_t stream, uint16_
 }
 
 /* Whether a stream is due this tick (its first frame goes on the first tick). */
-static int s_due(sma_streamer_t *st, int s)
+static int s_due(svc_streamer_t *st, int s)
 {
     if (st->div[s] == 0U) {
         return 0;
@@ -121,14 +121,14 @@ static int s_due(sma_streamer_t *st, int s)
     return 0;
 }
 
-static void s_frame(sma_frame_t *f, uint8_t func, uint8_t node, uint8_t fd)
+static void s_frame(svc_frame_t *f, uint8_t func, uint8_t node, uint8_t fd)
 {
     f->id = SMA_CAN_ID(func, node);
     f->fd = fd;
 }
 
-int sma_stream_tick(sma_streamer_t *st, const tlm_snapshot_t *t,
-                    const sma_status_t *bs, sma_frame_t *out)
+int svc_stream_tick(svc_streamer_t *st, const tlm_snapshot_t *t,
+                    const svc_status_t *bs, svc_frame_t *out)
 {
     int n = 0;
     const uint8_t fault = bs != NULL ? bs->fault : t->fault;
@@ -164,7 +164,7 @@ int sma_stream_tick(sma_streamer_t *st, const tlm_snapshot_t *t,
             st->batch.fault = (uint8_t)(fault & 31U);
             st->batch.tick = (uint8_t)(t->tick & 0xffU);
         }
-        sma_tlm_fd_sample(t, &st->batch.s[st->nbatch]);
+        svc_tlm_fd_sample(t, &st->batch.s[st->nbatch]);
         if (fault != 0U) {
             st->batch.fault = (uint8_t)(fault & 31U);
         }
@@ -225,7 +225,7 @@ static void s_refuse(sma_ack_msg_t *ack, uint8_t func, sma_proto_err_t e, uint16
     ack->detail = detail;
 }
 
-sma_rx_result_t sma_rx_decode(uint8_t node, const sma_frame_t *f, sma_rx_t *rx,
+svc_rx_result_t svc_rx_decode(uint8_t node, const svc_frame_t *f, svc_rx_t *rx,
                               sma_ack_msg_t *ack)
 {
     uint8_t to = 0U;
@@ -234,20 +234,20 @@ sma_rx_result_t sma_rx_decode(uint8_t node, const sma_frame_t *f, sma_rx_t *rx,
     if (i < 0) {
         /* Unknown: answer only what is addressed to us (or is broadcast). */
         if (f->id > 0x7ffU || (f->id & SMA_NODE_MAX) != node) {
-            return SMA_RX_IGNORE;
+            return SVC_RX_IGNORE;
         }
         s_refuse(ack, func, SMA_PROTO_ERR_UNKNOWN_ID, (uint16_t)f->id);
-        return SMA_RX_REFUSED;
+        return SVC_RX_REFUSED;
     }
     if (!sma_msg_info[i].broadcast && to != node) {
-        return SMA_RX_IGNORE;
+        return SVC_RX_IGNORE;
     }
     if (!sma_msg_info[i].to_board) {
-        return SMA_RX_IGNORE;   /* another board's telemetry */
+        return SVC_RX_IGNORE;   /* another board's telemetry */
     }
     uint16_t detail = 0U;
     sma_proto_err_t e = SMA_PROTO_ERR_OK;
-    sma_rx_t t;
+    svc_rx_t t;
     t.msg = (sma_msg_t)i;
     switch (t.msg) {
     case SMA_MSG_BCAST:
@@ -293,26 +293,26 @@ sma_rx_result_t sma_rx_decode(uint8_t node, const sma_frame_t *f, sma_rx_t *rx,
     }
     if (e != SMA_PROTO_ERR_OK) {
         s_refuse(ack, func, e, detail);
-        return SMA_RX_REFUSED;
+        return SVC_RX_REFUSED;
     }
     s_refuse(ack, func, SMA_PROTO_ERR_OK, 0U);
     *rx = t;
-    return SMA_RX_OK;
+    return SVC_RX_OK;
 }
 
-void sma_frame_ack(uint8_t node, const sma_ack_msg_t *a, sma_frame_t *f)
+void svc_frame_ack(uint8_t node, const sma_ack_msg_t *a, svc_frame_t *f)
 {
     s_frame(f, SMA_FUNC_ACK, node, 0U);
     f->len = sma_pack_ack(a, f->data);
 }
 
-void sma_frame_param_rsp(uint8_t node, const sma_param_rsp_msg_t *r, sma_frame_t *f)
+void svc_frame_param_rsp(uint8_t node, const sma_param_rsp_msg_t *r, svc_frame_t *f)
 {
     s_frame(f, SMA_FUNC_PARAM_RSP, node, 0U);
     f->len = sma_pack_param_rsp(r, f->data);
 }
 
-void sma_param_handle(const sma_param_req_msg_t *req, ctl_params_t *live,
+void svc_param_handle(const sma_param_req_msg_t *req, ctl_params_t *live,
                       ctl_cfgbuf_t *cb, sma_param_rsp_msg_t *rsp)
 {
     rsp->key = req->key;
@@ -337,7 +337,7 @@ void sma_param_handle(const sma_param_req_msg_t *req, ctl_params_t *live,
     if (req->op == SMA_PARAM_OP_SAVE) {
         return;
     }
-    if (req->key >= CTL_P_COUNT || sma_key_hash16(ctl_param_defs[req->key].key) != req->key_hash) {
+    if (req->key >= CTL_P_COUNT || svc_key_hash16(ctl_param_defs[req->key].key) != req->key_hash) {
         rsp->err = (uint8_t)PRM_E_UNKNOWN_KEY;
         return;
     }

@@ -1,15 +1,15 @@
-/* The replay stream, board side; see sma_rawtx.h. */
-#include "sma_rawtx.h"
+/* The replay stream, board side; see svc_rawtx.h. */
+#include "svc_rawtx.h"
 
 #include <string.h>
 
-void sma_rawtx_init(sma_rawtx_t *t, uint8_t node)
+void svc_rawtx_init(svc_rawtx_t *t, uint8_t node)
 {
     memset(t, 0, sizeof *t);
     t->node = (uint8_t)(node & SMA_NODE_MAX);
 }
 
-void sma_rawtx_restart(sma_rawtx_t *t)
+void svc_rawtx_restart(svc_rawtx_t *t)
 {
     t->nbatch = 0U;
     t->cmd_valid = 0U;
@@ -19,12 +19,12 @@ void sma_rawtx_restart(sma_rawtx_t *t)
     t->want_key = 1U;
 }
 
-int sma_rawtx_wants_key(const sma_rawtx_t *t)
+int svc_rawtx_wants_key(const svc_rawtx_t *t)
 {
     return t->want_key != 0U;
 }
 
-void sma_rawtx_lost(sma_rawtx_t *t)
+void svc_rawtx_lost(svc_rawtx_t *t)
 {
     t->nbatch = 0U;
     t->seq++;
@@ -34,7 +34,7 @@ void sma_rawtx_lost(sma_rawtx_t *t)
     t->want_key = 1U;
 }
 
-int sma_rawtx_cmd_same(const ctl_cmd_t *a, const ctl_cmd_t *b)
+int svc_rawtx_cmd_same(const ctl_cmd_t *a, const ctl_cmd_t *b)
 {
     return a->mode == b->mode && a->req == b->req && a->req_seq == b->req_seq &&
            a->link == b->link && a->keepalive_seq == b->keepalive_seq;
@@ -52,9 +52,9 @@ static void s_put32(uint8_t *p, uint32_t v)
     s_put16(p + 2, v >> 16);
 }
 
-uint32_t sma_rawtx_cfg_hash(const ctl_cfg_t *cfg)
+uint32_t svc_rawtx_cfg_hash(const ctl_cfg_t *cfg)
 {
-    /* FNV-1a 32-bit offset basis and prime, as sma_key_hash16. The compiler
+    /* FNV-1a 32-bit offset basis and prime, as svc_key_hash16. The compiler
      * zeroes the whole struct before it fills it (ctl_config_compile), so
      * the padding bytes hash alike on both ends. */
     const uint8_t *b = (const uint8_t *)cfg;
@@ -66,19 +66,19 @@ uint32_t sma_rawtx_cfg_hash(const ctl_cfg_t *cfg)
     return h;
 }
 
-void sma_rawtx_params_as_run(const ctl_params_t *live, const ctl_cfg_t *cfg, ctl_params_t *out)
+void svc_rawtx_params_as_run(const ctl_params_t *live, const ctl_cfg_t *cfg, ctl_params_t *out)
 {
     *out = *live;
     out->v[CTL_P_RATE] = (float)cfg->rate_hz;
 }
 
-/* A blob's header; the payload follows at SMA_RAWTX_HDR. */
-static void s_blob_begin(sma_rawtx_t *t, uint8_t kind, uint16_t len, uint32_t sz_board,
+/* A blob's header; the payload follows at SVC_RAWTX_HDR. */
+static void s_blob_begin(svc_rawtx_t *t, uint8_t kind, uint16_t len, uint32_t sz_board,
                          uint32_t sz_cmd, uint32_t cfg_gen, uint32_t word, uint32_t hash)
 {
     uint8_t *h = t->blob;
-    s_put16(h, SMA_RAWTX_MAGIC);
-    h[2] = (uint8_t)SMA_RAWTX_VERSION;
+    s_put16(h, SVC_RAWTX_MAGIC);
+    h[2] = (uint8_t)SVC_RAWTX_VERSION;
     h[3] = kind;
     s_put16(h + 4, sz_board);
     s_put16(h + 6, (uint32_t)sizeof(ctl_params_t));
@@ -95,28 +95,28 @@ static void s_blob_begin(sma_rawtx_t *t, uint8_t kind, uint16_t len, uint32_t sz
     t->pace = 0U;
 }
 
-int sma_rawtx_idle(const sma_rawtx_t *t)
+int svc_rawtx_idle(const svc_rawtx_t *t)
 {
     return t->blob_len == 0U;
 }
 
-int sma_rawtx_key_due(const sma_rawtx_t *t, uint32_t tick, uint32_t rate_hz)
+int svc_rawtx_key_due(const svc_rawtx_t *t, uint32_t tick, uint32_t rate_hz)
 {
     return t->want_key != 0U || (int32_t)(tick - t->key_tick) >= (int32_t)rate_hz;
 }
 
-int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_core_t *pre, const ctl_cfg_t *cfg,
+int svc_rawtx_keyframe(svc_rawtx_t *t, const ctl_core_t *pre, const ctl_cfg_t *cfg,
                        const ctl_params_t *params, uint32_t cfg_gen, const ctl_cmd_t *cmd)
 {
-    if (!sma_rawtx_idle(t)) {
+    if (!svc_rawtx_idle(t)) {
         return -1;
     }
-    s_blob_begin(t, (uint8_t)SMA_BLOB_KIND_KEYFRAME, (uint16_t)SMA_RAWTX_BLOB_MAX,
+    s_blob_begin(t, (uint8_t)SMA_BLOB_KIND_KEYFRAME, (uint16_t)SVC_RAWTX_BLOB_MAX,
                  (uint32_t)sizeof *pre, (uint32_t)sizeof *cmd, cfg_gen, pre->ctl.tick,
-                 sma_rawtx_cfg_hash(cfg));
+                 svc_rawtx_cfg_hash(cfg));
     ctl_params_t run;
-    sma_rawtx_params_as_run(params, cfg, &run);
-    uint8_t *p = t->blob + SMA_RAWTX_HDR;
+    svc_rawtx_params_as_run(params, cfg, &run);
+    uint8_t *p = t->blob + SVC_RAWTX_HDR;
     memcpy(p, pre, sizeof *pre);
     memcpy(p + sizeof *pre, &run, sizeof run);
     memcpy(p + sizeof *pre + sizeof run, cmd, sizeof *cmd);
@@ -125,17 +125,17 @@ int sma_rawtx_keyframe(sma_rawtx_t *t, const ctl_core_t *pre, const ctl_cfg_t *c
     return 0;
 }
 
-static void s_frame(const sma_rawtx_t *t, uint8_t func, sma_frame_t *f)
+static void s_frame(const svc_rawtx_t *t, uint8_t func, svc_frame_t *f)
 {
     f->id = SMA_CAN_ID(func, t->node);
     f->fd = 1U;
 }
 
-int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out)
+int svc_rawtx_tick(svc_rawtx_t *t, const svc_rawtx_tick_t *in, svc_frame_t *out)
 {
     int n = 0;
     if (t->have_tick != 0U && in->tick != t->last_tick + 1U) {
-        sma_rawtx_lost(t);
+        svc_rawtx_lost(t);
     }
     t->last_tick = in->tick;
     t->have_tick = 1U;
@@ -147,11 +147,11 @@ int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out)
             t->want_key = 1U;
         }
         s_blob_begin(t, (uint8_t)SMA_BLOB_KIND_CONFIG,
-                     (uint16_t)(SMA_RAWTX_HDR + sizeof(ctl_params_t)), 0U, 0U, in->cfg_new_gen,
-                     in->cfg_new_gen, sma_rawtx_cfg_hash(in->cfg_new));
+                     (uint16_t)(SVC_RAWTX_HDR + sizeof(ctl_params_t)), 0U, 0U, in->cfg_new_gen,
+                     in->cfg_new_gen, svc_rawtx_cfg_hash(in->cfg_new));
         ctl_params_t run;
-        sma_rawtx_params_as_run(in->params_new, in->cfg_new, &run);
-        memcpy(t->blob + SMA_RAWTX_HDR, &run, sizeof run);
+        svc_rawtx_params_as_run(in->params_new, in->cfg_new, &run);
+        memcpy(t->blob + SVC_RAWTX_HDR, &run, sizeof run);
         t->cfg_sent_gen = in->cfg_new_gen;
         t->cfg_valid = 1U;
     }
@@ -160,10 +160,10 @@ int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out)
      * every tick, a laptop ten a second. */
     ctl_cmd_t ka = t->cmd_sent;
     ka.keepalive_seq++;
-    const uint8_t ka_bump = (uint8_t)(t->cmd_valid != 0U && sma_rawtx_cmd_same(in->cmd, &ka) != 0);
+    const uint8_t ka_bump = (uint8_t)(t->cmd_valid != 0U && svc_rawtx_cmd_same(in->cmd, &ka) != 0);
     if (ka_bump != 0U) {
         t->cmd_sent = *in->cmd;
-    } else if (t->cmd_valid == 0U || sma_rawtx_cmd_same(in->cmd, &t->cmd_sent) == 0) {
+    } else if (t->cmd_valid == 0U || svc_rawtx_cmd_same(in->cmd, &t->cmd_sent) == 0) {
         sma_replay_cmd_msg_t m;
         m.tick = in->tick;
         m.mode = in->cmd->mode;
@@ -201,7 +201,7 @@ int sma_rawtx_tick(sma_rawtx_t *t, const sma_rawtx_tick_t *in, sma_frame_t *out)
         ++n;
         t->nbatch = 0U;
     }
-    if (t->blob_len != 0U && t->pace++ % SMA_RAWTX_PART_PACE == 0U) {
+    if (t->blob_len != 0U && t->pace++ % SVC_RAWTX_PART_PACE == 0U) {
         sma_replay_blob_msg_t m;
         m.blob = t->blob_id;
         m.part = t->part;

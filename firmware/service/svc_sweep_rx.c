@@ -1,7 +1,7 @@
-/* The sweep frame's handler; see sma_sweep_rx.h. */
-#include "sma_sweep_rx.h"
+/* The sweep frame's handler; see svc_sweep_rx.h. */
+#include "svc_sweep_rx.h"
 
-sma_proto_err_t sma_sweep_rx(ctl_sweep_t *s, const sma_sweep_msg_t *m, uint32_t rate_hz,
+sma_proto_err_t svc_sweep_rx(ctl_sweep_t *s, const sma_sweep_msg_t *m, uint32_t rate_hz,
                              int32_t off_q22, uint8_t *published, uint16_t *detail)
 {
     *published = 0U;
@@ -28,13 +28,13 @@ sma_proto_err_t sma_sweep_rx(ctl_sweep_t *s, const sma_sweep_msg_t *m, uint32_t 
     case CTL_SWEEP_OK:
         return SMA_PROTO_ERR_OK;
     case CTL_SWEEP_E_FREQ:
-        *detail = SMA_SWEEP_SIG_FREQ;
+        *detail = SVC_SWEEP_SIG_FREQ;
         return SMA_PROTO_ERR_RANGE;
     case CTL_SWEEP_E_CYCLES:
-        *detail = SMA_SWEEP_SIG_RECORD;
+        *detail = SVC_SWEEP_SIG_RECORD;
         return SMA_PROTO_ERR_RANGE;
     case CTL_SWEEP_E_AMP:
-        *detail = SMA_SWEEP_SIG_AMPLITUDE;
+        *detail = SVC_SWEEP_SIG_AMPLITUDE;
         return SMA_PROTO_ERR_RANGE;
     default:
         return SMA_PROTO_ERR_STATE;       /* order, or no control rate */
