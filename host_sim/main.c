@@ -42,6 +42,7 @@ typedef struct {
     const char *name;
     const char *usage;
     const char *flags[2]; /* NULL-terminated */
+    const char *examples; /* printed after the usage by --help */
 } cmd_usage_t;
 
 static const cmd_usage_t s_cmds[] = {
@@ -53,26 +54,53 @@ static const cmd_usage_t s_cmds[] = {
      "               [--stream NAME=DIV[,NAME=DIV...]]\n"
      "               [--flash FILE]   (a FILE that does not exist is an erased board:\n"
      "                                 compiled defaults, UNCALIBRATED, arming refused)\n",
-     {"--quiet", NULL}},
+     {"--quiet", NULL},
+     "Examples:\n"
+     "  sma_sim run --scenario fig5.4 --csv fig5.4.csv            # thesis fig. 5.4, CSV of every tick\n"
+     "  sma_sim run --scenario fig6.22 --plant thermal --set force.kp=80 --quiet --csv run.csv\n"
+     "  sma_sim run --scenario fig6.22 --fault wire_open_left@2    # a fault at 2 s (sma_sim faults)\n"
+     "  sma_sim run --scenario fig6.22 --candump run.log --candump-start 1700000000\n"
+     "  sma_sim run --scenario fig6.22 --can vcan0 --flash board.img  # a virtual board on a bus\n"},
     {"calibrate",
      "sma_sim calibrate --flash FILE [--plant thesis|thermal] [--set bed.key=value]...\n"
      "               [--seed N] [--mass KG] [--r-known OHM] [--amp-dac CODE] [--r0-dac CODE]\n"
      "               [--samples N] [--tare-std CODES] [--dry-run]\n",
-     {"--dry-run", NULL}},
-    {"config", "sma_sim config show|export --flash FILE   (FILE must exist)\n", {NULL}},
+     {"--dry-run", NULL},
+     "Examples:\n"
+     "  sma_sim calibrate --flash board.img --set sensor.lc_l_scale=0.96 --set sensor.lc_r_scale=0.94\n"
+     "  sma_sim calibrate --flash board.img --dry-run --set sensor.lc_l_scale=0.96 \\\n"
+     "      --set sensor.lc_r_scale=0.94 --set sensor.noise=0.002   # print, save nothing\n"},
+    {"config", "sma_sim config show|export --flash FILE   (FILE must exist)\n", {NULL},
+     "Examples:\n"
+     "  sma_sim config show --flash board.img\n"
+     "  sma_sim config export --flash board.img > board.cfg\n"},
     {"sysid",
      "sma_sim sysid --scenario NAME --csv FILE [--plant thesis|thermal] [--set key=value]...\n"
      "               [--seed N] [--every N] [--quiet]\n",
-     {"--quiet", NULL}},
+     {"--quiet", NULL},
+     "Examples:\n"
+     "  sma_sim sysid --scenario fig4.12 --csv sweep.csv            # the board's sweep, fig. 4.12\n"
+     "  sma_sim sysid --scenario fig4.12 --plant thermal --csv sweep.csv --quiet\n"},
     {"replay", "sma_sim replay --candump FILE|- [--node N] [--csv FILE] [--every N] [--quiet]\n",
-     {"--quiet", NULL}},
-    {"list", "sma_sim list\n", {NULL}},
-    {"faults", "sma_sim faults\n", {NULL}},
-    {"params", "sma_sim params\n", {NULL}},
+     {"--quiet", NULL},
+     "Examples:\n"
+     "  sma_sim run --scenario fig6.22 --candump raw.log --stream tlm_fd=0,tlm_raw=1\n"
+     "  sma_sim replay --candump raw.log --csv replayed.csv        # every signal of every tick\n"},
+    {"list", "sma_sim list\n", {NULL},
+     "Examples:\n"
+     "  sma_sim list                                               # one scenario a line\n"},
+    {"faults", "sma_sim faults\n", {NULL},
+     "Examples:\n"
+     "  sma_sim faults                                             # the names --fault takes\n"},
+    {"params", "sma_sim params\n", {NULL},
+     "Examples:\n"
+     "  sma_sim params | grep force.                              # keys, units, ranges\n"},
     {"bench",
      "sma_sim bench [--scenario NAME] [--plant thesis|thermal] [--set key=value]... "
      "[--duration S] [--seed N]\n",
-     {"--quiet", NULL}},
+     {"--quiet", NULL},
+     "Examples:\n"
+     "  sma_sim bench --scenario fig6.22 --duration 60             # simulated s per wall s\n"},
 };
 
 #define S_NCMDS ((int)(sizeof s_cmds / sizeof s_cmds[0]))
@@ -621,6 +649,7 @@ int main(int argc, char **argv)
          * reads --help as an option that needs a value. */
         fputs("usage: ", stdout);
         fputs(usage->usage, stdout);
+        fputs(usage->examples, stdout);
         return 0;
     }
     if (strcmp(cmd, "run") == 0) {

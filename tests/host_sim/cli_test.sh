@@ -130,6 +130,12 @@ check_bad help-as-value "--scenario NAME is required" run --csv --help
 if "$SIM" help | grep -q '^       sma_sim sysid ' && "$SIM" help | grep -q '^       sma_sim bench '; then
   pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL help lists every command"; fi
 
+# Every subcommand's --help ends with examples, each a sma_sim command line.
+for cmd in run calibrate config sysid replay list faults params bench; do
+  if "$SIM" "$cmd" --help | awk '/^Examples:$/ {e = 1; next} e && /^  sma_sim / {n++} END {exit n ? 0 : 1}'; then
+    pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL $cmd --help: no examples"; fi
+done
+
 # --version: the tree's VERSION file, as smactl --version prints it.
 want="sma_sim $(cat "$(dirname "$0")/../../VERSION") "
 if "$SIM" --version | grep -q "^$want"; then
