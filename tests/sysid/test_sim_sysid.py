@@ -30,6 +30,8 @@ def have_cmd():
     return "unknown command" not in p.stderr
 
 
+SYSID_CLI = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools",
+                         "sysid", "sma_sysid.py")
 HAVE = have_cmd()
 if have_sim() and not HAVE:
     sys.stderr.write("\n!!! test_sim_sysid: %s has no 'sysid' command (host_sim/main.c dispatch "
@@ -51,6 +53,15 @@ class SimSysidTest(unittest.TestCase):
             t0 = time.monotonic()
             res = sma_sysid.analyse(csv, scn=scn)
             t_fit = time.monotonic() - t0
+            # the command line: its output folder made for it (out/ does not
+            # exist yet), the headline with units
+            out = os.path.join(d, "out", "run", "sysid")
+            p = subprocess.run(["/usr/bin/python3", SYSID_CLI, csv, "--scn", scn, "-o", out],
+                               capture_output=True, text=True)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            self.assertRegex(p.stdout, r"K=\S+ N/W T=\S+ s")
+            for ext in ("_bode.csv", "_bode.png"):
+                self.assertGreater(os.path.getsize(out + ext), 0, ext)
         K, T = res["params"]["K"], res["params"]["T"]
         print("\n[sysid] sma_sim sysid fig4.12 (board's sweep): %s, CI K +- %.2g T +- %.2g; "
               "sweep %.2f s + fit %.2f s wall"
