@@ -51,6 +51,15 @@ set_tests_properties(socketcan/boards PROPERTIES
   LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 600
   ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/boards")
 
+# The Python API's example (tools/smactl/examples/fig54_steps.py: fig. 5.4's
+# steps, rise times against the thesis) and a live smactl log whose t_s is
+# checked against candump's stamps of the same frames (test_example.py).
+add_test(NAME socketcan/example
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_example.py)
+set_tests_properties(socketcan/example PROPERTIES
+  LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 600
+  ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/example")
+
 # smactl's decode rate on one core (prints frames/s; checks the decode, not
 # the time: a shared CI machine's speed is not a pass criterion).
 add_test(NAME smactl/decode_bench

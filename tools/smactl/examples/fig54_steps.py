@@ -3,13 +3,14 @@
 force steps from a 0.01 N rest level to 1, 2 and 3 N (thesis 5.2.1;
 host_sim/scenarios/fig5.4.scn), recorded and plotted.
 
-    fig54_steps.py --interface socketcan --channel vcan0 --fd [--node 1] -o fig54.png
+    fig54_steps.py --interface socketcan --channel vcan1 --fd [--node 1] -o fig54.png
+    fig54_steps.py --interface socketcan --channel vcan0 -o fig54.png   (classic CAN)
     fig54_steps.py --interface slcan --channel COM3 --bitrate 1000000 -o fig54.png
 
 Against the simulator: `sma_sim run --can vcan0 ...` on one side (docs/socketcan.md),
 this script on the other. The board must be calibrated (arming is refused
 otherwise, docs/calibration.md). It arms the board, plays the waveform
-program "step 0.01 0 1; step 1 0 6; ..." (the board plays it without bus
+program "step 0 0.01 1; step 0 1 2; step 0 0.01 4; ..." (the board plays it without bus
 jitter), records the telemetry, disarms and plots force and reference,
 error and heating power, and prints each step's rise time (to 98 %).
 """
@@ -69,7 +70,7 @@ def main(argv=None):
     t = data["t_s"]
     if t.size < 100:
         sys.stderr.write("fig54_steps: error: %d telemetry rows: is the stream on "
-                         "(smactl cmd rate TLM_FD 1)?\n" % t.size)
+                         "(smactl cmd rate TLM_FD 1, or TLM_FORCE on classic CAN)?\n" % t.size)
         return 1
     for target, tr in rise_times(t, data["fm_l_n"], data["f_ref_n"]):
         print("step to %g N: rise time %.3f s" % (target, tr))
