@@ -42,23 +42,29 @@ set_tests_properties(socketcan/bus PROPERTIES
   LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 900
   ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/bus;SMA_SOCKETCAN_TIMING=${sma_sc_timing}")
 
-# Boards on one bus (docs/protocol.md "Boards on a bus"): three virtual
-# boards, smactl scan, each addressed and streaming; a node id set over CAN
-# surviving a restart on the same flash image (test_boards.py).
-add_test(NAME socketcan/boards
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_boards.py)
-set_tests_properties(socketcan/boards PROPERTIES
-  LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 600
-  ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/boards")
+# The next two check real-time figures (rise times from bus stamps, the
+# live log's span) and run several boards at once: in the host build only,
+# as the bus test's timing (an ASan sma_sim under TCG does not keep real
+# time closely enough); the sanitize build runs the bus test.
+if(NOT SMA_SANITIZE)
+  # Boards on one bus (docs/protocol.md "Boards on a bus"): three virtual
+  # boards, smactl scan, each addressed and streaming; a node id set over CAN
+  # surviving a restart on the same flash image (test_boards.py).
+  add_test(NAME socketcan/boards
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_boards.py)
+  set_tests_properties(socketcan/boards PROPERTIES
+    LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 600
+    ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/boards")
 
-# The Python API's example (tools/smactl/examples/fig54_steps.py: fig. 5.4's
-# steps, rise times against the thesis) and a live smactl log whose t_s is
-# checked against candump's stamps of the same frames (test_example.py).
-add_test(NAME socketcan/example
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_example.py)
-set_tests_properties(socketcan/example PROPERTIES
-  LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 600
-  ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/example")
+  # The Python API's example (tools/smactl/examples/fig54_steps.py: fig. 5.4's
+  # steps, rise times against the thesis) and a live smactl log whose t_s is
+  # checked against candump's stamps of the same frames (test_example.py).
+  add_test(NAME socketcan/example
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_example.py)
+  set_tests_properties(socketcan/example PROPERTIES
+    LABELS socketcan SKIP_RETURN_CODE 77 RESOURCE_LOCK sma_vcan PROCESSORS 2 TIMEOUT 600
+    ENVIRONMENT "${sma_sc_env};SMA_SOCKETCAN_OUT=${CMAKE_CURRENT_BINARY_DIR}/example")
+endif()
 
 # smactl's decode rate on one core (prints frames/s; checks the decode, not
 # the time: a shared CI machine's speed is not a pass criterion).
