@@ -28,7 +28,11 @@ set(FZ_SAN -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-fram
 
 file(GLOB CORE_SRC CONFIGURE_DEPENDS ${ROOT}/firmware/core/*.c)
 file(GLOB PROTO_SRC CONFIGURE_DEPENDS ${ROOT}/firmware/proto/*.c ${ROOT}/firmware/service/*.c)
+# The targets drive the decoders and the command path; the main loop's pass
+# (svc_loop.c) runs over the HAL and the tick wrapper, which are not here.
+list(FILTER PROTO_SRC EXCLUDE REGEX "/svc_loop\\.c$")
 set(FW_SRC ${CORE_SRC} ${PROTO_SRC} ${ROOT}/firmware/config/cfg_store.c
+    ${ROOT}/firmware/config/cal_proc.c
     ${ROOT}/tests/fakes/fake_flash.c)
 set(FW_INC ${ROOT}/firmware/core ${ROOT}/firmware/proto ${ROOT}/firmware/service ${ROOT}/firmware/config
     ${ROOT}/hal/include ${ROOT}/tests/fakes)

@@ -185,11 +185,13 @@ static fz_expect_t s_expect(uint8_t node, const svc_frame_t *f)
             return e;
         }
     }
-    /* Broadcast carries only KEEPALIVE, DISARM and ESTOP (protocol.yaml,
-     * bcast): a broadcast ARM would arm every board on the bus. */
+    /* Broadcast carries only KEEPALIVE, DISARM, ESTOP and IDENTIFY
+     * (protocol.yaml, bcast): a broadcast ARM would arm every board on the
+     * bus. */
     if (m->broadcast) {
         const uint32_t cmd = s_bits(f->data, 0U, 8U);
-        if (cmd != SMA_COMMAND_KEEPALIVE && cmd != SMA_COMMAND_DISARM && cmd != SMA_COMMAND_ESTOP) {
+        if (cmd != SMA_COMMAND_KEEPALIVE && cmd != SMA_COMMAND_DISARM && cmd != SMA_COMMAND_ESTOP &&
+            cmd != SMA_COMMAND_IDENTIFY) {
             e.err = SMA_PROTO_ERR_ENUM;
             e.detail = 0U;
             return e;
@@ -254,6 +256,8 @@ static uint8_t s_repack(const svc_rx_t *rx, uint8_t *buf)
  * supervisor request per tick, queued in arrival order; ESTOP jumps the
  * queue and, with the queue full, replaces the newest request; a full queue
  * answers BUSY; TARE is refused while the board may heat, one at a time;
+ * IDENTIFY is flagged for the application, which answers it (node or
+ * broadcast; a second request before the answer is the same request);
  * this board has no capture buffer. */
 static sma_proto_err_t s_want_command(svc_cmd_t *w, uint8_t cmd)
 {
@@ -291,6 +295,9 @@ static sma_proto_err_t s_want_command(svc_cmd_t *w, uint8_t cmd)
             return SMA_PROTO_ERR_BUSY; /* one at a time */
         }
         w->pending |= SVC_CMD_PEND_TARE;
+        return SMA_PROTO_ERR_OK;
+    case SMA_COMMAND_IDENTIFY:
+        w->pending |= SVC_CMD_PEND_IDENT;
         return SMA_PROTO_ERR_OK;
     default:
         return SMA_PROTO_ERR_STATE;
@@ -403,7 +410,8 @@ static void s_one_frame(svc_cmd_t *b, const svc_frame_t *f)
             break;
         case SMA_MSG_COMMAND:
             e = s_want_command(&want, rx.u.command.cmd);
-            if (e == SMA_PROTO_ERR_OK && rx.u.command.cmd == SMA_COMMAND_TARE) {
+            if (e == SMA_PROTO_ERR_OK && (rx.u.command.cmd == SMA_COMMAND_TARE ||
+                                          rx.u.command.cmd == SMA_COMMAND_IDENTIFY)) {
                 want_ret = 0; /* answered by the application when done */
             }
             break;
@@ -468,6 +476,7 @@ static void s_one_frame(svc_cmd_t *b, const svc_frame_t *f)
                 /* answered by the application once stored */
                 want.pending |= SVC_CMD_PEND_SAVE;
                 want.pend_key = rx.u.param_req.key;
+                want.pend_hash8 = (uint8_t)(rx.u.param_req.key_hash & 0xFFU); /* echoed in the answer */
                 want_ret = 0;
             } else {
                 param = 1;
