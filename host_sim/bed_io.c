@@ -1,4 +1,4 @@
-/* host_sim's board I/O; see hal_sim.h. */
+/* host_sim's board I/O; see bed_io.h. */
 #include "bed_io.h"
 
 void bed_io_sample(sensors_t *sens, const plant_out_t *po,

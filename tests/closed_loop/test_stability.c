@@ -58,6 +58,21 @@ static void test_onset_of_limit_cycles(void **state)
     assert_true(onset >= 0.9 * 135.0 && onset <= 1.1 * 135.0);
 }
 
+/* Run a scenario given as text (a scenario file's lines, host_sim/scenarios
+ * README), through a temporary file. */
+static void s_run_text(cl_trace_t *c, const char *text)
+{
+    char path[] = "/tmp/sma_scn_XXXXXX"; /* mkstemp's template */
+    const int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    FILE *f = fdopen(fd, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+    assert_int_equal(cl_run(c, path, NULL), 0);
+    remove(path);
+}
+
 /* Retuning mid-run through the configuration double buffer: the loop
  * holds 1 N with the thesis's Kp = 70 until t = 2 s, then Kp jumps to kp.
  * Starting from a settled loop, only the quantisation dither perturbs it,
@@ -65,18 +80,12 @@ static void test_onset_of_limit_cycles(void **state)
  * fig. 5.4 step above excites a large, saturating oscillation. */
 static long s_retune_reversals(double kp, long *before, double *period_s)
 {
-    char path[] = "/tmp/sma_retune_XXXXXX";
-    const int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    FILE *f = fdopen(fd, "w");
-    assert_non_null(f);
-    fprintf(f, "name = retune\nmode = single\nduration = 4\nsettle = 1\n"
-               "set antislack.enable = 0\nset antioverload.mode = 0\n"
-               "ref 0 hold 1.0\nchange 2.0 force.kp = %g\n", kp);
-    fclose(f);
+    char scn[512];
+    snprintf(scn, sizeof scn, "name = retune\nmode = single\nduration = 4\nsettle = 1\n"
+             "set antislack.enable = 0\nset antioverload.mode = 0\n"
+             "ref 0 hold 1.0\nchange 2.0 force.kp = %g\n", kp);
     cl_trace_t c;
-    assert_int_equal(cl_run(&c, path, NULL), 0);
-    remove(path);
+    s_run_text(&c, scn);
     const double h = 4.0 * 18.0 / 65536.0; /* 4 load-cell codes */
     *before = met_reversals(c.fm_l, cl_idx(&c, 1.0), cl_idx(&c, 2.0), h);
     const long after = met_reversals(c.fm_l, cl_idx(&c, 3.0), cl_idx(&c, 4.0), h);
@@ -118,19 +127,13 @@ static void test_live_retune_and_linear_onset(void **state)
  * crossings of the last second, linearly interpolated. */
 static double s_ponly_ratio(double kp, double *period_s, long *cycles)
 {
-    char path[] = "/tmp/sma_ponly_XXXXXX";
-    const int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    FILE *f = fdopen(fd, "w");
-    assert_non_null(f);
-    fprintf(f, "name = ponly\nmode = single\nduration = 6\nsettle = 2\n"
-               "set plant.pulley = 0\nset antislack.enable = 0\n"
-               "set antioverload.mode = 0\nset force.ti = 0\nset force.td = 0\n"
-               "set force.kp = 100\nref 0 hold 2.5\nchange 0.5 force.kp = %g\n", kp);
-    fclose(f);
+    char scn[512];
+    snprintf(scn, sizeof scn, "name = ponly\nmode = single\nduration = 6\nsettle = 2\n"
+             "set plant.pulley = 0\nset antislack.enable = 0\n"
+             "set antioverload.mode = 0\nset force.ti = 0\nset force.td = 0\n"
+             "set force.kp = 100\nref 0 hold 2.5\nchange 0.5 force.kp = %g\n", kp);
     cl_trace_t c;
-    assert_int_equal(cl_run(&c, path, NULL), 0);
-    remove(path);
+    s_run_text(&c, scn);
     const size_t k0 = cl_idx(&c, 0.5), k1 = cl_idx(&c, 1.0);
     const size_t i0 = cl_idx(&c, 5.0), i1 = cl_idx(&c, 6.0);
     const double pp_kick = met_max(c.fm_l, k0, k1) - met_min(c.fm_l, k0, k1);

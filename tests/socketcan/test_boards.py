@@ -44,9 +44,9 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 SMACTL = os.path.join(REPO, "tools", "smactl", "smactl.py")
-RUNNER = os.path.join(REPO, "tools", "vm", "run.sh")
 sys.path.insert(0, os.path.join(REPO, "tools", "can"))
 sys.path.insert(0, os.path.join(REPO, "tests", "support"))
+from sma_pytest import candump_frames  # noqa: E402
 
 NODES = (1, 2, 3)
 NEW_NODE = 9
@@ -173,18 +173,6 @@ def inside(out):
     return 0
 
 
-def frames(path):
-    out = []
-    with open(path) as f:
-        for line in f:
-            p = line.split()
-            if len(p) < 3 or "#" not in p[2]:
-                continue
-            cid, data = p[2].split("#", 1)
-            out.append((float(p[0].strip("()")), int(cid, 16), data))
-    return out
-
-
 def scan_rows(text):
     """smactl scan's table: {node: [columns]} (the header skipped)."""
     rows = {}
@@ -229,7 +217,7 @@ def check(out):
         expect(g["rc"] == 0 and g["out"].strip() == "can.node = %d" % n,
                "param get can.node at node %d answered from node %d: %r %s" % (
                    n, n, g["out"].strip(), g["err"].strip()))
-    fr = frames(os.path.join(out, "three.log"))
+    fr = candump_frames(os.path.join(out, "three.log"))
     t0, t1 = ev["stream_from"], ev["stream_to"]
     span = t1 - t0
     for n in NODES:
@@ -260,7 +248,7 @@ def check(out):
            "before the reset the board still answers at node 1, can.node = %d live: %r" % (
                NEW_NODE, ev["still_1"]["out"].strip()))
     expect(ev["up_new"], "after the reset a heartbeat from node %d" % NEW_NODE)
-    fr = frames(os.path.join(out, "node.log"))
+    fr = candump_frames(os.path.join(out, "node.log"))
     after = [i for t, i, _ in fr if t > ev["restart_at"]]
     old_hb = sum(1 for i in after if i == (HB_FUNC << 5) | 1)
     new_hb = sum(1 for i in after if i == (HB_FUNC << 5) | NEW_NODE)
@@ -286,25 +274,17 @@ def check(out):
 def main():
     if "--inside" in sys.argv:
         return inside(os.environ["SMA_CAN_OUT"])
-    from sma_pytest import find_sim
+    from sma_pytest import find_sim, vm_run
     sim = find_sim()
     if sim is None:
         sys.stderr.write("test_boards: error: sma_sim not found (set SMA_SIM)\n")
         return 1
     out = os.environ.get("SMA_SOCKETCAN_OUT") or "/tmp/sma_boards"
     os.makedirs(out, exist_ok=True)
-    if os.path.exists(os.path.join(out, "boards.json")):
-        os.unlink(os.path.join(out, "boards.json"))
     if os.environ.get("SMA_SOCKETCAN_REUSE") != "1":
-        env = dict(os.environ, SMA_SIM=sim)
-        rc = subprocess.call([RUNNER, "--out", out, "--timeout", "480", "--",
-                              sys.executable, os.path.abspath(__file__), "--inside"], env=env)
-        if rc == 77:
-            return 77
-        if rc != 0 or not os.path.exists(os.path.join(out, "boards.json")):
-            sys.stderr.write("test_boards: error: the bus part exited %d without its record "
-                             "in %s\n" % (rc, out))
-            return 1
+        rc = vm_run("test_boards", __file__, out, "boards.json", 480, {"SMA_SIM": sim})
+        if rc != 0:
+            return rc
     return check(out)
 
 

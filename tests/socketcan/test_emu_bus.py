@@ -29,7 +29,8 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 SMACTL = os.path.join(REPO, "tools", "smactl", "smactl.py")
-RUNNER = os.path.join(REPO, "tools", "vm", "run.sh")
+sys.path.insert(0, os.path.join(REPO, "tests", "support"))
+from sma_pytest import candump_frames, vm_run  # noqa: E402
 NODE = 1
 HB_ID = (0x01 << 5) | NODE
 DURATION_S = 8.0    # board time; under TCG the emulator runs at about 0.07x real time
@@ -75,26 +76,13 @@ def inside(out):
     return 0
 
 
-def frames(path):
-    out = []
-    with open(path) as f:
-        for line in f:
-            p = line.split()
-            if len(p) < 3 or "#" not in p[2]:
-                continue
-            cid, data = p[2].split("#", 1)
-            out.append((float(p[0].strip("()")), int(cid, 16), data.lstrip("#")))
-    return out
-
-
 def main():
     if "--inside" in sys.argv:
         return inside(os.environ["SMA_CAN_OUT"])
     out = os.environ.get("SMA_SOCKETCAN_OUT") or "/tmp/sma_emu_bus"
     os.makedirs(out, exist_ok=True)
-    env = dict(os.environ, SMA_VM_MEM_MB="3072")  # Unicorn's 1 GiB code buffer
-    rc = subprocess.call([RUNNER, "--out", out, "--timeout", "900", "--",
-                          sys.executable, os.path.abspath(__file__), "--inside"], env=env)
+    rc = vm_run("test_emu_bus", __file__, out, None, 900,
+                {"SMA_VM_MEM_MB": "3072"})  # Unicorn's 1 GiB code buffer
     if rc == 77:
         return 77
     fails = []
@@ -109,8 +97,8 @@ def main():
         fails.append("smactl cmd arm: no ok")
     if res["param"][0] != "0" or "70" not in res["param"][1]:
         fails.append("smactl param get force.kp: not 70")
-    bus = frames(os.path.join(out, "bus.log")) if os.path.exists(os.path.join(out, "bus.log")) else []
-    board = frames(os.path.join(out, "board.log")) if os.path.exists(os.path.join(out, "board.log")) else []
+    bus = candump_frames(os.path.join(out, "bus.log")) if os.path.exists(os.path.join(out, "bus.log")) else []
+    board = candump_frames(os.path.join(out, "board.log")) if os.path.exists(os.path.join(out, "board.log")) else []
     hb_bus = [d for _, i, d in bus if i == HB_ID]
     hb_board = [d for _, i, d in board if i == HB_ID]
     states = [(int(d[0:2], 16), int(d[2:4], 16), int(d[4:6], 16)) for d in hb_bus]

@@ -48,10 +48,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 SMACTL = os.path.join(REPO, "tools", "smactl", "smactl.py")
 EXAMPLE = os.path.join(REPO, "tools", "smactl", "examples", "fig54_steps.py")
-RUNNER = os.path.join(REPO, "tools", "vm", "run.sh")
 PY = "/usr/bin/python3"
 sys.path.insert(0, os.path.join(REPO, "tools", "can"))
 sys.path.insert(0, os.path.join(REPO, "tests", "support"))
+from sma_pytest import candump_frames  # noqa: E402
 
 NODE = 1
 DIV = 25                 # tlm_force, tlm_power at 5000 / 25 = 200 Hz
@@ -172,18 +172,6 @@ def inside(out):
     return 0
 
 
-def bus_frames(path):
-    fr = []
-    with open(path) as f:
-        for line in f:
-            p = line.split()
-            if len(p) < 3 or "#" not in p[2]:
-                continue
-            cid, data = p[2].split("#", 1)
-            fr.append((float(p[0].strip("()")), int(cid, 16), bytes.fromhex(data.lstrip("#"))))
-    return fr
-
-
 def png_ok(path, what, expect):
     ok = os.path.exists(path)
     size = os.path.getsize(path) if ok else 0
@@ -233,7 +221,7 @@ def check(out):
                re.finditer(r"step to ([0-9.]+) N: rise time ([0-9.nan]+) s", ex_out)}
 
     # the same rises on the board's ticks, from candump's frames
-    fr = bus_frames(os.path.join(out, "bus.log"))
+    fr = [(t, i, bytes.fromhex(d)) for t, i, d in candump_frames(os.path.join(out, "bus.log"))]
     fcid = (FORCE_FUNC << 5) | NODE
     force = [(t, proto.decode(c, d)[1]) for t, c, d in fr if c == fcid]
     seq = np.array([v["seq"] for _, v in force], dtype=int)
@@ -323,7 +311,7 @@ def check(out):
 def main():
     if "--inside" in sys.argv:
         return inside(os.environ["SMA_CAN_OUT"])
-    from sma_pytest import find_sim
+    from sma_pytest import find_sim, vm_run
     sim = find_sim()
     if sim is None:
         sys.stderr.write("test_example: error: sma_sim not found (set SMA_SIM)\n")
@@ -331,17 +319,9 @@ def main():
     out = os.environ.get("SMA_SOCKETCAN_OUT") or "/tmp/sma_example"
     os.makedirs(out, exist_ok=True)
     if os.environ.get("SMA_SOCKETCAN_REUSE") != "1":
-        if os.path.exists(os.path.join(out, "example.json")):
-            os.unlink(os.path.join(out, "example.json"))
-        env = dict(os.environ, SMA_SIM=sim)
-        rc = subprocess.call([RUNNER, "--out", out, "--timeout", "360", "--",
-                              sys.executable, os.path.abspath(__file__), "--inside"], env=env)
-        if rc == 77:
-            return 77
-        if rc != 0 or not os.path.exists(os.path.join(out, "example.json")):
-            sys.stderr.write("test_example: error: the bus part exited %d without its record "
-                             "in %s\n" % (rc, out))
-            return 1
+        rc = vm_run("test_example", __file__, out, "example.json", 360, {"SMA_SIM": sim})
+        if rc != 0:
+            return rc
     return check(out)
 
 

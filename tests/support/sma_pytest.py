@@ -37,3 +37,41 @@ def run_smactl(argv):
     with redirect_stdout(out), redirect_stderr(err):
         rc = smactl.main(argv)
     return rc, out.getvalue(), err.getvalue()
+
+
+def candump_frames(path):
+    """The frames of a candump log (`candump -l` or `-L`, sma_sim --candump):
+    [(seconds, CAN id, data as hex)]. An FD frame's `ID##F DATA` loses its
+    flags digit F; lines that are not frames are skipped."""
+    out = []
+    with open(path) as f:
+        for line in f:
+            p = line.split()
+            if len(p) < 3 or "#" not in p[2]:
+                continue
+            cid, data = p[2].split("#", 1)
+            if data.startswith("#"):
+                data = data[2:]
+            out.append((float(p[0].strip("()")), int(cid, 16), data))
+    return out
+
+
+def vm_run(name, script, out, record=None, timeout=480, env=None):
+    """`script --inside` where the buses are (tools/vm/run.sh: natively with
+    vcan, else in the qemu VM), its files in out. 77 where neither runs; 1,
+    with one line on stderr, when it fails or leaves no `record` file in
+    out; else 0."""
+    import subprocess
+    runner = os.path.join(REPO, "tools", "vm", "run.sh")
+    if record is not None and os.path.exists(os.path.join(out, record)):
+        os.unlink(os.path.join(out, record))
+    rc = subprocess.call([runner, "--out", out, "--timeout", str(timeout), "--",
+                          sys.executable, os.path.abspath(script), "--inside"],
+                         env=dict(os.environ, **(env or {})))
+    if rc == 77:
+        return 77
+    if rc != 0 or (record is not None and not os.path.exists(os.path.join(out, record))):
+        sys.stderr.write("%s: error: the bus part exited %d without its record in %s\n"
+                         % (name, rc, out))
+        return 1
+    return 0
