@@ -26,11 +26,14 @@
  * for that case, check by check: what is clear on a healthy board is
  * merged into one word and one test (the load-cell rails, s_rail; the
  * HAL's flags, the inputs and the link with the stale count; a cause, BOOT
- * or a new request in s_tail) whose rare side is out of line (CTL_COLD); the
- * rotated checks' conditions are arithmetic, without a branch per wire,
- * and a group that neither wire trips zeroes its counts without reading
- * them. The rotation itself is for cost: the worst tick pays for one group
- * of rotated checks, not all four.
+ * or a new request in s_tail) whose rare side is out of line (CTL_COLD); a
+ * live board's codes move every tick, so the stuck count's frozen side is
+ * the rare one; the group is chosen by two tests of the tick's low bits;
+ * the rotated checks' conditions are arithmetic, without a branch per wire,
+ * and a group that neither wire trips (for the wire group, none of its
+ * four conditions) zeroes its counts without reading them. The rotation
+ * itself is for cost: the worst tick pays for one group of rotated checks,
+ * not all four.
  *
  * A rotated check with a debounce of W ticks counts checks, not ticks: it
  * trips after k = ceil((W - 1) / P) + 1 consecutive checks that see the
@@ -353,13 +356,26 @@ static uint32_t s_counts(uint32_t n[2], uint32_t cond0, uint32_t cond1, uint32_t
 }
 
 /* Group 0. Wire open / short, bound B(sup.wire_ticks) = 8: only while a
- * current large enough to measure R flows. */
+ * current large enough to measure R flows. The four conditions are one
+ * test: a healthy board shows none, and then all four counts are zero
+ * (s_counts' value for them). */
 static uint32_t s_wire(sup_t *s, const sup_cfg_t *c, const int32_t *r_q16)
 {
-    return s_counts(s->wire_open_n, s_open(c, r_q16[0]), s_open(c, r_q16[1]), c->wire_checks,
-                   (uint32_t)SUP_F_WIRE_OPEN) |
-           s_counts(s->wire_short_n, s_short(c, r_q16[0]), s_short(c, r_q16[1]),
-                   c->wire_checks, (uint32_t)SUP_F_WIRE_SHORT);
+    const uint32_t o0 = s_open(c, r_q16[0]);
+    const uint32_t o1 = s_open(c, r_q16[1]);
+    const uint32_t h0 = s_short(c, r_q16[0]);
+    const uint32_t h1 = s_short(c, r_q16[1]);
+    uint32_t hit = 0U;
+    if (CTL_LIKELY((((o0 | o1) | (h0 | h1)) >> 31) == 0U)) {
+        s->wire_open_n[0] = 0U;
+        s->wire_open_n[1] = 0U;
+        s->wire_short_n[0] = 0U;
+        s->wire_short_n[1] = 0U;
+    } else {
+        hit = s_counts(s->wire_open_n, o0, o1, c->wire_checks, (uint32_t)SUP_F_WIRE_OPEN) |
+              s_counts(s->wire_short_n, h0, h1, c->wire_checks, (uint32_t)SUP_F_WIRE_SHORT);
+    }
+    return hit;
 }
 
 /* Group 1. Over-temperature, bound B(sup.hot_s x rate) = 2504. */
@@ -631,19 +647,19 @@ static uint32_t s_rotated(sup_t *s, const sup_cfg_t *c, const sup_in_t *in, uint
 {
     const tlm_snapshot_t *tlm = in->tlm;
     uint32_t cause;
-    switch (now & (SUP_ROT_TICKS - 1U)) {
-    case 0U:
-        cause = s_wire(s, c, tlm->r_fresh_q16);
-        break;
-    case 1U:
-        cause = s_overtemp(s, c, tlm->r_fresh_q16, in->p_prev_q22);
-        break;
-    case 2U:
+    /* The group now % P by its two bits: two tests for any group (a
+     * compare chain on now % P takes up to three). */
+    _Static_assert(SUP_ROT_TICKS == 4U, "four groups, chosen by the tick's two low bits");
+    if ((now & 2U) == 0U) {
+        if ((now & 1U) == 0U) {
+            cause = s_wire(s, c, tlm->r_fresh_q16);
+        } else {
+            cause = s_overtemp(s, c, tlm->r_fresh_q16, in->p_prev_q22);
+        }
+    } else if ((now & 1U) == 0U) {
         cause = s_resp(s, c, tlm->fm_q22, in->p_prev_q22);
-        break;
-    default:
+    } else {
         cause = s_signals(s, c, in, now);
-        break;
     }
     return cause;
 }
@@ -661,14 +677,19 @@ static uint32_t s_stuck(sup_t *s, const sup_cfg_t *c, const sup_in_t *in)
     const uint32_t vw = s_vw(in->raw);
     const uint32_t dw = s_dac(in);
     uint32_t cause = 0U;
-    if (((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) != 0U) {
-        s->stuck = 0U;
-    } else if ((s->primed != 0U) && (c->stuck_ticks != 0U)) {
-        s->stuck = s_stuck_next(s->stuck, c->stuck_ticks, dw ^ s->prev_codes[2]);
-        cause = s_stuck_trip(s->stuck, c->stuck_ticks) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
-    } else {
-        /* the first tick, or the check is off */
+    uint32_t stuck = 0U;
+    /* A live board's codes move every tick: the frozen side is the rare
+     * one. */
+    if (CTL_UNLIKELY(((lc ^ s->prev_codes[0]) | (vw ^ s->prev_codes[1])) == 0U)) {
+        stuck = s->stuck;
+        if ((s->primed != 0U) && (c->stuck_ticks != 0U)) {
+            stuck = s_stuck_next(stuck, c->stuck_ticks, dw ^ s->prev_codes[2]);
+            cause = s_stuck_trip(stuck, c->stuck_ticks) >> (31U - (uint32_t)SUP_F_ADC_STUCK);
+        } else {
+            /* the first tick, or the check is off: the count stays */
+        }
     }
+    s->stuck = stuck;
     s->prev_codes[0] = lc;
     s->prev_codes[1] = vw;
     s->prev_codes[2] = dw;
