@@ -1,5 +1,5 @@
 /* host_sim as a virtual CAN board: the frames a board would send for each
- * control tick (firmware/proto's streamer), written to a candump log
+ * control tick (the board service's streamer), written to a candump log
  * (can_dump_*) and/or a SocketCAN interface (can_sock_*, can_sock.c). */
 #ifndef CAN_DUMP_H
 #define CAN_DUMP_H

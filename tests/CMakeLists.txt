@@ -45,6 +45,10 @@ endforeach()
 add_subdirectory(hal)
 sma_add_tests(plant plant)
 sma_add_tests(proto unit)
+# The generated protocol up to date, its C and its DBC in agreement.
+add_test(NAME proto/gen COMMAND /usr/bin/python3 -m unittest tests/proto/test_proto_gen.py
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(proto/gen PROPERTIES LABELS unit)
 sma_add_tests(service unit)
 # hal_build_id reads the executable's build-id note (hal/sim/hal_id_sim.c).
 target_link_options(service_test_ident PRIVATE -Wl,--build-id=sha1)

@@ -1,4 +1,4 @@
-/* The board's handler for the `sweep` frame (tools/can/protocol.yaml):
+/* The board's handler for the `sweep` frame (proto/protocol.yaml):
  * turns a received spot frequency into a point of the frequency-response
  * sweep (firmware/core/ctl_sweep.h). Main-loop side, pure C11, no heap.
  *

@@ -27,14 +27,14 @@ set(FZ_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wcast-align
 set(FZ_SAN -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 
 file(GLOB CORE_SRC CONFIGURE_DEPENDS ${ROOT}/firmware/core/*.c)
-file(GLOB PROTO_SRC CONFIGURE_DEPENDS ${ROOT}/firmware/proto/*.c ${ROOT}/firmware/service/*.c)
+file(GLOB PROTO_SRC CONFIGURE_DEPENDS ${ROOT}/proto/generated/*.c ${ROOT}/firmware/service/*.c)
 # The targets drive the decoders and the command path; the main loop's pass
 # (svc_loop.c) runs over the HAL and the tick wrapper, which are not here.
 list(FILTER PROTO_SRC EXCLUDE REGEX "/svc_loop\\.c$")
 set(FW_SRC ${CORE_SRC} ${PROTO_SRC} ${ROOT}/firmware/config/cfg_store.c
     ${ROOT}/firmware/config/cal_proc.c
     ${ROOT}/tests/fakes/fake_flash.c)
-set(FW_INC ${ROOT}/firmware/core ${ROOT}/firmware/proto ${ROOT}/firmware/service ${ROOT}/firmware/config
+set(FW_INC ${ROOT}/firmware/core ${ROOT}/proto/generated ${ROOT}/firmware/service ${ROOT}/firmware/config
     ${ROOT}/hal/include ${ROOT}/tests/fakes)
 
 # The code under test, instrumented for coverage-guided fuzzing.
@@ -45,11 +45,11 @@ target_compile_options(fz_fw PRIVATE ${FZ_WARNINGS} PUBLIC ${FZ_SAN} -fsanitize=
 target_compile_definitions(fz_fw PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(fz_fw PUBLIC m)
 
-# The reference reading of tools/can/protocol.yaml.
+# The reference reading of proto/protocol.yaml.
 add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fuzz_oracle.h
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/gen_oracle.py
-          ${CMAKE_CURRENT_BINARY_DIR}/fuzz_oracle.h ${ROOT}/tools/can/protocol.yaml
-  DEPENDS gen_oracle.py ${ROOT}/tools/can/protocol.yaml ${ROOT}/tools/can/protocol.py
+          ${CMAKE_CURRENT_BINARY_DIR}/fuzz_oracle.h ${ROOT}/proto/protocol.yaml
+  DEPENDS gen_oracle.py ${ROOT}/proto/protocol.yaml ${ROOT}/proto/protocol.py
   COMMENT "fuzz_oracle.h from protocol.yaml" VERBATIM)
 add_custom_target(fz_oracle DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/fuzz_oracle.h)
 

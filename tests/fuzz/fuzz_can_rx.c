@@ -10,7 +10,7 @@
  * delivers reach the decoder too.
  *
  * Every frame is checked against an independent reading of
- * tools/can/protocol.yaml (fuzz_oracle.h) and the command semantics of
+ * proto/protocol.yaml (fuzz_oracle.h) and the command semantics of
  * svc_cmd.h:
  *   - the decode result (ignore / OK / refused), the ack's error code,
  *     detail and function are what the definition says for this frame;

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
-"""Write fuzz_oracle.h: the CAN protocol as tools/can/protocol.yaml states it,
+"""Write fuzz_oracle.h: the CAN protocol as proto/protocol.yaml states it,
 as plain C tables, for the fuzz targets' reference decoder.
 
-The fuzz targets check firmware/proto (written by tools/can/gen_proto.py)
+The fuzz targets check proto/generated (written by proto/gen_proto.py)
 against this independent reading of the same definition: which identifiers
 exist, their direction and length, every signal's bit position, and the raw
 range or enum set a command signal must lie in. Limits are computed here in
@@ -18,8 +18,8 @@ import sys
 from fractions import Fraction
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "..", "tools", "can"))
-import protocol  # noqa: E402  (tools/can/protocol.py: the YAML loader)
+sys.path.insert(0, os.path.join(HERE, "..", "..", "proto"))
+import protocol  # noqa: E402  (proto/protocol.py: the YAML loader)
 
 
 def scale_of(text):

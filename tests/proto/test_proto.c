@@ -1,4 +1,4 @@
-/* firmware/proto: generated pack/unpack, the streamer, command checks and
+/* proto/generated: generated pack/unpack, the streamer, command checks and
  * parameter requests over CAN; host_sim's candump writer and SocketCAN
  * open path. */
 #include <math.h>

@@ -44,7 +44,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 SMACTL = os.path.join(REPO, "tools", "smactl", "smactl.py")
-sys.path.insert(0, os.path.join(REPO, "tools", "can"))
+sys.path.insert(0, os.path.join(REPO, "proto"))
 sys.path.insert(0, os.path.join(REPO, "tests", "support"))
 from sma_pytest import candump_frames  # noqa: E402
 

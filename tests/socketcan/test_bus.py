@@ -51,7 +51,7 @@ import unittest
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
-sys.path.insert(0, os.path.join(REPO, "tools", "can"))
+sys.path.insert(0, os.path.join(REPO, "proto"))
 sys.path.insert(0, os.path.join(REPO, "tools", "smactl"))
 sys.path.insert(0, os.path.join(REPO, "tests", "support"))
 

@@ -18,7 +18,7 @@ from fractions import Fraction
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
-sys.path.insert(0, os.path.join(REPO, "tools", "can"))
+sys.path.insert(0, os.path.join(REPO, "proto"))
 
 import busload  # noqa: E402
 import protocol  # noqa: E402

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The DBC checked by a real decoder (docs/socketcan.md, `socketcan/dbc`): a
 candump log written by `sma_sim run --candump`, decoded frame by frame with
-tools/can/smadrive.dbc through python3-canmatrix (none of our own decoding),
+proto/generated/smadrive.dbc through python3-canmatrix (none of our own decoding),
 matches host_sim's CSV of the same run within half an LSB of each field, on
 CAN FD (every tick) and on classic CAN (the 1 kHz streams). A frame's CSV
 row is the one at its time (the log's epoch stamp counted from its first
@@ -25,7 +25,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(REPO, "tests", "support"))
 from sma_pytest import find_sim, read_csv  # noqa: E402
-DBC = os.path.join(REPO, "tools", "can", "smadrive.dbc")
+DBC = os.path.join(REPO, "proto", "generated", "smadrive.dbc")
 DURATION_S = 2.0            # 10 000 ticks: 5 000 FD frames, 2 000 x 3 classic frames
 # host_sim/scenarios/fig6.22.scn: settle = 3 (s before the log begins)
 FIG622_SETTLE_S = 3.0

@@ -49,7 +49,7 @@ REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
 SMACTL = os.path.join(REPO, "tools", "smactl", "smactl.py")
 EXAMPLE = os.path.join(REPO, "tools", "smactl", "examples", "fig54_steps.py")
 PY = "/usr/bin/python3"
-sys.path.insert(0, os.path.join(REPO, "tools", "can"))
+sys.path.insert(0, os.path.join(REPO, "proto"))
 sys.path.insert(0, os.path.join(REPO, "tests", "support"))
 from sma_pytest import candump_frames  # noqa: E402
 

@@ -8,7 +8,7 @@ import sys
 from contextlib import redirect_stderr, redirect_stdout
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-for _d in (os.path.join(REPO, "tools", "can"), os.path.join(REPO, "tools", "smactl")):
+for _d in (os.path.join(REPO, "proto"), os.path.join(REPO, "tools", "smactl")):
     if _d not in sys.path:
         sys.path.insert(0, _d)
 

@@ -1,5 +1,5 @@
 """`smactl sysid` (tools/smactl/smactl/sysid.py) on a candump log of the simulated
-fig. 4.12 sweep: the telemetry decoded with tools/can/protocol.yaml as
+fig. 4.12 sweep: the telemetry decoded with proto/protocol.yaml as
 `smactl log` does, then the fit of tools/sysid/sma_sysid.py (docs/sysid.md).
 
 Tolerances are docs/sysid.md's ("Tests"): K within +-3 %, T within +-5 % of
@@ -28,7 +28,7 @@ from test_sysid import (REPO, SCN_DIR, SIM, PY, K_G, T_G, TOL_K, TOL_T, THESIS, 
 
 SMACTL = os.path.join(REPO, "tools", "smactl", "smactl.py")
 sys.path.insert(0, os.path.join(REPO, "tools", "smactl"))
-sys.path.insert(0, os.path.join(REPO, "tools", "can"))
+sys.path.insert(0, os.path.join(REPO, "proto"))
 from smactl import sysid as smactl_sysid  # noqa: E402
 import make_sweep  # noqa: E402
 import sma_sysid  # noqa: E402

@@ -17,7 +17,7 @@ import threading
 import unittest
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-sys.path.insert(0, os.path.join(REPO, "tools", "can"))
+sys.path.insert(0, os.path.join(REPO, "proto"))
 sys.path.insert(0, os.path.join(REPO, "tools", "smactl"))
 sys.path.insert(0, os.path.join(REPO, "tests", "support"))
 

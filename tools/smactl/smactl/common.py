@@ -9,12 +9,12 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", "..", ".."))
-for _p in (os.path.join(REPO, "tools", "can"), os.path.join(REPO, "tools", "plot"),
+for _p in (os.path.join(REPO, "proto"), os.path.join(REPO, "tools", "plot"),
            os.path.join(REPO, "tools", "sysid")):
     if _p not in sys.path:
         sys.path.insert(0, _p)
 
-import protocol  # noqa: E402,F401  (tools/can/protocol.py, from protocol.yaml)
+import protocol  # noqa: E402,F401  (proto/protocol.py, from protocol.yaml)
 
 PROG = "smactl"
 # The tree's one version (VERSION at its root; sma_sim prints the same).

@@ -7,7 +7,7 @@
                     [--b0 W] [--bmax W] [-o PREFIX]
 
 Offline: the telemetry of a recorded run (a candump log, decoded with
-tools/can/protocol.yaml exactly as `smactl log` does, or a CSV) is fitted by
+proto/protocol.yaml exactly as `smactl log` does, or a CSV) is fitted by
 tools/sysid/sma_sysid.py: least-squares amplitude and phase per spot
 frequency, the firmware's filter removed, G(s) = K/(T s + 1) (--poles N:
 more poles) with 95 % confidence intervals, a Bode CSV and plot, and a PID

@@ -1,9 +1,9 @@
 # smadrive CAN protocol: the one definition.
 #
-# tools/can/gen_proto.py turns this file into firmware/proto/sma_proto.[ch]
-# (pure C11 pack/unpack) and tools/can/smadrive.dbc; smactl reads it at run
-# time. tests/tools/test_proto_gen.py fails when the generated files are
-# not up to date (regenerate: /usr/bin/python3 tools/can/gen_proto.py).
+# proto/gen_proto.py turns this file into proto/generated/: sma_proto.[ch]
+# (pure C11 pack/unpack) and smadrive.dbc; smactl reads it at run time.
+# tests/proto/test_proto_gen.py fails when the generated files are not up
+# to date (regenerate: /usr/bin/python3 proto/gen_proto.py).
 # docs/protocol.md explains the design.
 #
 # Identifiers (11-bit, classic and FD alike): id = func << 5 | node.

@@ -1,9 +1,9 @@
 """The CAN protocol: generated files up to date, and the C code and the DBC
-agree (frames packed by firmware/proto's C decode, through the DBC with
+agree (frames packed by proto/generated's C decode, through the DBC with
 python3-canmatrix, to the values the C code was given).
 
 Run from the repository root:
-    /usr/bin/python3 -m unittest discover -s tests/tools -p 'test_*.py'
+    /usr/bin/python3 -m unittest tests/proto/test_proto_gen.py
 """
 
 import os
@@ -15,13 +15,13 @@ import tempfile
 import unittest
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-CAN_DIR = os.path.join(REPO, "tools", "can")
-sys.path.insert(0, CAN_DIR)
+PROTO_DIR = os.path.join(REPO, "proto")
+sys.path.insert(0, PROTO_DIR)
 
 import gen_proto  # noqa: E402
 import protocol  # noqa: E402
 
-DBC = os.path.join(CAN_DIR, "smadrive.dbc")
+DBC = os.path.join(PROTO_DIR, "generated", "smadrive.dbc")
 CC = shutil.which("cc") or shutil.which("gcc")
 
 
@@ -36,8 +36,8 @@ def load_dbc():
 class GeneratedUpToDate(unittest.TestCase):
     def test_check(self):
         rc = gen_proto.main(["--check"])
-        self.assertEqual(rc, 0, "firmware/proto or smadrive.dbc out of date: "
-                                "run /usr/bin/python3 tools/can/gen_proto.py")
+        self.assertEqual(rc, 0, "proto/generated out of date: "
+                                "run /usr/bin/python3 proto/gen_proto.py")
 
     def test_layout_rules(self):
         p = protocol.Protocol()
@@ -114,8 +114,8 @@ class CAgreesWithDbc(unittest.TestCase):
             with open(src, "w") as f:
                 f.write(c_driver(p, cases))
             subprocess.run([CC, "-std=c11", "-Wall", "-Werror", "-O0",
-                            "-I", os.path.join(REPO, "firmware", "proto"), src,
-                            os.path.join(REPO, "firmware", "proto", "sma_proto.c"),
+                            "-I", os.path.join(REPO, "proto", "generated"), src,
+                            os.path.join(REPO, "proto", "generated", "sma_proto.c"),
                             "-o", exe], check=True)
             out = subprocess.run([exe], check=True, capture_output=True, text=True).stdout
         finally:

@@ -1,4 +1,4 @@
-"""Load tools/can/protocol.yaml into plain objects; encode and decode frames.
+"""Load proto/protocol.yaml into plain objects; encode and decode frames.
 
 The generator (gen_proto.py) and smactl both use this module, so the
 definition in protocol.yaml is the only place a layout is written down.
@@ -12,7 +12,7 @@ import struct
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_PATH = os.path.join(HERE, "protocol.yaml")
-REPO = os.path.abspath(os.path.join(HERE, "..", ".."))
+REPO = os.path.abspath(os.path.join(HERE, ".."))
 PARAMS_H = os.path.join(REPO, "firmware", "core", "ctl_params.h")
 
 
