@@ -18,6 +18,7 @@
 #include "hal_can_sim.h"
 #include "sim.h"
 #include "svc_cmd.h"
+#include "svc_test_rig.h"
 #include "sma_proto.h"
 #include "sup_supervisor.h"
 
@@ -59,23 +60,6 @@ static svc_frame_t s_wave(uint8_t shape, uint8_t seg, double amp, double off, do
     return f;
 }
 
-typedef struct {
-    ctl_cfgbuf_t cb;
-    svc_cmd_t b;
-} rig_t;
-
-static rig_t *s_rig(void)
-{
-    rig_t *r = calloc(1, sizeof *r);
-    assert_non_null(r);
-    ctl_params_t p;
-    ctl_params_defaults(&p);
-    int bad = -1;
-    assert_int_equal(ctl_cfgbuf_init(&r->cb, &p, &bad), PRM_OK);
-    svc_cmd_init(&r->b, NODE, 1U, 5000U, &p, &r->cb);
-    return r;
-}
-
 static sma_ack_msg_t s_ack(const svc_frame_t *out)
 {
     assert_int_equal(out->id, (SMA_FUNC_ACK << SMA_NODE_BITS) | NODE);
@@ -88,7 +72,7 @@ static sma_ack_msg_t s_ack(const svc_frame_t *out)
 static void test_mode_setpoint_requests(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_frame_t out;
     svc_frame_t f = s_mode(SMA_MODE_DIFF);
@@ -149,7 +133,7 @@ static void test_mode_setpoint_requests(void **state)
 static void test_refused_change_nothing(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_frame_t bad[6];
     bad[0] = s_mode(SMA_MODE_DIFF);
@@ -184,7 +168,7 @@ static void test_refused_change_nothing(void **state)
 static void test_waveform_program(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_frame_t out;
     /* 0.5 N step for 1 ms (5 ticks at 5 kHz), a ramp of +1 N over 2 ms,
@@ -222,7 +206,7 @@ static void test_waveform_program(void **state)
 static void test_waveform_longest_program(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_frame_t out;
     for (uint8_t g = 0; g < 15U; ++g) {
@@ -413,7 +397,7 @@ static void test_host_sim_on_a_bus(void **state)
 static void test_tare_deferred(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_tare_buf_t *buf = calloc(1, sizeof *buf);
     assert_non_null(buf);
@@ -458,7 +442,7 @@ static void test_tare_deferred(void **state)
 static void test_bcast_disarm_queue_full(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_frame_t out;
     for (unsigned k = 0; k < SVC_CMD_REQ_QUEUE; ++k) {

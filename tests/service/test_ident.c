@@ -22,26 +22,10 @@
 #include "sim.h"
 #include "sma_proto.h"
 #include "svc_cmd.h"
+#include "svc_test_rig.h"
 #include "svc_loop.h"
 
 #define NODE 3U
-
-typedef struct {
-    ctl_cfgbuf_t cb;
-    svc_cmd_t b;
-} rig_t;
-
-static rig_t *s_rig(void)
-{
-    rig_t *r = calloc(1, sizeof *r);
-    assert_non_null(r);
-    ctl_params_t p;
-    ctl_params_defaults(&p);
-    int bad = -1;
-    assert_int_equal(ctl_cfgbuf_init(&r->cb, &p, &bad), PRM_OK);
-    svc_cmd_init(&r->b, NODE, 1U, 5000U, &p, &r->cb);
-    return r;
-}
 
 static svc_frame_t s_cmd(uint32_t id, uint8_t c)
 {
@@ -93,7 +77,7 @@ static void s_check_answer(const svc_frame_t *out, uint8_t node, const svc_ident
 static void test_identify_addressed(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_frame_t in = s_cmd(SMA_CAN_ID(SMA_FUNC_COMMAND, NODE), SMA_COMMAND_IDENTIFY);
     svc_frame_t out[SVC_CMD_IDENT_FRAMES];
@@ -121,7 +105,7 @@ static void test_identify_addressed(void **state)
 static void test_identify_broadcast(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_frame_t in;
     memset(&in, 0, sizeof in);
@@ -140,7 +124,7 @@ static void test_identify_broadcast(void **state)
 static void test_identify_malformed_refused(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     svc_frame_t in = s_cmd(SMA_CAN_ID(SMA_FUNC_COMMAND, NODE), SMA_COMMAND_IDENTIFY);
     in.len = 2U;
@@ -184,7 +168,7 @@ static void test_node_key(void **state)
     assert_int_equal(ctl_params_set(&p, "can.node", 2.5f), PRM_E_NOT_INTEGER);
     assert_int_equal(ctl_params_set(&p, "can.node", -1.0f), PRM_E_RANGE);
 
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     sma_param_req_msg_t q = {(uint8_t)CTL_P_CAN_NODE, SMA_PARAM_OP_SET,
                              svc_key_hash16("can.node"), 7.0f};
@@ -218,7 +202,7 @@ static void test_node_key(void **state)
 static void test_save_answer_echoes_hash(void **state)
 {
     (void)state;
-    rig_t *r = s_rig();
+    rig_t *r = rig_new(NODE);
     svc_cmd_t *b = &r->b;
     const uint16_t h = svc_key_hash16(ctl_param_defs[0].key);
     sma_param_req_msg_t q = {0U, SMA_PARAM_OP_SAVE, h, 0.0f};

@@ -272,20 +272,8 @@ def check(out):
 
 
 def main():
-    if "--inside" in sys.argv:
-        return inside(os.environ["SMA_CAN_OUT"])
-    from sma_pytest import find_sim, vm_run
-    sim = find_sim()
-    if sim is None:
-        sys.stderr.write("test_boards: error: sma_sim not found (set SMA_SIM)\n")
-        return 1
-    out = os.environ.get("SMA_SOCKETCAN_OUT") or "/tmp/sma_boards"
-    os.makedirs(out, exist_ok=True)
-    if os.environ.get("SMA_SOCKETCAN_REUSE") != "1":
-        rc = vm_run("test_boards", __file__, out, "boards.json", 480, {"SMA_SIM": sim})
-        if rc != 0:
-            return rc
-    return check(out)
+    from sma_pytest import vm_main
+    return vm_main("test_boards", __file__, inside, check, "boards.json", 480)
 
 
 if __name__ == "__main__":

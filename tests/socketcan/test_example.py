@@ -309,20 +309,8 @@ def check(out):
 
 
 def main():
-    if "--inside" in sys.argv:
-        return inside(os.environ["SMA_CAN_OUT"])
-    from sma_pytest import find_sim, vm_run
-    sim = find_sim()
-    if sim is None:
-        sys.stderr.write("test_example: error: sma_sim not found (set SMA_SIM)\n")
-        return 1
-    out = os.environ.get("SMA_SOCKETCAN_OUT") or "/tmp/sma_example"
-    os.makedirs(out, exist_ok=True)
-    if os.environ.get("SMA_SOCKETCAN_REUSE") != "1":
-        rc = vm_run("test_example", __file__, out, "example.json", 360, {"SMA_SIM": sim})
-        if rc != 0:
-            return rc
-    return check(out)
+    from sma_pytest import vm_main
+    return vm_main("test_example", __file__, inside, check, "example.json", 360)
 
 
 if __name__ == "__main__":

@@ -75,3 +75,24 @@ def vm_run(name, script, out, record=None, timeout=480, env=None):
                          % (name, rc, out))
         return 1
     return 0
+
+
+def vm_main(name, script, inside, check, record, timeout):
+    """The main of a bus test that runs sma_sim boards: `script --inside`
+    runs inside(SMA_CAN_OUT) where the buses are; otherwise vm_run runs it
+    there (skipped with SMA_SOCKETCAN_REUSE=1: the files of the last run are
+    checked as they are) and check(out) reads its files. out is
+    $SMA_SOCKETCAN_OUT, else /tmp/sma_<name without test_>."""
+    if "--inside" in sys.argv:
+        return inside(os.environ["SMA_CAN_OUT"])
+    sim = find_sim()
+    if sim is None:
+        sys.stderr.write("%s: error: sma_sim not found (set SMA_SIM)\n" % name)
+        return 1
+    out = os.environ.get("SMA_SOCKETCAN_OUT") or "/tmp/sma_" + name.replace("test_", "", 1)
+    os.makedirs(out, exist_ok=True)
+    if os.environ.get("SMA_SOCKETCAN_REUSE") != "1":
+        rc = vm_run(name, script, out, record, timeout, {"SMA_SIM": sim})
+        if rc != 0:
+            return rc
+    return check(out)
